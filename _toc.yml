@@ -1,0 +1,11 @@
+# Reading order of the book. Every chapter is a jupytext MyST notebook in book/.
+format: jb-book
+root: book/intro
+parts:
+  - caption: Foundations
+    chapters:
+      - file: book/notation
+      - file: book/kinematics
+  - caption: Back matter
+    chapters:
+      - file: book/bibliography

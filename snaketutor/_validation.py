@@ -1,0 +1,73 @@
+"""Argument checks shared by the public functions.
+
+Every public function of the package checks its input here, at the boundary, so that a
+wrong argument is reported by name with what it accepts -- never as a broadcasting error
+from deep inside numpy or a CasADi traceback.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import casadi as ca
+import numpy as np
+
+SYMBOLIC_TYPES = (ca.SX, ca.MX)
+
+
+def is_symbolic(*values) -> bool:
+    """True when any of ``values`` is a CasADi SX or MX expression."""
+    return any(isinstance(v, SYMBOLIC_TYPES) for v in values)
+
+
+def check_int(name: str, value, minimum: int | None = None) -> int:
+    """Return ``value`` as an ``int``; raise if it is not an integer (>= ``minimum``)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
+    value = int(value)
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
+    return value
+
+
+def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
+    """Return ``value`` as a finite ``float``; optionally require it to be > 0 or >= 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if positive and value <= 0:
+        raise ValueError(f"{name} must be > 0, got {value}")
+    if nonnegative and value < 0:
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return value
+
+
+def as_finite_array(name: str, value, *, last_dim: int | None = None) -> np.ndarray:
+    """Convert ``value`` to a float array, refusing non-numeric and non-finite entries.
+
+    With ``last_dim`` the array must have at least one axis whose last length is ``last_dim``.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of real numbers, got {value!r}") from exc
+    if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
+        raise ValueError(
+            f"{name} must have length {last_dim} along its last axis, got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must contain only finite values (no nan or inf)")
+    return arr
+
+
+def symbolic_length(name: str, value, expected: int | None = None) -> int:
+    """Check that a CasADi expression is a vector (n x 1 or 1 x n); return its length."""
+    rows, cols = value.shape
+    if min(rows, cols) != 1:
+        raise ValueError(f"{name} must be a CasADi vector (n x 1), got shape {value.shape}")
+    n = rows * cols
+    if expected is not None and n != expected:
+        raise ValueError(f"{name} must have length {expected}, got a CasADi vector of length {n}")
+    return n

@@ -1,0 +1,220 @@
+"""Symbolic derivations (sympy) of the paper's kinematic results.
+
+The book derives, rather than restates, the equations it uses: this module holds those
+derivations so a chapter can show each step and the tests can check them for many ``n``.
+Each derivation returns sympy objects; the numeric twins live in :mod:`snaketutor.kinematics`
+(and, for the guidance field, :mod:`snaketutor.guidance`), and the two are tested against each
+other.
+
+References
+----------
+(1), (4), (5) and (10) in the paper; Liljebaeck et al. (2013), ch. 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ._validation import check_int
+
+__all__ = [
+    "addition_matrix_sym",
+    "difference_matrix_sym",
+    "k_matrix_sym",
+    "kinematic_symbols",
+    "ForwardKinematicsDerivation",
+    "derive_forward_kinematics",
+    "VelocityDerivation",
+    "derive_link_velocities",
+]
+
+
+def addition_matrix_sym(n: int) -> sp.Matrix:
+    """Exact addition matrix ``A`` of (1), an ``(n-1) x n`` sympy Matrix."""
+    n = check_int("n", n, minimum=2)
+    return sp.Matrix(n - 1, n, lambda i, j: 1 if j in (i, i + 1) else 0)
+
+
+def difference_matrix_sym(n: int) -> sp.Matrix:
+    """Exact difference matrix ``D`` of (1), an ``(n-1) x n`` sympy Matrix."""
+    n = check_int("n", n, minimum=2)
+    return sp.Matrix(n - 1, n, lambda i, j: 1 if j == i else (-1 if j == i + 1 else 0))
+
+
+def k_matrix_sym(n: int) -> sp.Matrix:
+    """Exact ``K = A^T (D D^T)^{-1} D`` (below (4) in the paper), with rational entries.
+
+    Examples
+    --------
+    >>> k_matrix_sym(3)
+    Matrix([
+    [2/3, -1/3, -1/3],
+    [  1,    0,   -1],
+    [1/3,  1/3, -2/3]])
+    """
+    A = addition_matrix_sym(n)
+    D = difference_matrix_sym(n)
+    return A.T * (D * D.T).inv() * D
+
+
+def kinematic_symbols(n: int):
+    """The symbols of an ``n``-link robot: ``(p_x, p_y, l, theta)`` with ``theta`` an n-vector.
+
+    ``l`` is positive (half a link's length); the angles are real.
+    """
+    n = check_int("n", n, minimum=2)
+    px, py = sp.symbols("p_x p_y", real=True)
+    l = sp.Symbol("l", positive=True)
+    theta = sp.Matrix(sp.symbols(f"theta_1:{n + 1}", real=True))
+    return px, py, l, theta
+
+
+@dataclass(frozen=True)
+class ForwardKinematicsDerivation:
+    """The forward kinematics (4) derived from the joint constraints.
+
+    Attributes
+    ----------
+    n : int
+        Number of links.
+    symbols : tuple
+        ``(p_x, p_y, l, theta)``.
+    unknowns_x, unknowns_y : sympy.Matrix
+        The link-centre unknowns ``X_1..X_n``, ``Y_1..Y_n``.
+    equations_x, equations_y : list of sympy.Eq
+        The ``n - 1`` joint constraints ``D X + l A cos(theta) = 0`` (consecutive links meet at
+        their ends) and the centre-of-mass definition ``e^T X / n = p_x`` (likewise for y).
+    X, Y : sympy.Matrix
+        The solution of those equations.
+    X_paper, Y_paper : sympy.Matrix
+        The right-hand sides of (4): ``-l K^T cos(theta) + e p_x`` and ``-l K^T sin(theta) + e p_y``.
+    """
+
+    n: int
+    symbols: tuple
+    unknowns_x: sp.Matrix
+    unknowns_y: sp.Matrix
+    equations_x: list
+    equations_y: list
+    X: sp.Matrix
+    Y: sp.Matrix
+    X_paper: sp.Matrix
+    Y_paper: sp.Matrix
+
+    def residual(self) -> tuple[sp.Matrix, sp.Matrix]:
+        """``(X - X_paper, Y - Y_paper)``, simplified; both zero when (4) is right."""
+        return (sp.simplify(self.X - self.X_paper), sp.simplify(self.Y - self.Y_paper))
+
+    def matches_paper(self) -> bool:
+        """True when the derived link centres equal (4) identically."""
+        rx, ry = self.residual()
+        return rx.is_zero_matrix is True and ry.is_zero_matrix is True
+
+
+def derive_forward_kinematics(n: int) -> ForwardKinematicsDerivation:
+    """Solve the joint constraints and the centre-of-mass definition for the link centres.
+
+    Link ``i`` has centre ``(X_i, Y_i)``, angle ``theta_i`` and half length ``l``; its head-side
+    end ``X_i + l cos(theta_i)`` meets the tail-side end ``X_{i+1} - l cos(theta_{i+1})`` of the
+    next link. That gives ``D X + l A cos(theta) = 0`` ((n-1) equations), and the centre of mass
+    of n equal links is ``p_x = e^T X / n`` (one more). The n x n linear system has a unique
+    solution, which this function computes with sympy and returns beside the paper's (4).
+
+    Examples
+    --------
+    >>> d = derive_forward_kinematics(3)
+    >>> d.matches_paper()
+    True
+    """
+    n = check_int("n", n, minimum=2)
+    px, py, l, theta = kinematic_symbols(n)
+    A, D = addition_matrix_sym(n), difference_matrix_sym(n)
+    K = k_matrix_sym(n)
+    e = sp.ones(n, 1)
+    cos_t = theta.applyfunc(sp.cos)
+    sin_t = theta.applyfunc(sp.sin)
+
+    Xs = sp.Matrix(sp.symbols(f"X_1:{n + 1}", real=True))
+    Ys = sp.Matrix(sp.symbols(f"Y_1:{n + 1}", real=True))
+
+    def equations(U, trig, p):
+        joint = D * U + l * A * trig
+        eqs = [sp.Eq(joint[i], 0) for i in range(n - 1)]
+        eqs.append(sp.Eq((e.T * U)[0] / n, p))
+        return eqs
+
+    eq_x = equations(Xs, cos_t, px)
+    eq_y = equations(Ys, sin_t, py)
+    sol_x = sp.solve(eq_x, list(Xs), dict=True)
+    sol_y = sp.solve(eq_y, list(Ys), dict=True)
+    if len(sol_x) != 1 or len(sol_y) != 1:  # pragma: no cover - the system is always regular
+        raise RuntimeError("the joint constraints do not have a unique solution")
+    X = Xs.subs(sol_x[0]).applyfunc(sp.expand)
+    Y = Ys.subs(sol_y[0]).applyfunc(sp.expand)
+    X_paper = (-l * K.T * cos_t + e * px).applyfunc(sp.expand)
+    Y_paper = (-l * K.T * sin_t + e * py).applyfunc(sp.expand)
+    return ForwardKinematicsDerivation(
+        n, (px, py, l, theta), Xs, Ys, eq_x, eq_y, X, Y, X_paper, Y_paper
+    )
+
+
+@dataclass(frozen=True)
+class VelocityDerivation:
+    """The link velocities (5) obtained by differentiating (4) in time.
+
+    Attributes
+    ----------
+    n : int
+    t : sympy.Symbol
+        Time.
+    q_of_t : sympy.Matrix
+        ``(p_x(t), p_y(t), theta_1(t), ..., theta_n(t))`` as functions of ``t``.
+    Xdot, Ydot : sympy.Matrix
+        ``d/dt`` of (4).
+    Xdot_paper, Ydot_paper : sympy.Matrix
+        The right-hand sides of (5): ``l K^T S(theta) thetadot + e pdot_x`` and
+        ``-l K^T C(theta) thetadot + e pdot_y``.
+    """
+
+    n: int
+    t: sp.Symbol
+    q_of_t: sp.Matrix
+    Xdot: sp.Matrix
+    Ydot: sp.Matrix
+    Xdot_paper: sp.Matrix
+    Ydot_paper: sp.Matrix
+
+    def matches_paper(self) -> bool:
+        """True when ``d/dt`` of (4) equals (5) identically."""
+        rx = sp.simplify(self.Xdot - self.Xdot_paper)
+        ry = sp.simplify(self.Ydot - self.Ydot_paper)
+        return rx.is_zero_matrix is True and ry.is_zero_matrix is True
+
+
+def derive_link_velocities(n: int) -> VelocityDerivation:
+    """Differentiate (4) with respect to time and return it beside (5).
+
+    Examples
+    --------
+    >>> derive_link_velocities(3).matches_paper()
+    True
+    """
+    n = check_int("n", n, minimum=2)
+    t = sp.Symbol("t", real=True)
+    l = sp.Symbol("l", positive=True)
+    px = sp.Function("p_x", real=True)(t)
+    py = sp.Function("p_y", real=True)(t)
+    theta = sp.Matrix([sp.Function(f"theta_{i}", real=True)(t) for i in range(1, n + 1)])
+    K = k_matrix_sym(n)
+    e = sp.ones(n, 1)
+    X = -l * K.T * theta.applyfunc(sp.cos) + e * px
+    Y = -l * K.T * theta.applyfunc(sp.sin) + e * py
+    thetadot = theta.diff(t)
+    S = sp.diag(*[sp.sin(th) for th in theta])
+    C = sp.diag(*[sp.cos(th) for th in theta])
+    Xdot_paper = l * K.T * S * thetadot + e * px.diff(t)
+    Ydot_paper = -l * K.T * C * thetadot + e * py.diff(t)
+    q_of_t = sp.Matrix([px, py, *theta])
+    return VelocityDerivation(n, t, q_of_t, X.diff(t), Y.diff(t), Xdot_paper, Ydot_paper)
