@@ -6,6 +6,11 @@ parts:
     chapters:
       - file: book/notation
       - file: book/kinematics
+  - caption: Paths and guidance
+    chapters:
+      - file: book/paths
+      - file: book/guidance
+      - file: book/model
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -308,7 +308,31 @@ def link_velocities(q, qdot, l, n_links: int | None = None):
     l = check_real("l", l, positive=True)
     px, py, theta, sym_q = _split(q, "q", n_links)
     n = theta.shape[0] if sym_q else theta.shape[-1]
-    dpx, dpy, dtheta, sym_qd = _split(qdot, "qdot", n)
+    dpx, dpy, dtheta, sym_qd = _split(qdot, "qdot", None)
+    n_qd = dtheta.shape[0] if sym_qd else dtheta.shape[-1]
+    if n_qd != n:
+        raise ValueError(
+            f"qdot must have the same length as q, N + 2 = {n + 2} (pdot_x, pdot_y and {n} "
+            f"link angle rates), got length {n_qd + 2}"
+        )
+    if sym_q and sym_qd and type(theta) is not type(dtheta):
+        raise TypeError(
+            "q and qdot must be CasADi expressions of the same kind (both SX or both MX), "
+            f"got {type(theta).__name__} and {type(dtheta).__name__}"
+        )
+    if sym_q != sym_qd and (dtheta if sym_q else theta).ndim > 1:
+        raise ValueError(
+            "with a CasADi q or qdot, the other one must be a single configuration "
+            "(a vector of length N + 2), not a batch"
+        )
+    if not (sym_q or sym_qd):
+        try:
+            np.broadcast_shapes(theta.shape[:-1], dtheta.shape[:-1])
+        except ValueError:
+            raise ValueError(
+                f"the batch shapes of q {theta.shape[:-1]} and qdot {dtheta.shape[:-1]} "
+                "do not broadcast"
+            ) from None
     K = _k_matrix_cached(n)
     if sym_q or sym_qd:
         Kt = ca.DM(K.T)

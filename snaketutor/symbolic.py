@@ -28,6 +28,8 @@ __all__ = [
     "derive_forward_kinematics",
     "VelocityDerivation",
     "derive_link_velocities",
+    "LyapunovDerivation",
+    "derive_lyapunov",
 ]
 
 
@@ -218,3 +220,113 @@ def derive_link_velocities(n: int) -> VelocityDerivation:
     Ydot_paper = -l * K.T * C * thetadot + e * py.diff(t)
     q_of_t = sp.Matrix([px, py, *theta])
     return VelocityDerivation(n, t, q_of_t, X.diff(t), Y.diff(t), Xdot_paper, Ydot_paper)
+
+
+@dataclass(frozen=True)
+class LyapunovDerivation:
+    """The Lyapunov argument (10) for the guidance field (9), for a GENERIC potential.
+
+    ``Phi`` is an undefined sympy Function of two arguments and the point moves as
+    ``xi(t) = (x(t), y(t))``; nothing about the path is assumed beyond differentiability.
+
+    Attributes
+    ----------
+    t, k, h : sympy.Symbol
+        Time, the gain (positive) and the direction (real; ``h = +-1`` in (9)).
+    xi : sympy.Matrix
+        ``(x(t), y(t))``.
+    Phi : sympy.FunctionClass
+        The generic potential; ``e = Phi(x(t), y(t))`` is the error (8a).
+    e : sympy.Expr
+    grad : sympy.Matrix
+        ``grad Phi`` at ``xi(t)`` (7).
+    R : sympy.Matrix
+        ``R(pi/2) = [[0, -1], [1, 0]]``.
+    chi : sympy.Matrix
+        The field (9), ``h R(pi/2) grad Phi - k e grad Phi``.
+    tangential : sympy.Expr
+        ``grad Phi^T h R(pi/2) grad Phi``, simplified: 0 (the tangential part is orthogonal
+        to the gradient).
+    V : sympy.Expr
+        ``e^2 / 2``.
+    Vdot_chain : sympy.Expr
+        ``dV/dt`` by the chain rule, still in ``x'(t)``, ``y'(t)`` ((10a): ``e grad Phi^T xi'``).
+    Vdot_raw : sympy.Expr
+        ``Vdot_chain`` with ``xi' = chi`` substituted, unsimplified.
+    Vdot : sympy.Expr
+        ``Vdot_raw`` simplified (factored).
+    Vdot_paper : sympy.Expr
+        (10b): ``-k ||grad Phi||^2 e^2``.
+    """
+
+    t: sp.Symbol
+    k: sp.Symbol
+    h: sp.Symbol
+    xi: sp.Matrix
+    Phi: sp.FunctionClass
+    e: sp.Expr
+    grad: sp.Matrix
+    R: sp.Matrix
+    chi: sp.Matrix
+    tangential: sp.Expr
+    V: sp.Expr
+    Vdot_chain: sp.Expr
+    Vdot_raw: sp.Expr
+    Vdot: sp.Expr
+    Vdot_paper: sp.Expr
+
+    def matches_paper(self) -> bool:
+        """True when ``dV/dt`` along ``xi' = chi`` equals (10b) identically (and the tangential
+        part contributes nothing)."""
+        return sp.simplify(self.Vdot - self.Vdot_paper) == 0 and self.tangential == 0
+
+    def in_xy(self, expr):
+        """``expr`` with ``x(t), y(t)`` replaced by plain symbols ``x, y`` (for display)."""
+        x, y = sp.symbols("x y", real=True)
+        return expr.subs({self.xi[0]: x, self.xi[1]: y})
+
+
+def derive_lyapunov() -> LyapunovDerivation:
+    """Derive (10) for the field (9) and a generic potential ``Phi(x, y)``.
+
+    Steps: ``e = Phi(x(t), y(t))`` (8a); ``V = e^2 / 2``; ``dV/dt`` by the chain rule
+    (``e grad Phi^T xi'``, (10a) with (8b)); substitute ``xi' = chi`` from (9); simplify. The
+    tangential part drops out because ``a^T R(pi/2) a = 0`` for every vector ``a``, leaving
+    ``-k ||grad Phi||^2 e^2`` (10b), whatever ``h`` is.
+
+    Returns
+    -------
+    LyapunovDerivation
+
+    References
+    ----------
+    (8), (9), (10) in the paper.
+
+    Examples
+    --------
+    >>> d = derive_lyapunov()
+    >>> d.matches_paper()
+    True
+    >>> d.in_xy(d.Vdot)
+    -k*(Derivative(Phi(x, y), x)**2 + Derivative(Phi(x, y), y)**2)*Phi(x, y)**2
+    """
+    t = sp.Symbol("t", real=True)
+    k = sp.Symbol("k", positive=True)
+    h = sp.Symbol("h", real=True)
+    xt = sp.Function("x", real=True)(t)
+    yt = sp.Function("y", real=True)(t)
+    Phi = sp.Function("Phi", real=True)
+    e = Phi(xt, yt)                                               # (8a)
+    grad = sp.Matrix([sp.diff(e, xt), sp.diff(e, yt)])            # (7)
+    alpha = sp.Symbol("alpha", real=True)
+    R = sp.Matrix([[sp.cos(alpha), -sp.sin(alpha)],
+                   [sp.sin(alpha), sp.cos(alpha)]]).subs(alpha, sp.pi / 2)
+    chi = h * R * grad - k * e * grad                             # (9)
+    tangential = sp.simplify((grad.T * (h * R * grad))[0])
+    V = e**2 / 2
+    Vdot_chain = sp.diff(V, t)                                    # e grad^T xi'   (10a), (8b)
+    Vdot_raw = Vdot_chain.subs({sp.Derivative(xt, t): chi[0], sp.Derivative(yt, t): chi[1]})
+    Vdot = sp.factor(sp.expand(Vdot_raw))
+    Vdot_paper = -k * (grad[0] ** 2 + grad[1] ** 2) * e**2        # (10b)
+    return LyapunovDerivation(t, k, h, sp.Matrix([xt, yt]), Phi, e, grad, R, chi, tangential,
+                              V, Vdot_chain, Vdot_raw, Vdot, Vdot_paper)

@@ -1,0 +1,553 @@
+"""The shape-fitting MPC: the paper's optimal control problem (11)-(13).
+
+At every sample the controller solves
+
+.. math::
+
+    \\min_{q_0..q_M,\\,u_0..u_{M-1}} \\; \\sum_{j=0}^{M-1} \\delta\\, L(q_j, u_j) + E(q_M)
+
+subject to ``q_{j+1} = RK4(q_j, u_j, V_c_hat)`` (11b), ``|D theta_j| <= phi_max`` for
+``j = 1..M`` (11c), ``|u_j| <= u_max`` componentwise (11d) and ``q_0 = q(t)`` (11e), with the
+stage cost (12a) ``L = e_p^T Q e_p + u^T R u + w_N ||pdot_N - v_g,N||^2`` and the terminal cost
+(12b) ``E = e_p^T F e_p``. ``e_p`` is the path potential at the N link centres (4), ``pdot_N``
+the head's velocity (5) for ``qdot = u + V_c_hat`` (3), and ``v_g,N`` the guidance vector (9) at
+the head.
+
+The problem is built once, symbolically (CasADi SX functions of one stage, composed over the
+horizon), handed to one of the back-ends of :mod:`snaketutor.backends` (ipopt through nlpsol
+by default; CasADi Opti as in the paper on request), and re-solved with new parameter values;
+consecutive solves are warm-started from the shifted previous plan.
+
+References
+----------
+(3), (4), (5), (9), (11), (12), (13) in the paper; Andersson et al. (2019) for CasADi,
+Waechter and Biegler (2006) for ipopt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ._validation import as_finite_array, check_int, check_real
+from .guidance import guidance_vector
+from .kinematics import head_position, head_velocity, link_positions, relative_angles
+from .model import kinematic_model, rk4_step
+from .backends import BACKENDS, make_backend
+from .paths import Path
+
+__all__ = ["MPCSettings", "ShapeMPC", "MPCPlan", "MPCSolveError", "ConstraintReport"]
+
+
+def _paper_weights(n_links: int) -> tuple[float, ...]:
+    """(13a)/(13b): ones for the body links and 15 for the head (the last link)."""
+    return (1.0,) * (n_links - 1) + (15.0,)
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Settings of :class:`ShapeMPC`, with the paper's values ((13) and Section 4) as defaults.
+
+    Where the paper is silent (``half_length``, ``tol``, ``max_iter``) the default is ours and
+    the book says so. Every field is validated at construction; a wrong value raises an error
+    naming the field.
+    """
+
+    n_links: int = 6
+    """N, the number of links (the paper's Q and F have six entries)."""
+    half_length: float = 0.2
+    """l [m], half the length of one link (Liljebaeck's convention). Not stated in the paper."""
+    horizon: float = 2.0
+    """T [s], the prediction horizon T_mpc (Section 4: 2 s)."""
+    dt: float = 0.1
+    """delta [s], the sampling interval delta_mpc (Section 4: 0.1 s); T must be a multiple of it."""
+    Q: tuple | None = None
+    """Diagonal of Q (12a), one weight per link, tail first. None: (13a), (1, ..., 1, 15)."""
+    F: tuple | None = None
+    """Diagonal of the terminal weight F (12b), one per link. None: (13b), (1, ..., 1, 15)."""
+    R: tuple | None = None
+    """Diagonal of R (12a), N + 2 entries. None: (13c) read as diag(0.01 I_2, 30 pi/180 I_N)."""
+    w_N: float = 1.0
+    """w_N, the weight of the head-velocity term (13a)."""
+    k: float = 2.7
+    """k, the guidance gain of (9) (Section 4: 2.7)."""
+    h: int = -1
+    """h = +-1, the direction of travel in (9); -1 travels y - sin x towards +x."""
+    joint_limit: float = math.radians(25.0)
+    """phi_max [rad], the joint-angle limit of (11c) (Section 4: 25 deg)."""
+    angular_rate_limit: float = math.radians(40.0)
+    """[rad/s], the limit on each link-angle rate in (11d) (Section 4: 40 deg/s)."""
+    linear_rate_limit: float = 1.0
+    """[m/s], the limit on each of u_px, u_py in (11d) (Section 4: 1 m/s each)."""
+    tol: float = 1e-8
+    """ipopt's convergence tolerance (``tol``). Not stated in the paper."""
+    max_iter: int = 500
+    """ipopt's iteration limit."""
+
+    def __post_init__(self):
+        n = check_int("n_links", self.n_links, minimum=2)
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("n_links", n)
+        set_("half_length", check_real("half_length", self.half_length, positive=True))
+        horizon = check_real("horizon", self.horizon, positive=True)
+        dt = check_real("dt", self.dt, positive=True)
+        steps = round(horizon / dt)
+        if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(horizon, 1.0):
+            raise ValueError(
+                f"horizon must be a positive whole multiple of dt: horizon = {horizon} s, "
+                f"dt = {dt} s gives horizon/dt = {horizon / dt:.6g}"
+            )
+        set_("horizon", horizon)
+        set_("dt", dt)
+        set_("Q", self._weights("Q", self.Q, n, _paper_weights(n)))
+        set_("F", self._weights("F", self.F, n, _paper_weights(n)))
+        default_R = (0.01, 0.01) + (30.0 * math.pi / 180.0,) * n
+        set_("R", self._weights("R", self.R, n + 2, default_R))
+        set_("w_N", check_real("w_N", self.w_N, nonnegative=True))
+        set_("k", check_real("k", self.k, positive=True))
+        if isinstance(self.h, bool) or self.h not in (1, -1):
+            raise ValueError(f"h must be +1 or -1 (the direction of travel in (9)), got {self.h!r}")
+        set_("h", int(self.h))
+        for name in ("joint_limit", "angular_rate_limit", "linear_rate_limit", "tol"):
+            set_(name, check_real(name, getattr(self, name), positive=True))
+        if self.joint_limit >= math.pi:
+            raise ValueError(f"joint_limit is in radians and must be < pi, got {self.joint_limit}")
+        set_("max_iter", check_int("max_iter", self.max_iter, minimum=1))
+
+    @staticmethod
+    def _weights(name, value, size, default):
+        if value is None:
+            return tuple(default)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name} must be a sequence of {size} real weights, got {value!r}") from None
+        if arr.ndim == 2 and arr.shape == (size, size) and np.allclose(arr, np.diag(np.diag(arr))):
+            arr = np.diag(arr)  # a diagonal matrix is accepted too
+        if arr.ndim != 1 or arr.size != size:
+            raise ValueError(
+                f"{name} must have {size} entries (its diagonal), got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise ValueError(f"{name} must contain finite, non-negative weights, got {arr.tolist()}")
+        return tuple(float(v) for v in arr)
+
+    @property
+    def steps(self) -> int:
+        """M = T / delta, the number of intervals of the horizon."""
+        return round(self.horizon / self.dt)
+
+    @property
+    def input_limits(self) -> np.ndarray:
+        """u_max of (11d): ``(v_max, v_max, omega_max, ..., omega_max)``, length N + 2."""
+        n = self.n_links
+        return np.array([self.linear_rate_limit] * 2 + [self.angular_rate_limit] * n)
+
+
+def input_names(n_links: int) -> list[str]:
+    """Readable names of the N + 2 inputs: ``u_px, u_py, u_theta1, ..., u_thetaN``."""
+    return ["u_px", "u_py"] + [f"u_theta{i}" for i in range(1, n_links + 1)]
+
+
+@dataclass
+class ConstraintReport:
+    """How a plan meets the constraints of (11); all violations are >= 0 (0 = satisfied).
+
+    Attributes
+    ----------
+    initial_state : float
+        max |q_0 - q(t)| (11e).
+    dynamics : float
+        max |q_{j+1} - RK4(q_j, u_j)| (11b).
+    joint : ndarray, shape (M, N-1)
+        ``|phi| - phi_max`` clipped at 0, for steps j = 1..M (11c).
+    inputs : ndarray, shape (M, N+2)
+        ``|u| - u_max`` clipped at 0 (11d).
+    active_joint : list of (step, joint)
+        Joint limits within ``active_tol`` of the limit (joints numbered 1..N-1, joint i
+        between links i and i+1).
+    active_inputs : list of (step, input name)
+    """
+
+    initial_state: float
+    dynamics: float
+    joint: np.ndarray
+    inputs: np.ndarray
+    active_joint: list
+    active_inputs: list
+    dt: float
+    n_links: int
+
+    @property
+    def max_violation(self) -> float:
+        return float(max(self.initial_state, self.dynamics, self.joint.max(initial=0.0),
+                         self.inputs.max(initial=0.0)))
+
+    def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
+        """Sentences naming each violated constraint (largest first), at most ``limit``."""
+        items = []
+        if self.initial_state > tol:
+            items.append((self.initial_state, f"the initial state (11e) is off by {self.initial_state:.3g}"))
+        if self.dynamics > tol:
+            items.append((self.dynamics, f"the dynamics (11b) are violated by {self.dynamics:.3g}"))
+        for j, i in zip(*np.nonzero(self.joint > tol)):
+            v = self.joint[j, i]
+            items.append((v, f"joint {i + 1} (between links {i + 1} and {i + 2}) at step {j + 1} "
+                             f"(t = {(j + 1) * self.dt:.2f} s) exceeds its limit by "
+                             f"{math.degrees(v):.3g} deg (11c)"))
+        names = input_names(self.n_links)
+        for j, i in zip(*np.nonzero(self.inputs > tol)):
+            v = self.inputs[j, i]
+            unit = "m/s" if i < 2 else "deg/s"
+            shown = v if i < 2 else math.degrees(v)
+            items.append((v, f"input {names[i]} at step {j} (t = {j * self.dt:.2f} s) exceeds its "
+                             f"limit by {shown:.3g} {unit} (11d)"))
+        items.sort(key=lambda it: -it[0])
+        out = [text for _, text in items[:limit]]
+        if len(items) > limit:
+            out.append(f"... and {len(items) - limit} more")
+        return out
+
+
+@dataclass
+class MPCPlan:
+    """One solution of the OCP (11): the predicted configurations and the inputs.
+
+    Attributes
+    ----------
+    t : ndarray, shape (M+1,)
+        Times of the plan relative to the solve [s].
+    q : ndarray, shape (M+1, N+2)
+        Predicted configurations q_0..q_M (q_0 is the measured state).
+    u : ndarray, shape (M, N+2)
+        Inputs u_0..u_{M-1}, each held over one interval; u[0] is applied.
+    current : ndarray, shape (2,)
+        The current estimate V_c_hat used in the prediction [m/s].
+    cost : float
+        The optimal value of (11a).
+    status : str
+        ipopt's return status (e.g. ``'Solve_Succeeded'``).
+    success : bool
+    iterations : int
+    solve_time : float
+        Wall time of the solver call [s].
+    link_errors : ndarray, shape (M+1, N)
+        e_p along the plan.
+    joint_angles : ndarray, shape (M+1, N-1)
+        phi = D theta along the plan [rad].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    current: np.ndarray
+    cost: float
+    status: str
+    success: bool
+    iterations: int
+    solve_time: float
+    link_errors: np.ndarray
+    joint_angles: np.ndarray
+    lam_g: object = field(default=None, repr=False)
+    """The solver's multipliers (back-end specific), used to warm-start the next solve."""
+
+
+class MPCSolveError(RuntimeError):
+    """A solve of the OCP failed; the message says why in words.
+
+    Attributes
+    ----------
+    status : str
+        ipopt's return status.
+    report : ConstraintReport or None
+        The constraints at the solver's last iterate.
+    plan : MPCPlan or None
+        The solver's last iterate (not a valid plan).
+    """
+
+    def __init__(self, message, status="", report=None, plan=None):
+        super().__init__(message)
+        self.status = status
+        self.report = report
+        self.plan = plan
+
+
+_STATUS_WORDS = {
+    "Infeasible_Problem_Detected": "ipopt found the constraints locally infeasible: no plan "
+                                   "satisfies (11b)-(11e) from this state",
+    "Maximum_Iterations_Exceeded": "ipopt reached its iteration limit (max_iter = {max_iter}) "
+                                   "before converging",
+    "Restoration_Failed": "ipopt's feasibility restoration failed: it could not find a point "
+                          "that satisfies the constraints",
+    "Maximum_CpuTime_Exceeded": "ipopt ran out of its CPU-time budget",
+    "Maximum_WallTime_Exceeded": "ipopt ran out of its wall-time budget",
+    "Invalid_Number_Detected": "a cost or constraint evaluated to nan or inf (check the path's "
+                               "potential at the robot's position)",
+    "Diverging_Iterates": "ipopt's iterates diverged",
+    "Search_Direction_Becomes_Too_Small": "ipopt's search direction became too small to make "
+                                          "progress",
+    "Error_In_Step_Computation": "ipopt could not compute a step (a singular KKT system)",
+    "User_Requested_Stop": "the solve was interrupted",
+}
+
+
+class ShapeMPC:
+    """The paper's shape-fitting MPC (11)-(13) for an N-link snake robot on a path.
+
+    Parameters
+    ----------
+    path : snaketutor.paths.Path
+        The path, the zero level set of Phi (6); Phi at the link centres is the error e_p.
+    n_links, half_length, horizon, dt : see :class:`MPCSettings`
+    solver : str
+        The back-end, one of :data:`snaketutor.backends.BACKENDS`: ``"ipopt"`` (default,
+        nlpsol on SX with a primal-dual warm start), ``"opti"`` (Opti on an expanded SX graph,
+        primal warm start) or ``"opti-mx"`` (Opti on MX, cold start: the paper-faithful
+        baseline). All solve the same problem.
+    **settings
+        Any other field of :class:`MPCSettings` (``Q``, ``F``, ``R``, ``w_N``, ``k``, ``h``,
+        ``joint_limit``, ``angular_rate_limit``, ``linear_rate_limit``, ``tol``, ``max_iter``).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a setting that is not accepted; the message names the field.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from snaketutor.paths import Sinusoid
+    >>> mpc = ShapeMPC(Sinusoid(), horizon=0.5)
+    >>> q0 = np.r_[-1.0, -1.0, np.zeros(6)]
+    >>> plan = mpc.solve(q0, current=(-0.2, 0.1))
+    >>> plan.success, plan.u.shape, plan.q.shape
+    (True, (5, 8), (6, 8))
+    """
+
+    def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
+                 horizon: float = 2.0, dt: float = 0.1, solver: str = "ipopt", **settings):
+        if not isinstance(path, Path):
+            raise TypeError(
+                f"path must be a snaketutor.paths.Path (e.g. Sinusoid(), Line(0.5), "
+                f"Path.from_expression('y - sin(x)')), got {type(path).__name__}"
+            )
+        unknown = set(settings) - {f.name for f in dataclasses.fields(MPCSettings)}
+        if unknown:
+            raise TypeError(
+                f"unknown setting(s) {sorted(unknown)}; accepted: "
+                f"{[f.name for f in dataclasses.fields(MPCSettings)]}"
+            )
+        self.path = path
+        self.settings = MPCSettings(n_links=n_links, half_length=half_length, horizon=horizon,
+                                    dt=dt, **settings)
+        if solver not in BACKENDS:
+            raise ValueError(f"solver must be one of {sorted(BACKENDS)}, got {solver!r}")
+        self.solver_name = solver
+        self._functions = self._build_functions()
+        start = time.perf_counter()
+        self._backend = make_backend(solver, self._functions, self.settings)
+        self.build_time = time.perf_counter() - start
+        """[s] time taken to build the solver (once)."""
+        self._previous: MPCPlan | None = None
+
+    # ------------------------------------------------------------------ the OCP's pieces
+    @property
+    def n_links(self) -> int:
+        return self.settings.n_links
+
+    @property
+    def steps(self) -> int:
+        """M, the number of intervals of the horizon."""
+        return self.settings.steps
+
+    def _build_functions(self) -> dict[str, ca.Function]:
+        """Stage cost (12a), terminal cost (12b), dynamics (11b) and helpers as SX Functions."""
+        s = self.settings
+        n, l = s.n_links, s.half_length
+        q = ca.SX.sym("q", n + 2)
+        u = ca.SX.sym("u", n + 2)
+        vc = ca.SX.sym("vc", 2)
+        X, Y = link_positions(q, l)                       # (4)
+        e_p = self.path.phi(X, Y)                         # (8a) at every link centre
+        qdot = kinematic_model(q, u, vc)                  # (3) with the estimate V_c_hat
+        xd, yd = head_velocity(q, qdot, l)                # (5), last entries
+        xN, yN = head_position(q, l)                      # (4), last entries
+        chi_x, chi_y = guidance_vector(self.path, xN, yN, s.k, s.h)   # (9) at the head
+        Q, F, R = (ca.DM(np.asarray(w)) for w in (s.Q, s.F, s.R))
+        link_term = ca.dot(Q * e_p, e_p)                  # e_p^T Q e_p
+        input_term = ca.dot(R * u, u)                     # u^T R u
+        head_term = s.w_N * ((xd - chi_x) ** 2 + (yd - chi_y) ** 2)   # w_N ||pdot_N - v_g,N||^2
+        terminal = ca.dot(F * e_p, e_p)                   # (12b)
+        q_next = rk4_step(kinematic_model, q, u, s.dt, vc)    # (11b), one RK4 step
+        phi = relative_angles(q[2:])                      # D theta (11c)
+        return {
+            "stage_cost": ca.Function("L", [q, u, vc], [link_term + input_term + head_term],
+                                      ["q", "u", "vc"], ["L"]),
+            "stage_terms": ca.Function("L_terms", [q, u, vc], [link_term, input_term, head_term],
+                                       ["q", "u", "vc"], ["link", "input", "head"]),
+            "terminal_cost": ca.Function("E", [q], [terminal], ["q"], ["E"]),
+            "dynamics": ca.Function("F_rk4", [q, u, vc], [q_next], ["q", "u", "vc"], ["q_next"]),
+            "link_errors": ca.Function("e_p", [q], [e_p], ["q"], ["e_p"]),
+            "joint_angles": ca.Function("phi", [q], [phi], ["q"], ["phi"]),
+        }
+
+    def link_errors(self, q) -> np.ndarray:
+        """e_p (8a) at the link centres (4) of ``q`` (shape (..., N+2)) -> shape (..., N)."""
+        X, Y = link_positions(q, self.settings.half_length, self.n_links)
+        return np.asarray(self.path.phi(X, Y), dtype=float)
+
+    def settings_dict(self) -> dict:
+        """The settings as a plain (JSON-serialisable) dict."""
+        return dataclasses.asdict(self.settings)
+
+    # ------------------------------------------------------------------ solving
+    def reset(self) -> None:
+        """Forget the previous plan: the next solve starts cold."""
+        self._previous = None
+
+    def _check_state(self, q, current):
+        n = self.n_links
+        q = as_finite_array("q", q)
+        if q.shape != (n + 2,):
+            raise ValueError(
+                f"q must be a configuration (p_x, p_y, theta_1..theta_{n}) of length {n + 2}, "
+                f"got shape {q.shape}"
+            )
+        current = as_finite_array("current", current)
+        if current.shape != (2,):
+            raise ValueError(f"current must be (V_cx, V_cy) in m/s, got shape {current.shape}")
+        return q, current
+
+    def initial_guess(self, q, current):
+        """The guess of a cold solve: the robot keeps its shape and drifts with the current."""
+        M, n, dt = self.steps, self.n_links, self.settings.dt
+        drift = np.r_[current, np.zeros(n)]
+        qs = q[None, :] + dt * np.arange(M + 1)[:, None] * drift[None, :]
+        return qs, np.zeros((M, n + 2))
+
+    def shifted_guess(self, q, current):
+        """The warm start: the previous plan shifted by one sample, starting at ``q``."""
+        prev = self._previous
+        drift = np.r_[current, np.zeros(self.n_links)]
+        qs = np.vstack([q, prev.q[2:], prev.q[-1] + self.settings.dt * (prev.u[-1] + drift)])
+        us = np.vstack([prev.u[1:], prev.u[-1:]])
+        return qs, us
+
+    def solve(self, q, current=(0.0, 0.0)) -> MPCPlan:
+        """Solve the OCP (11) from the measured configuration ``q``.
+
+        Parameters
+        ----------
+        q : array_like, shape (N+2,)
+            The measured configuration, (11e).
+        current : (float, float)
+            The current estimate V_c_hat [m/s] used in the prediction (11b), held constant
+            over the horizon.
+
+        Returns
+        -------
+        MPCPlan
+
+        Raises
+        ------
+        MPCSolveError
+            If ipopt does not converge; the message says what went wrong and which constraints
+            are violated at its last iterate, by joint or input and by step.
+        """
+        q, current = self._check_state(q, current)
+        warm = self._previous is not None
+        qs, us = self.shifted_guess(q, current) if warm else self.initial_guess(q, current)
+        raw = self._backend.solve(q, current, qs, us,
+                                  dual=self._previous.lam_g if warm else None,
+                                  cold_guess=self.initial_guess(q, current))
+        plan = self._make_plan(raw, current)
+        if not plan.success:
+            self._previous = None
+            report = self.constraint_report(plan, q)
+            stats = {"iter_count": raw.iterations}
+            raise MPCSolveError(self._explain(raw.status, stats, report, q), raw.status,
+                                report, plan)
+        self._previous = plan
+        return plan
+
+    def _make_plan(self, raw, current) -> MPCPlan:
+        f, s = self._functions, self.settings
+        qs, us = raw.q, raw.u
+        errors = np.asarray(f["link_errors"].map(len(qs))(qs.T)).T
+        phis = np.asarray(f["joint_angles"].map(len(qs))(qs.T)).T
+        return MPCPlan(
+            t=s.dt * np.arange(len(qs)), q=qs, u=us, current=current.copy(), cost=raw.cost,
+            status=raw.status, success=raw.success, iterations=raw.iterations,
+            solve_time=raw.solve_time, link_errors=errors, joint_angles=phis, lam_g=raw.dual,
+        )
+
+    # ------------------------------------------------------------------ checking
+    def constraint_report(self, plan: MPCPlan, q0=None, active_tol: float = 1e-6) -> ConstraintReport:
+        """Check a plan against every constraint of (11) and list the active ones.
+
+        Parameters
+        ----------
+        plan : MPCPlan
+        q0 : array_like, optional
+            The measured state; default ``plan.q[0]``.
+        active_tol : float
+            A limit counts as active when the value is within this distance of it.
+        """
+        s, f = self.settings, self._functions
+        q0 = plan.q[0] if q0 is None else np.asarray(q0, dtype=float)
+        M = len(plan.u)
+        nxt = np.asarray(f["dynamics"].map(M)(plan.q[:-1].T, plan.u.T, np.tile(plan.current, (M, 1)).T)).T
+        dyn = float(np.abs(nxt - plan.q[1:]).max())
+        joint_abs = np.abs(plan.joint_angles[1:])
+        u_abs = np.abs(plan.u)
+        u_max = s.input_limits
+        names = input_names(s.n_links)
+        active_joint = [(int(j) + 1, int(i) + 1)
+                        for j, i in zip(*np.nonzero(joint_abs >= s.joint_limit - active_tol))]
+        active_inputs = [(int(j), names[i])
+                         for j, i in zip(*np.nonzero(u_abs >= u_max[None, :] - active_tol))]
+        return ConstraintReport(
+            initial_state=float(np.abs(plan.q[0] - q0).max()), dynamics=dyn,
+            joint=np.clip(joint_abs - s.joint_limit, 0.0, None),
+            inputs=np.clip(u_abs - u_max[None, :], 0.0, None),
+            active_joint=active_joint, active_inputs=active_inputs,
+            dt=s.dt, n_links=s.n_links,
+        )
+
+    def cost_terms(self, plan: MPCPlan) -> dict[str, float]:
+        """The value of each term of (11a) along a plan: the three parts of the summed stage
+        cost (each multiplied by delta) and the terminal cost; they add up to ``plan.cost``."""
+        f, s = self._functions, self.settings
+        M = len(plan.u)
+        terms = f["stage_terms"].map(M)(plan.q[:-1].T, plan.u.T, np.tile(plan.current, (M, 1)).T)
+        link, inp, head = (s.dt * float(np.sum(np.asarray(t))) for t in terms)
+        return {"link_errors": link, "inputs": inp, "head_velocity": head,
+                "terminal": float(f["terminal_cost"](plan.q[-1]))}
+
+    def _explain(self, status, stats, report, q) -> str:
+        s = self.settings
+        words = _STATUS_WORDS.get(status, f"ipopt stopped with status {status!r}")
+        words = words.format(max_iter=s.max_iter)
+        lines = [f"ShapeMPC.solve failed: {words} (after {stats.get('iter_count', '?')} iterations)."]
+        violated = report.describe()
+        if violated:
+            lines.append("At the solver's last iterate:")
+            lines.extend(f"  - {v}" for v in violated)
+        # A quick sufficient test for infeasibility of the first step, in words.
+        phi0 = np.abs(relative_angles(q[2:]))
+        reach = phi0 - 2.0 * s.dt * s.angular_rate_limit
+        bad = np.nonzero(reach > s.joint_limit)[0]
+        for i in bad:
+            lines.append(
+                f"  The measured joint {i + 1} is at {math.degrees(phi0[i]):.1f} deg; with the "
+                f"angular-rate limit {math.degrees(s.angular_rate_limit):.3g} deg/s it can move at "
+                f"most {math.degrees(2 * s.dt * s.angular_rate_limit):.3g} deg in one step of "
+                f"{s.dt} s, so it cannot be back within the joint limit "
+                f"{math.degrees(s.joint_limit):.3g} deg at t = {s.dt} s as (11c) demands."
+            )
+        return "\n".join(lines)

@@ -1,0 +1,296 @@
+"""The closed loop of Section 4: the MPC in feedback with the kinematic plant (3).
+
+At every sample ``t_k = k delta`` the MPC is solved from the measured configuration with a
+current ESTIMATE, the plan's first input is applied, and the plant integrates the TRUE current
+with RK4 over one interval. The metrics of Table 1 are defined here, once.
+
+References
+----------
+Section 4 and Table 1 of the paper.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from ._validation import as_finite_array, check_int, check_real
+from .kinematics import relative_angles
+from .model import kinematic_model, rk4_step
+from .mpc import MPCSolveError, ShapeMPC
+
+__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "ESTIMATES",
+           "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state"]
+
+ESTIMATES = ("known", "stochastic", "unknown")
+"""How the MPC's current estimate V_c_hat is formed (Section 4)."""
+
+STOCHASTIC_STD = 0.04
+"""[m/s] standard deviation of the stochastic estimate, V_c_hat ~ N(V_c, 0.04^2 I_2)."""
+
+ACTIVE_TOLERANCE = math.radians(0.1)
+"""[rad] a relative-angle constraint counts as active within 0.1 deg of phi_max (our reading)."""
+
+PAPER_CURRENT = (-0.2, 0.1)
+"""[m/s] the paper's ocean current V_c (Section 4)."""
+
+
+def paper_initial_state(n_links: int = 6) -> np.ndarray:
+    """The paper's start: p = (-1, -1) m and all link angles zero (Section 4)."""
+    n = check_int("n_links", n_links, minimum=2)
+    return np.r_[-1.0, -1.0, np.zeros(n)]
+
+
+def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limit,
+                        input_limits, active_tolerance: float = ACTIVE_TOLERANCE) -> dict:
+    """The columns of Table 1, and a few more, from a recorded closed loop.
+
+    Parameters
+    ----------
+    link_errors : ndarray, shape (K+1, N)
+        e_p at the samples t_k = k delta, k = 0..K (t = 0 included).
+    joint_angles : ndarray, shape (K+1, N-1)
+        phi at the same samples [rad].
+    u : ndarray, shape (K, N+2)
+        The applied inputs.
+    solve_times : ndarray, shape (K,)
+        Wall time of each MPC solve [s] (nan where a solve failed).
+    joint_limit : float
+        phi_max [rad].
+    input_limits : ndarray, shape (N+2,)
+        u_max.
+
+    Returns
+    -------
+    dict with
+        ``avg_link_error``: mean of |e_p,i(t_k)| over all links i and samples k (Table 1, col 1);
+        ``rms_link_error``: the root mean square of the same numbers;
+        ``avg_solve_time`` [s]: mean over the successful solves (Table 1, col 2);
+        ``active_constraints``: the number of samples at which some |phi_i| is within
+        ``active_tolerance`` of phi_max (Table 1, col 3, our reading);
+        ``max_joint_violation`` [rad], ``max_input_violation``: largest excess over the limits
+        (0 when satisfied).
+    """
+    e = np.abs(np.asarray(link_errors, dtype=float))
+    phi = np.abs(np.asarray(joint_angles, dtype=float))
+    u = np.asarray(u, dtype=float)
+    times = np.asarray(solve_times, dtype=float)
+    active = np.any(phi >= joint_limit - active_tolerance, axis=1)
+    return {
+        "avg_link_error": float(e.mean()),
+        "rms_link_error": float(np.sqrt(np.mean(e ** 2))),
+        "avg_solve_time": float(np.nanmean(times)) if np.any(np.isfinite(times)) else float("nan"),
+        "median_solve_time": float(np.nanmedian(times)) if np.any(np.isfinite(times)) else float("nan"),
+        "active_constraints": int(active.sum()),
+        "max_joint_violation": float(np.clip(phi - joint_limit, 0, None).max(initial=0.0)),
+        "max_input_violation": float(np.clip(np.abs(u) - np.asarray(input_limits)[None, :], 0,
+                                             None).max(initial=0.0)),
+    }
+
+
+@dataclass
+class SimulationResult:
+    """A recorded closed loop. Arrays are indexed by sample k (t_k = k delta).
+
+    Attributes
+    ----------
+    t : ndarray, shape (K+1,)
+        Sample times [s].
+    q : ndarray, shape (K+1, N+2)
+        Configurations.
+    u : ndarray, shape (K, N+2)
+        Applied inputs (u held over [t_k, t_k+1)).
+    link_errors : ndarray, shape (K+1, N)
+        e_p at every sample.
+    joint_angles : ndarray, shape (K+1, N-1)
+        phi = D theta [rad].
+    estimates : ndarray, shape (K, 2)
+        The current estimate used by each solve [m/s].
+    solve_times : ndarray, shape (K,)
+        Wall time of each solve [s]; nan where it failed.
+    iterations : ndarray, shape (K,)
+        Solver iterations per solve (-1 where it failed).
+    failures : list of (int, str)
+        (sample, explanation) of every failed solve.
+    metrics : dict
+        :func:`closed_loop_metrics` of the run.
+    info : dict
+        The settings of the run (JSON-serialisable).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    link_errors: np.ndarray
+    joint_angles: np.ndarray
+    estimates: np.ndarray
+    solve_times: np.ndarray
+    iterations: np.ndarray
+    failures: list = field(default_factory=list)
+    metrics: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+    _ARRAYS = ("t", "q", "u", "link_errors", "joint_angles", "estimates", "solve_times",
+               "iterations")
+
+    @property
+    def n_links(self) -> int:
+        return self.q.shape[1] - 2
+
+    def save(self, filename) -> FilePath:
+        """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn."""
+        filename = FilePath(filename)
+        if filename.suffix != ".npz":
+            raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
+        meta = {"failures": self.failures, "metrics": self.metrics, "info": self.info}
+        np.savez_compressed(filename, **{k: getattr(self, k) for k in self._ARRAYS},
+                            meta=np.array(json.dumps(meta)))
+        return filename
+
+    @classmethod
+    def load(cls, filename) -> "SimulationResult":
+        """Load a result written by :meth:`save`."""
+        with np.load(filename, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in cls._ARRAYS}
+            meta = json.loads(str(data["meta"]))
+        failures = [tuple(f) for f in meta["failures"]]
+        return cls(**arrays, failures=failures, metrics=meta["metrics"], info=meta["info"])
+
+    def to_json(self) -> str:
+        """The whole result as strict JSON (arrays as nested lists; nan, e.g. the solve time
+        of a failed solve, as null)."""
+        out = {k: getattr(self, k).tolist() for k in self._ARRAYS}
+        out.update(failures=self.failures, metrics=self.metrics, info=self.info)
+        return json.dumps(_json_safe(out), allow_nan=False)
+
+
+def _json_safe(value):
+    """``value`` with every non-finite float replaced by None (JSON has no nan/inf)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def simulate(mpc: ShapeMPC, q0=None, duration: float = 15.0, current=PAPER_CURRENT,
+             estimate: str = "known", seed: int = 0, progress=None) -> SimulationResult:
+    """Run the MPC in closed loop with the kinematic plant, as in Section 4.
+
+    Parameters
+    ----------
+    mpc : ShapeMPC
+        The controller (built once; re-solved every sample, warm-started).
+    q0 : array_like, shape (N+2,), optional
+        Initial configuration; default the paper's, p = (-1, -1) m and all angles zero.
+    duration : float
+        [s], a whole multiple of the MPC's delta (default 15 s: our reading of the paper,
+        whose snapshots run to t = 13 s).
+    current : (float, float)
+        The TRUE current V_c [m/s] that the plant integrates.
+    estimate : {"known", "stochastic", "unknown"}
+        The MPC's estimate: V_c itself; a fresh draw from N(V_c, 0.04^2 I_2) at every sample
+        from a generator seeded by ``seed``; or zero.
+    seed : int
+        Seed of the stochastic estimate (the same seed gives identical results).
+    progress : callable, optional
+        Called as ``progress(k, K)`` after every sample (e.g. to drive a progress bar).
+
+    Returns
+    -------
+    SimulationResult
+
+    Notes
+    -----
+    A failed solve does not end the run: the next input of the last successful plan is applied
+    (the plan shifted by the number of samples since it was made; its last input when it runs
+    out), the failure is recorded in ``result.failures`` and a warning is issued. Before the
+    first successful plan there is no plan to fall back on: the input is zero (the robot drifts
+    with the current).
+    """
+    if not isinstance(mpc, ShapeMPC):
+        raise TypeError(f"mpc must be a ShapeMPC, got {type(mpc).__name__}")
+    s = mpc.settings
+    n = s.n_links
+    q = paper_initial_state(n) if q0 is None else as_finite_array("q0", q0)
+    if q.shape != (n + 2,):
+        raise ValueError(f"q0 must have length n_links + 2 = {n + 2}, got shape {q.shape}")
+    duration = check_real("duration", duration, positive=True)
+    K = round(duration / s.dt)
+    if K < 1 or abs(K * s.dt - duration) > 1e-9 * max(duration, 1.0):
+        raise ValueError(f"duration must be a positive whole multiple of dt = {s.dt} s, got {duration}")
+    true_current = as_finite_array("current", current)
+    if true_current.shape != (2,):
+        raise ValueError(f"current must be (V_cx, V_cy) in m/s, got shape {true_current.shape}")
+    if estimate not in ESTIMATES:
+        raise ValueError(f"estimate must be one of {ESTIMATES}, got {estimate!r}")
+    seed = check_int("seed", seed)
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be None or a callable progress(k, K), got "
+                        f"{type(progress).__name__}")
+    rng = np.random.default_rng(seed)
+
+    qs = np.empty((K + 1, n + 2))
+    us = np.empty((K, n + 2))
+    estimates = np.empty((K, 2))
+    solve_times = np.full(K, np.nan)
+    iterations = np.full(K, -1, dtype=int)
+    failures: list[tuple[int, str]] = []
+    qs[0] = q
+    mpc.reset()
+    last_plan, since = None, 0
+    wall = time.perf_counter()
+    for k in range(K):
+        if estimate == "known":
+            vhat = true_current.copy()
+        elif estimate == "stochastic":
+            vhat = rng.normal(true_current, STOCHASTIC_STD)
+        else:
+            vhat = np.zeros(2)
+        estimates[k] = vhat
+        try:
+            plan = mpc.solve(qs[k], current=vhat)
+        except MPCSolveError as exc:
+            failures.append((k, str(exc)))
+            warnings.warn(f"t = {k * s.dt:.2f} s: {exc}; applying the previous plan's next input",
+                          RuntimeWarning, stacklevel=2)
+            since += 1
+            if last_plan is None:
+                u = np.zeros(n + 2)
+            else:
+                u = last_plan.u[min(since, len(last_plan.u) - 1)]
+        else:
+            last_plan, since = plan, 0
+            u = plan.u[0]
+            solve_times[k] = plan.solve_time
+            iterations[k] = plan.iterations
+        us[k] = u
+        qs[k + 1] = rk4_step(kinematic_model, qs[k], u, s.dt, true_current)   # the plant, (3)
+        if progress is not None:
+            progress(k + 1, K)
+    wall = time.perf_counter() - wall
+
+    link_errors = mpc.link_errors(qs)
+    joint_angles = relative_angles(qs[:, 2:])
+    metrics = closed_loop_metrics(link_errors, joint_angles, us, solve_times,
+                                  joint_limit=s.joint_limit, input_limits=s.input_limits)
+    metrics["wall_time"] = wall
+    metrics["failures"] = len(failures)
+    info = {
+        "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
+        "current": true_current.tolist(), "estimate": estimate, "seed": seed,
+        "solver": getattr(mpc, "solver_name", "ipopt"),
+    }
+    info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
+    return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
+                            joint_angles=joint_angles, estimates=estimates,
+                            solve_times=solve_times, iterations=iterations, failures=failures,
+                            metrics=metrics, info=info)

@@ -1,0 +1,357 @@
+"""ipywidgets explorers for instructors.
+
+Each explorer returns a widget that redraws a figure from :mod:`snaketutor.plotting` when a
+slider is released (``continuous_update=False``: one redraw per change, not one per pixel), and
+has a static companion figure in :mod:`snaketutor.plotting` for the rendered book, where no
+kernel recomputes anything.
+"""
+
+from __future__ import annotations
+
+import ipywidgets as widgets
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ._validation import check_int, check_real
+from .kinematics import head_position, relative_angles
+from .plotting import draw_robot, robot_axes, wave_configuration
+
+__all__ = ["JOINT_LIMIT_DEG", "kinematics_explorer"]
+
+#: [deg] joint-angle limit of the paper's simulation study ((11c), Section 4).
+JOINT_LIMIT_DEG = 25.0
+
+
+def _draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
+    """The explorer's figure: the robot of a joint-angle wave, CoM and head marked."""
+    q = wave_configuration(n_links, np.deg2rad(amplitude_deg), np.deg2rad(phase_deg),
+                           np.deg2rad(phase_step_deg), np.deg2rad(heading_deg))
+    phi_max = np.rad2deg(np.abs(relative_angles(q[2:])).max())  # [deg]
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    robot_axes(ax, title=f"N = {n_links} links, l = {l:.2f} m (links {2 * l:.2f} m long)")
+    draw_robot(ax, q, l)
+    hx, hy = head_position(q, l)
+    ax.plot([], [], "kx", mew=2, label="centre of mass p")
+    ax.plot([], [], "*", color="gold", mec="k", ms=12, label="head link centre")
+    ax.legend(loc="upper left", fontsize=8)
+    reach = n_links * l * 1.05
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-0.7 * reach, 0.7 * reach)
+    over = phi_max > JOINT_LIMIT_DEG + 1e-9
+    ax.text(0.99, 0.02, f"max |φ| = {phi_max:.1f}°" + ("  > 25° joint limit (11c)" if over else ""),
+            transform=ax.transAxes, ha="right", va="bottom", fontsize=9,
+            color="tab:red" if over else "k")
+    hx, hy = (round(float(v), 2) + 0.0 for v in (hx, hy))  # + 0.0: no "-0.00"
+    ax.text(0.99, 0.95, f"head at ({hx:.2f}, {hy:.2f}) m", transform=ax.transAxes, ha="right",
+            va="top", fontsize=9)
+    plt.show()
+    return q
+
+
+def kinematics_explorer(n_links: int = 6, l: float = 0.2):
+    """Number of links, link half-length and a joint-angle wave -> the drawn robot.
+
+    The joint angles are ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` and the
+    heading is the mean link angle (:func:`snaketutor.plotting.wave_configuration`); the figure
+    is (4) in the paper drawn with the centre of mass ``p`` (cross) and the head (star). The
+    static companion for the rendered book is :func:`snaketutor.plotting.kinematics_grid`.
+
+    Parameters
+    ----------
+    n_links : int
+        Initial number of links (2 to 20).
+    l : float
+        Initial half-length of a link [m] (0.05 to 0.5).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The sliders and the figure; display it (last line of a cell).
+    """
+    n_links = check_int("n_links", n_links, minimum=2)
+    if n_links > 20:
+        raise ValueError(f"n_links must be at most 20 in the explorer, got {n_links}")
+    l = check_real("l", l, positive=True)
+    if not 0.05 <= l <= 0.5:
+        raise ValueError(f"l must be between 0.05 and 0.5 m in the explorer, got {l}")
+    style = {"description_width": "initial"}
+    common = dict(continuous_update=False, style=style)
+    controls = {
+        "n_links": widgets.IntSlider(value=n_links, min=2, max=20, description="links N",
+                                     **common),
+        "l": widgets.FloatSlider(value=l, min=0.05, max=0.5, step=0.01,
+                                 description="half-length l [m]", **common),
+        "amplitude_deg": widgets.FloatSlider(value=20.0, min=0.0, max=45.0, step=1.0,
+                                             description="amplitude [°]", **common),
+        "phase_deg": widgets.FloatSlider(value=90.0, min=-180.0, max=180.0, step=5.0,
+                                         description="phase [°]", **common),
+        "phase_step_deg": widgets.FloatSlider(value=60.0, min=0.0, max=180.0, step=5.0,
+                                              description="phase step [°]", **common),
+        "heading_deg": widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=5.0,
+                                           description="heading [°]", **common),
+    }
+    out = widgets.interactive_output(_draw_wave_robot, controls)
+    names = list(controls)
+    left = widgets.VBox([controls[k] for k in names[:3]])
+    right = widgets.VBox([controls[k] for k in names[3:]])
+    return widgets.VBox([widgets.HBox([left, right]), out])
+
+
+# --- guidance field explorer (issue 3) --------------------------------------------------------
+
+from .paths import Circle, Line, Path, Sinusoid  # noqa: E402
+from .plotting import PATH_WINDOW, draw_guidance_case  # noqa: E402
+
+__all__ += ["guidance_explorer", "GUIDANCE_PATHS"]
+
+#: The explorer's ready-made paths (label -> constructor); "typed" reads the text box.
+GUIDANCE_PATHS = {
+    "sinusoid y = sin x (the paper's)": Sinusoid,
+    "line y = 0.5 x + 0.5": lambda: Line(0.5, 0.5),
+    "circle R = 2": lambda: Circle(2.0),
+    "typed expression Φ(x, y) =": None,
+}
+
+
+def _guidance_figure(choice, expression, k, h, x0, y0, duration):
+    """The explorer's figure, or a message in words when the input cannot be drawn."""
+    from IPython.display import HTML, display
+    import html
+    import warnings
+
+    maker = GUIDANCE_PATHS[choice]
+    try:
+        path = maker() if maker is not None else Path.from_expression(expression)
+    except (ValueError, TypeError) as exc:
+        display(HTML(f"<p style='color:#b00'><b>Cannot use this expression.</b> "
+                     f"{html.escape(str(exc))}</p>"))
+        return None
+    fig, (ax_plane, ax_error) = plt.subplots(1, 2, figsize=(10, 4),
+                                             gridspec_kw={"width_ratios": [1.4, 1]})
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            t, xi = draw_guidance_case(ax_plane, ax_error, path, k, h, (x0, y0),
+                                       duration=duration, dt=0.01, window=PATH_WINDOW)
+    except (FloatingPointError, ValueError) as exc:
+        plt.close(fig)
+        display(HTML(f"<p style='color:#b00'><b>The integral curve could not be computed.</b> "
+                     f"{html.escape(str(exc))} (A typed potential may be undefined in part of "
+                     f"the plane, e.g. log or sqrt of a negative number.)</p>"))
+        return None
+    ax_plane.legend(fontsize=8, loc="upper left")
+    ax_error.legend(fontsize=8, loc="lower left")
+    final = abs(float(path.phi(*xi[-1])))
+    ax_error.set_title(f"|Φ| at t = {t[-1]:g} s: {final:.1e}", fontsize=9)
+    fig.tight_layout()
+    plt.show()
+    return path
+
+
+def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration: float = 6.0):
+    """Path (ready-made or typed), gain k, direction h, start -> integral curve of (9), ``|Φ(t)|``.
+
+    The typed potential is parsed safely (:meth:`snaketutor.paths.Path.from_expression`:
+    checked against an allow-list, never evaluated); a refused or undefined expression is
+    reported in words below the controls. The right panel shows ``|Φ(t)|`` on a log scale with
+    the Lyapunov prediction ``|Φ(0)| exp(-k ∫ ||∇Φ||² dt)`` of (10). The static companion for
+    the rendered book is :func:`snaketutor.plotting.guidance_grid`.
+
+    Parameters
+    ----------
+    k : float
+        Initial gain (0.1 to 10).
+    h : {1, -1}
+        Initial direction; ``-1`` travels the paper's sinusoid towards +x.
+    start : pair of floats
+        Initial point [m], each coordinate within [-4, 4].
+    duration : float
+        Initial length of the curve [s] (1 to 20).
+
+    Returns
+    -------
+    ipywidgets.VBox
+    """
+    from .guidance import check_direction, check_gain
+
+    k = check_gain(k)
+    if not 0.1 <= k <= 10.0:
+        raise ValueError(f"k must be between 0.1 and 10 in the explorer, got {k}")
+    h = int(check_direction(h))
+    x0, y0 = (check_real("start", float(v)) for v in np.asarray(start, dtype=float).reshape(2))
+    if not (-4 <= x0 <= 4 and -4 <= y0 <= 4):
+        raise ValueError(f"start must lie in [-4, 4] x [-4, 4] in the explorer, got {(x0, y0)}")
+    duration = check_real("duration", duration, positive=True)
+    if not 1.0 <= duration <= 20.0:
+        raise ValueError(f"duration must be between 1 and 20 s in the explorer, got {duration}")
+    style = {"description_width": "initial"}
+    common = dict(continuous_update=False, style=style)
+    controls = {
+        "choice": widgets.Dropdown(options=list(GUIDANCE_PATHS), description="path",
+                                   style=style, layout=widgets.Layout(width="330px")),
+        "expression": widgets.Text(value="y - 0.5*sin(1.5*x) - 0.2*x", description="Φ(x, y) =",
+                                   placeholder="e.g. y - 0.5*sin(1.5*x)", **common,
+                                   layout=widgets.Layout(width="330px")),
+        "k": widgets.FloatLogSlider(value=k, base=10, min=-1, max=1, step=0.05,
+                                    description="gain k", readout_format=".2f", **common),
+        "h": widgets.ToggleButtons(options=[("h = -1", -1), ("h = +1", 1)], value=h,
+                                   description="direction", style=style),
+        "x0": widgets.FloatSlider(value=x0, min=-4, max=4, step=0.1, description="start x [m]",
+                                  **common),
+        "y0": widgets.FloatSlider(value=y0, min=-4, max=4, step=0.1, description="start y [m]",
+                                  **common),
+        "duration": widgets.FloatSlider(value=duration, min=1, max=20, step=0.5,
+                                        description="duration [s]", **common),
+    }
+    out = widgets.interactive_output(_guidance_figure, controls)
+    left = widgets.VBox([controls[n] for n in ("choice", "expression", "h")])
+    right = widgets.VBox([controls[n] for n in ("k", "x0", "y0", "duration")])
+    return widgets.VBox([widgets.HBox([left, right]), out])
+
+
+# --- closed-loop explorer (issue 5) ----------------------------------------------------------
+
+__all__ += ["closed_loop_explorer", "CLOSED_LOOP_PATHS"]
+
+#: The closed-loop explorer's paths (label -> specification for
+#: :func:`snaketutor.experiments.path_from_spec`); None reads the text box.
+CLOSED_LOOP_PATHS = {
+    "sinusoid y = sin x (the paper's)": "sinusoid",
+    "line y = 0.5 x": "line",
+    "circle R = 2 m": "circle",
+    "typed expression Φ(x, y) =": None,
+}
+
+
+def closed_loop_explorer(initial=None, *, duration: float = 15.0):
+    """Horizon, weights, current, estimate and path -> a fresh closed loop, on a Run button.
+
+    A run takes seconds (one MPC solve per 0.1 s of simulated time), so the controls do not
+    re-run on every change: they are read when **Run** is pressed, a progress bar follows the
+    run, and the result is drawn with :func:`snaketutor.plotting.closed_loop_summary` (the robot
+    at four times and each link's error) with the Table 1 metrics in the title. Bad input (a
+    refused expression, a horizon that is not a multiple of 0.1 s) is reported in words. The
+    static companion for the rendered book is :func:`snaketutor.plotting.closed_loop_grid`.
+
+    Parameters
+    ----------
+    initial : SimulationResult, optional
+        A recorded run to show before the first Run (e.g. the chapter's main run), so the page
+        shows a result without re-solving.
+    duration : float
+        Initial simulated time [s] (2 to 30).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The controls and the output. ``box.run()`` runs it from code; ``box.result`` holds the
+        last result shown.
+    """
+    import html
+    import math
+    import warnings
+
+    from IPython.display import HTML, display
+
+    from .experiments import path_from_spec
+    from .mpc import ShapeMPC
+    from .plotting import closed_loop_summary
+    from .simulation import ESTIMATES, SimulationResult, paper_initial_state, simulate
+
+    if initial is not None and not isinstance(initial, SimulationResult):
+        raise TypeError(f"initial must be None or a SimulationResult, got {type(initial).__name__}")
+    duration = check_real("duration", duration, positive=True)
+    if not 2.0 <= duration <= 30.0:
+        raise ValueError(f"duration must be between 2 and 30 s in the explorer, got {duration}")
+    style = {"description_width": "initial"}
+    common = dict(continuous_update=False, style=style)
+    wide = widgets.Layout(width="340px")
+    c = {
+        "path": widgets.Dropdown(options=list(CLOSED_LOOP_PATHS), description="path", style=style,
+                                 layout=wide),
+        "expression": widgets.Text(value="y - 0.8*sin(0.8*x)", description="Φ(x, y) =",
+                                   placeholder="e.g. y - 0.5*sin(1.5*x)", layout=wide, **common),
+        "horizon": widgets.FloatSlider(value=2.0, min=0.2, max=3.0, step=0.1,
+                                       description="horizon T [s]", **common),
+        "duration": widgets.FloatSlider(value=duration, min=2.0, max=30.0, step=1.0,
+                                        description="duration [s]", **common),
+        "q_body": widgets.FloatLogSlider(value=1.0, base=10, min=-2, max=2, step=0.1,
+                                         description="Q body links", readout_format=".3g", **common),
+        "q_head": widgets.FloatLogSlider(value=15.0, base=10, min=-2, max=3, step=0.1,
+                                         description="Q head link", readout_format=".3g", **common),
+        "w_N": widgets.FloatLogSlider(value=1.0, base=10, min=-2, max=2, step=0.1,
+                                      description="head weight w_N", readout_format=".3g", **common),
+        "r_ang": widgets.FloatLogSlider(value=30 * math.pi / 180, base=10, min=-4, max=1, step=0.1,
+                                        description="R angular", readout_format=".3g", **common),
+        "r_lin": widgets.FloatLogSlider(value=0.01, base=10, min=-4, max=1, step=0.1,
+                                        description="R linear", readout_format=".3g", **common),
+        "vcx": widgets.FloatSlider(value=-0.2, min=-0.5, max=0.5, step=0.05,
+                                   description="current V_cx [m/s]", **common),
+        "vcy": widgets.FloatSlider(value=0.1, min=-0.5, max=0.5, step=0.05,
+                                   description="current V_cy [m/s]", **common),
+        "estimate": widgets.ToggleButtons(options=list(ESTIMATES), value="known",
+                                          description="estimate", style=style),
+        "seed": widgets.BoundedIntText(value=0, min=0, max=2**31 - 1, description="seed",
+                                       style=style, layout=widgets.Layout(width="160px")),
+    }
+    button = widgets.Button(description="Run", button_style="primary", icon="play")
+    bar = widgets.IntProgress(value=0, min=0, max=1, description="", layout=widgets.Layout(width="240px"))
+    status = widgets.HTML()
+    out = widgets.Output()
+    box = widgets.VBox()
+
+    def show(result, title):
+        out.clear_output(wait=True)
+        with out:
+            closed_loop_summary(result, title=title)
+            plt.show()
+        box.result = result
+
+    def run(_=None):
+        v = {name: w.value for name, w in c.items()}
+        spec = CLOSED_LOOP_PATHS[v["path"]]
+        try:
+            path = path_from_spec(v["expression"] if spec is None else spec)
+            horizon = round(v["horizon"] * 10) / 10          # a whole multiple of dt = 0.1 s
+            mpc = ShapeMPC(path, horizon=horizon, Q=(v["q_body"],) * 5 + (v["q_head"],),
+                           F=(v["q_body"],) * 5 + (v["q_head"],), w_N=v["w_N"],
+                           R=(v["r_lin"],) * 2 + (v["r_ang"],) * 6)
+        except (ValueError, TypeError) as exc:
+            status.value = (f"<span style='color:#b00'><b>Cannot run:</b> "
+                            f"{html.escape(str(exc))}</span>")
+            return None
+        status.value = "running ..."
+        bar.value, bar.max = 0, max(int(round(v["duration"] / 0.1)), 1)
+
+        def progress(k, K):
+            bar.max = K
+            bar.value = k
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            result = simulate(mpc, paper_initial_state(6), float(v["duration"]),
+                              (v["vcx"], v["vcy"]), estimate=v["estimate"], seed=int(v["seed"]),
+                              progress=progress)
+        m = result.metrics
+        status.value = (f"{m['wall_time']:.1f} s wall, {m['avg_solve_time'] * 1e3:.1f} ms per "
+                        f"solve, {m['failures']} failed solve(s)"
+                        + (f" ({len(caught)} warning(s): the previous plan's next input was applied)"
+                           if caught else ""))
+        show(result, f"{path.name}, T = {horizon:g} s, {v['estimate']} current "
+                     f"({v['vcx']:g}, {v['vcy']:g}) m/s")
+        return result
+
+    button.on_click(run)
+    left = widgets.VBox([c[n] for n in ("path", "expression", "horizon", "duration", "estimate",
+                                        "seed")])
+    middle = widgets.VBox([c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
+    right = widgets.VBox([c["vcx"], c["vcy"], widgets.HBox([button, bar]), status])
+    box.children = [widgets.HBox([left, middle, right]), out]
+    box.result = None
+    box.run = run
+    box.controls = c
+    if initial is not None:
+        m = initial.metrics
+        status.value = f"showing a recorded run ({m.get('wall_time', float('nan')):.1f} s wall); press Run"
+        show(initial, "recorded run: " + str(initial.info.get("path", "")))
+    return box

@@ -1,0 +1,400 @@
+"""Tests of snaketutor.paths: potentials (6), gradients (7), the safe expression parser.
+
+Property-based over random points for every kind of path: sympy, numpy and CasADi (SX and MX)
+agree; gradients and Hessians agree with finite differences; constant derivatives are broadcast;
+the exact distance agrees with closed forms. The parser refuses hostile text without running it.
+"""
+
+from __future__ import annotations
+
+import ast
+import builtins
+import os
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from snaketutor import paths
+from snaketutor.paths import Circle, Line, Path, Sinusoid, distance_to_path, x, y
+
+FAST = settings(max_examples=40, deadline=None)
+coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)  # [m]
+
+PATHS = {
+    "line": Line(0.7, intercept=-0.3),
+    "sinusoid": Sinusoid(),
+    "sinusoid2": Sinusoid(amplitude=0.5, frequency=1.5),
+    "circle": Circle(1.5, center=(0.5, -0.25)),
+    "typed": Path.from_expression("y - 0.5*sin(1.5*x) + 0.1*x**2"),
+    "typed_exp": Path.from_expression("exp(x/3) + y**3/3 + y - 2"),
+}
+path_names = st.sampled_from(sorted(PATHS))
+
+
+# --- the ready-made potentials ------------------------------------------------------------
+
+def test_ready_made_expressions_are_the_papers():
+    assert sp.simplify(Line(2.0, 1.0).expr - (y - 2 * x - 1)) == 0
+    assert Sinusoid().expr == y - sp.sin(x)                          # the paper's path, Section 4
+    assert sp.simplify(Sinusoid(2.0, 3.0).expr - (y - 2 * sp.sin(3 * x))) == 0
+    assert sp.expand(Circle(2.0).expr - (x**2 + y**2 - 4)) == 0       # text below (6)
+    assert sp.expand(Circle(1.0, (1.0, 2.0)).expr - ((x - 1) ** 2 + (y - 2) ** 2 - 1)) == 0
+
+
+@FAST
+@given(name=path_names, px=coord, py=coord)
+def test_numpy_matches_sympy(name, px, py):
+    path = PATHS[name]
+    subs = {x: px, y: py}
+    assert np.isclose(path.phi(px, py), float(path.expr.subs(subs)), rtol=1e-12, atol=1e-12)
+    gx, gy = path.grad(px, py)
+    assert np.isclose(gx, float(path.grad_expr[0].subs(subs)), rtol=1e-12, atol=1e-12)
+    assert np.isclose(gy, float(path.grad_expr[1].subs(subs)), rtol=1e-12, atol=1e-12)
+
+
+@FAST
+@given(name=path_names, px=coord, py=coord)
+def test_gradient_and_hessian_match_finite_differences(name, px, py):
+    path = PATHS[name]
+    eps = 1e-6
+    gx, gy = path.grad(px, py)
+    fd_x = (path.phi(px + eps, py) - path.phi(px - eps, py)) / (2 * eps)
+    fd_y = (path.phi(px, py + eps) - path.phi(px, py - eps)) / (2 * eps)
+    scale = 1 + abs(gx) + abs(gy)
+    assert abs(gx - fd_x) < 1e-6 * scale and abs(gy - fd_y) < 1e-6 * scale
+    (hxx, hxy), (hyx, hyy) = path.hessian(px, py)
+    assert hxy == hyx
+    gxp, gyp = path.grad(px + eps, py)
+    gxm, gym = path.grad(px - eps, py)
+    hscale = 1 + abs(hxx) + abs(hxy) + abs(hyy)
+    assert abs(hxx - (gxp - gxm) / (2 * eps)) < 1e-5 * hscale
+    assert abs(hxy - (gyp - gym) / (2 * eps)) < 1e-5 * hscale
+
+
+@FAST
+@given(name=path_names, pts=st.lists(st.tuples(coord, coord), min_size=1, max_size=7))
+def test_numpy_and_casadi_agree(name, pts):
+    path = PATHS[name]
+    xs = np.array([p[0] for p in pts])
+    ys = np.array([p[1] for p in pts])
+    n = len(pts)
+    for kind in (ca.SX, ca.MX):
+        X, Y = kind.sym("X", n), kind.sym("Y", n)
+        phi = path.phi(X, Y)
+        gx, gy = path.grad(X, Y)
+        (hxx, hxy), (_, hyy) = path.hessian(X, Y)
+        assert isinstance(phi, kind) and phi.shape == (n, 1) and gx.shape == (n, 1)
+        f = ca.Function("f", [X, Y], [phi, gx, gy, hxx, hxy, hyy])
+        got = [np.asarray(v).ravel() for v in f(xs, ys)]
+        want = [path.phi(xs, ys), *path.grad(xs, ys), *path.hessian(xs, ys)[0],
+                path.hessian(xs, ys)[1][1]]
+        for g, w in zip(got, want):
+            assert np.allclose(g, w, rtol=1e-12, atol=1e-12)
+
+
+def test_casadi_scalar_mixed_with_number():
+    s = ca.SX.sym("s")
+    phi = Sinusoid().phi(s, 0.25)
+    f = ca.Function("f", [s], [phi])
+    assert np.isclose(float(f(0.3)), 0.25 - np.sin(0.3))
+    gx, gy = Line(0.5).grad(s, 1.0)           # constant derivatives stay CasADi
+    assert isinstance(gx, ca.SX) and float(ca.evalf(gx)) == -0.5 and float(ca.evalf(gy)) == 1.0
+    with pytest.raises(TypeError, match="both be SX or both MX"):
+        Sinusoid().phi(ca.SX.sym("a"), ca.MX.sym("b"))
+
+
+def test_constant_derivatives_are_broadcast():
+    line = Line(0.5, 1.0)
+    pts = np.zeros((3, 4))
+    gx, gy = line.grad(pts, 2.0)
+    assert gx.shape == (3, 4) and gy.shape == (3, 4)
+    assert np.all(gx == -0.5) and np.all(gy == 1.0)
+    gx[0, 0] = 9.0                              # a fresh array, not a read-only view
+    (hxx, hxy), (_, hyy) = Circle(1.0).hessian(np.zeros(5), np.zeros(5))
+    assert hxx.shape == (5,) and np.all(hxx == 2) and np.all(hxy == 0) and np.all(hyy == 2)
+    # broadcasting of x against y
+    phi = Sinusoid().phi(np.zeros((2, 1)), np.arange(3.0))
+    assert phi.shape == (2, 3) and np.allclose(phi, np.arange(3.0))
+    # scalars in, floats out
+    assert isinstance(Sinusoid().phi(0.5, 0.1), float)
+    assert isinstance(Line(1.0).grad(0.5, 0.1)[0], float)
+
+
+def test_accepts_lists_ints_and_casadi_dm():
+    s = Sinusoid()
+    assert np.allclose(s.phi([0, 1], [1, 1]), [1.0, 1 - np.sin(1)])
+    assert np.allclose(s.phi(ca.DM([0.0, 1.0]), 1.0), [1.0, 1 - np.sin(1)])
+    assert s.phi(0, 1) == 1.0
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_points_refused(bad):
+    s = Sinusoid()
+    with pytest.raises(ValueError, match="x must"):
+        s.phi(bad, 0.0)
+    with pytest.raises(ValueError, match="y must"):
+        s.grad(0.0, np.array([0.0, bad]))
+    with pytest.raises(TypeError, match="x must be a real number"):
+        s.phi("1.0", 0.0)
+
+
+@pytest.mark.parametrize("radius", [0.0, -1.0, np.nan, np.inf])
+def test_bad_radius_refused(radius):
+    with pytest.raises(ValueError, match="radius"):
+        Circle(radius)
+
+
+def test_bad_parameters_refused():
+    with pytest.raises(ValueError, match="center"):
+        Circle(1.0, center=(1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="center"):
+        Circle(1.0, center=(np.nan, 0.0))
+    with pytest.raises(ValueError, match="frequency"):
+        Sinusoid(frequency=0.0)
+    with pytest.raises(ValueError, match="amplitude"):
+        Sinusoid(amplitude=np.inf)
+    with pytest.raises(ValueError, match="slope"):
+        Line(np.nan)
+    with pytest.raises(TypeError, match="intercept"):
+        Line(1.0, intercept="0")
+    with pytest.raises(TypeError, match="from_expression"):
+        Path("y - x")
+    with pytest.raises(ValueError, match="only"):
+        Path(y - sp.Symbol("z"))
+    with pytest.raises(ValueError, match="Abs"):
+        Path(y - sp.Abs(x))
+
+
+def test_display():
+    s = Sinusoid()
+    assert s.latex() == r"\Phi(x, y) = y - \sin{\left(x \right)}"
+    assert s._repr_latex_().startswith("$") and s._repr_latex_().endswith("$")
+    assert repr(Circle(2.0)) == "Circle(radius=2.0, center=(0.0, 0.0))"
+    assert "sinusoid" in s.name
+    assert Path.from_expression(" y - x ").name == "Φ = y - x"
+
+
+# --- the safe expression parser ------------------------------------------------------------
+
+def test_from_expression_builds_the_expected_potential():
+    p = Path.from_expression("y - 0.5*sin(1.5*x)")
+    assert sp.simplify(p.expr - (y - sp.Float(0.5) * sp.sin(sp.Float(1.5) * x))) == 0
+    q = Path.from_expression("(x - 1)**2 + y**2/4 - pi + e - E + atan2(y, 2) + sqrt(x**2 + 1)")
+    want = (x - 1) ** 2 + y**2 / 4 - sp.pi + sp.atan2(y, 2) + sp.sqrt(x**2 + 1)
+    assert sp.simplify(q.expr - want) == 0
+    assert np.isclose(q.phi(0.3, -0.2), float(want.subs({x: 0.3, y: -0.2})))
+    assert Path.from_expression("(" * 150 + "y - x" + ")" * 150).expr == y - x   # deep, legal
+    assert Path.from_expression("-" * 300 + "x + y").expr == x + y
+    r = Path.from_expression("-x + +y - tanh(x)*cosh(y)/sinh(2 + x**2) + exp(-x) * log(2+y**2) "
+                             "+ tan(x/9) + asin(x/99) + acos(y/99) + atan(x)")
+    assert r.expr.free_symbols == {x, y}
+
+
+HOSTILE = [
+    "__import__('os').system('touch {sentinel}')",
+    "().__class__.__bases__[0].__subclasses__()",
+    "lambda: 1",
+    "x.__class__",
+    "[x for x in ()]",
+    "open('{sentinel}', 'w')",
+    "exec('open(\"{sentinel}\", \"w\")')",
+    "eval('1')",
+    '"a"',
+    "x if y else 1",
+    "9**9**9**9",
+    "10**10**10",
+    "__import__",
+    "x.real",
+    "getattr(x, 'y')",
+    "sin.__globals__",
+    "sin(x)[0]",
+    "(x := 1)",
+    "x and y",
+    "x < y",
+    "{1: 2}",
+    "{x}",
+    "(x, y)",
+    "f'{x}'",
+    "sin(*[x])",
+    "sin(x=1)",
+    "x @ y",
+    "x // 2",
+    "x % 2",
+    "x ^ 2",
+    "~x",
+    "not x",
+    "1j * x",
+    "True + x",
+    "None",
+    "...",
+    "b'x'",
+    "breakpoint()",
+    "globals()",
+    "print(x)",
+    "Integer(1) + x",
+    "x; import os",
+    "import os",
+    "z + x",
+    "X + y",
+    "x" * 501,
+    "(" * 240 + "x" + ")" * 240,
+]
+
+
+@pytest.mark.parametrize("template", HOSTILE)
+def test_hostile_text_refused_and_nothing_runs(template, tmp_path):
+    """Refused with a ValueError while eval, exec, compile, __import__, open, os.system,
+    sympify and parse_expr are replaced by traps; no trap fires and no file appears."""
+    sentinel = tmp_path / "pwned"
+    text = template.replace("{sentinel}", str(sentinel))
+    calls = []
+
+    def trap_for(name):
+        def trap(*args, **kwargs):
+            calls.append(name)
+            raise RuntimeError(f"{name} was called")
+        return trap
+
+    real_compile = builtins.compile
+
+    def ast_only_compile(source, filename, mode, flags=0, *args, **kwargs):
+        # ast.parse is compile(..., flags=PyCF_ONLY_AST): a parse, no code object, no run
+        if not flags & ast.PyCF_ONLY_AST:
+            calls.append("compile (to code)")
+            raise RuntimeError("compile to code was called")
+        return real_compile(source, filename, mode, flags, *args, **kwargs)
+
+    targets = [(builtins, name) for name in ("eval", "exec", "__import__", "open")]
+    targets += [(sp, "sympify"), (sp, "parse_expr"), (sp.parsing.sympy_parser, "parse_expr"),
+                (os, "system")]
+    saved = [(obj, name, getattr(obj, name)) for obj, name in targets]
+    for obj, name in targets:            # traps set for the parse only (pytest needs imports)
+        setattr(obj, name, trap_for(name))
+    saved.append((builtins, "compile", real_compile))
+    builtins.compile = ast_only_compile
+    try:
+        paths._parse_expression(text)
+        outcome = None
+    except Exception as exc:  # noqa: BLE001 - inspected below
+        outcome = exc
+    finally:
+        for obj, name, original in saved:
+            setattr(obj, name, original)
+    assert calls == [], f"{calls} called while parsing {text!r}"
+    assert isinstance(outcome, ValueError), f"{text!r} gave {outcome!r}"
+    assert "expression refused" in str(outcome)
+    assert not sentinel.exists()
+
+
+@pytest.mark.parametrize("text", HOSTILE[:12])
+def test_hostile_text_refused_by_the_public_constructor(text, tmp_path):
+    sentinel = tmp_path / "pwned"
+    with pytest.raises(ValueError, match="expression refused"):
+        Path.from_expression(text.replace("{sentinel}", str(sentinel)))
+    assert not sentinel.exists()
+
+
+def test_valid_text_never_reaches_sympify(monkeypatch):
+    """The sympy expression is built node by node: sympify/parse_expr never see the text."""
+    seen = []
+    real_sympify = sp.sympify
+
+    def watch(a, *args, **kwargs):
+        if isinstance(a, str):
+            seen.append(a)
+            raise AssertionError("sympify got text")
+        return real_sympify(a, *args, **kwargs)
+
+    monkeypatch.setattr(sp, "sympify", watch)
+    monkeypatch.setattr(sys.modules["sympy.core.sympify"], "sympify", watch)
+    monkeypatch.setattr(sp, "parse_expr", lambda *a, **k: seen.append(a) or 1 / 0)
+    monkeypatch.setattr(sp.parsing.sympy_parser, "parse_expr", lambda *a, **k: seen.append(a) or 1 / 0)
+    p = Path.from_expression("y - 0.5*sin(1.5*x)")
+    assert seen == []
+    assert np.isclose(p.phi(1.0, 0.0), -0.5 * np.sin(1.5))
+
+
+@pytest.mark.parametrize("text, words", [
+    ("abs(x) + y", "kink"),
+    ("y - sign(x)", "jumps"),
+    ("floor(x) - y", "jumps"),
+    ("max(x, y)", "kink"),
+    ("Min(x, y)", "kink"),
+    ("Heaviside(x) - y", "jumps"),
+    ("sqrt(x**2) - y", "not differentiable"),   # sympy makes this Abs(x) for a real x
+    ("3", "does not depend on x or y"),
+    ("pi - e", "does not depend on x or y"),
+    ("1/0 + x", "not finite"),
+    ("log(0) + y", "not finite"),
+    ("y - (-1)**0.5*x", "not finite and real"),
+    ("x +", "does not parse"),
+    ("", "empty"),
+    ("   ", "empty"),
+    ("sin(x, y)", "takes 1 argument"),
+    ("atan2(y)", "takes 2 arguments"),
+    ("x**1e999", "non-finite"),
+    ("x**101", "exponent"),
+    ("1e200**2 + x", "exceeds"),
+    ("10**400 + x", "exponent larger than 100"),
+    ("x + 12345678901234567890", "integer literal"),
+    ("sin + x", "without a call"),
+])
+def test_invalid_expressions_refused_in_words(text, words):
+    with pytest.raises(ValueError, match=words):
+        Path.from_expression(text)
+
+
+def test_error_message_lists_what_is_allowed():
+    with pytest.raises(ValueError) as info:
+        Path.from_expression("x.__class__")
+    msg = str(info.value)
+    assert "attribute access" in msg and "Allowed:" in msg and "sin()" in msg
+
+
+def test_non_string_refused():
+    with pytest.raises(TypeError, match="text must be a string"):
+        Path.from_expression(y - x)
+
+
+# --- the distance to the path -------------------------------------------------------------
+
+@settings(max_examples=15, deadline=None)
+@given(pts=st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2)), min_size=1, max_size=20))
+def test_distance_matches_closed_forms(pts):
+    px = np.array([p[0] for p in pts])
+    py = np.array([p[1] for p in pts])
+    line = Line(0.7, -0.3)
+    d = distance_to_path(line, px, py, window=(-8, 8, -8, 8), resolution=100)
+    assert np.allclose(d, np.abs(py - 0.7 * px + 0.3) / np.sqrt(1 + 0.49), atol=1e-10)
+    circle = Circle(1.5, center=(0.5, -0.25))
+    r = np.hypot(px - 0.5, py + 0.25)
+    d = distance_to_path(circle, px, py, window=(-3, 3, -3, 3), resolution=200)
+    far_from_centre = r > 1e-3               # at the centre every point of the circle is nearest
+    assert np.allclose(d[far_from_centre], np.abs(r - 1.5)[far_from_centre], atol=1e-10)
+    assert np.allclose(d, np.abs(r - 1.5), atol=1e-3)
+
+
+def test_distance_to_sinusoid_matches_brute_force():
+    rng = np.random.default_rng(0)
+    px, py = rng.uniform(-3, 3, 30), rng.uniform(-2, 2, 30)
+    d = distance_to_path(Sinusoid(), px, py, window=(-7, 7, -4, 4))
+    t = np.linspace(-7, 7, 1_400_001)            # the curve (t, sin t), spacing 1e-5
+    brute = np.array([np.min(np.hypot(t - a, np.sin(t) - b)) for a, b in zip(px, py)])
+    assert np.all(d <= brute + 1e-12)            # never farther than a sampled curve point
+    assert np.allclose(d, brute, atol=1e-9)
+
+
+def test_distance_bad_input():
+    with pytest.raises(ValueError, match="no point inside window"):
+        distance_to_path(Circle(1.0), 0.0, 0.0, window=(5, 6, 5, 6))
+    with pytest.raises(ValueError, match="x_min < x_max"):
+        distance_to_path(Circle(1.0), 0.0, 0.0, window=(1, -1, -1, 1))
+    with pytest.raises(TypeError, match="path must be"):
+        distance_to_path("circle", 0.0, 0.0, window=(-1, 1, -1, 1))
+    with pytest.raises(ValueError, match="resolution"):
+        distance_to_path(Circle(1.0), 0.0, 0.0, window=(-2, 2, -2, 2), resolution=3)
