@@ -11,6 +11,10 @@ parts:
       - file: book/paths
       - file: book/guidance
       - file: book/model
+  - caption: The shape-fitting MPC
+    chapters:
+      - file: book/link_errors
+      - file: book/mpc
   - caption: Back matter
     chapters:
       - file: book/bibliography

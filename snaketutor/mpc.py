@@ -36,10 +36,11 @@ import numpy as np
 
 from ._validation import as_finite_array, check_int, check_real
 from .guidance import guidance_vector
-from .kinematics import head_position, head_velocity, link_positions, relative_angles
+from .kinematics import head_position, head_velocity, relative_angles
 from .model import kinematic_model, rk4_step
 from .backends import BACKENDS, make_backend
 from .paths import Path
+from .shape_metrics import link_errors
 
 __all__ = ["MPCSettings", "ShapeMPC", "MPCPlan", "MPCSolveError", "ConstraintReport"]
 
@@ -372,8 +373,7 @@ class ShapeMPC:
         q = ca.SX.sym("q", n + 2)
         u = ca.SX.sym("u", n + 2)
         vc = ca.SX.sym("vc", 2)
-        X, Y = link_positions(q, l)                       # (4)
-        e_p = self.path.phi(X, Y)                         # (8a) at every link centre
+        e_p = link_errors(self.path, q, l)                # (8a) at every link centre (4)
         qdot = kinematic_model(q, u, vc)                  # (3) with the estimate V_c_hat
         xd, yd = head_velocity(q, qdot, l)                # (5), last entries
         xN, yN = head_position(q, l)                      # (4), last entries
@@ -397,9 +397,10 @@ class ShapeMPC:
         }
 
     def link_errors(self, q) -> np.ndarray:
-        """e_p (8a) at the link centres (4) of ``q`` (shape (..., N+2)) -> shape (..., N)."""
-        X, Y = link_positions(q, self.settings.half_length, self.n_links)
-        return np.asarray(self.path.phi(X, Y), dtype=float)
+        """e_p (8a) at the link centres (4) of ``q`` (shape (..., N+2)) -> shape (..., N);
+        :func:`snaketutor.shape_metrics.link_errors` for this MPC's path and robot."""
+        return np.asarray(link_errors(self.path, q, self.settings.half_length, self.n_links),
+                          dtype=float)
 
     def settings_dict(self) -> dict:
         """The settings as a plain (JSON-serialisable) dict."""

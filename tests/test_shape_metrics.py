@@ -1,0 +1,313 @@
+"""Tests of the shape-fit metrics of Remark 1 (snaketutor.shape_metrics).
+
+Values are computed by hand for straight robots on straight paths (the distance is linear
+along a link, so every area is a rectangle or two triangles) and for robots whose joints lie
+on a circle (chords: the end errors vanish, the centre errors and areas have closed forms).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from snaketutor.kinematics import link_ends, link_positions
+from snaketutor.mpc import ShapeMPC
+from snaketutor.paths import Circle, Line, Path, Sinusoid
+from snaketutor.shape_metrics import (
+    link_areas,
+    link_distances,
+    link_end_errors,
+    link_errors,
+    normalized_link_errors,
+)
+
+N = 6
+L_HALF = 0.2
+
+
+def straight(n, heading, p=(0.0, 0.0)):
+    return np.r_[p[0], p[1], np.full(n, heading)]
+
+
+def chord_robot(radius, n, l, start_angle=0.0):
+    """A robot whose joints and ends all lie on the circle |xi| = radius (a regular polygon)."""
+    beta = math.asin(l / radius)                 # half the angle a chord of length 2 l subtends
+    angles = start_angle + 2 * beta * np.arange(n)
+    centres = radius * math.cos(beta) * np.c_[np.cos(angles), np.sin(angles)]
+    q = np.r_[centres.mean(axis=0), angles + np.pi / 2]
+    return q, beta
+
+
+def area_linear(d_a, d_b, l):
+    """integral over a link of length 2 l of |d| for d linear from d_a to d_b (by hand)."""
+    if d_a * d_b >= 0:
+        return l * (abs(d_a) + abs(d_b))          # a trapezoid
+    return l * (d_a**2 + d_b**2) / (abs(d_a) + abs(d_b))   # two triangles
+
+
+# ------------------------------------------------------------------ the link errors e_p
+def test_link_errors_match_the_mpc_and_the_formula():
+    rng = np.random.default_rng(0)
+    path = Sinusoid()
+    mpc = ShapeMPC(path, horizon=0.1)
+    for _ in range(5):
+        q = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-0.5, 0.5, N)]
+        X, Y = link_positions(q, L_HALF)
+        expected = Y - np.sin(X)                            # (8a) for Phi = y - sin x
+        np.testing.assert_allclose(link_errors(path, q, L_HALF), expected, atol=1e-14)
+        np.testing.assert_allclose(mpc.link_errors(q), expected, atol=1e-14)
+        np.testing.assert_allclose(np.asarray(mpc._functions["link_errors"](q)).ravel(),
+                                   expected, atol=1e-14)
+
+
+def test_closed_form_metrics_are_the_same_for_numpy_and_casadi():
+    rng = np.random.default_rng(1)
+    path = Sinusoid(0.8, 1.3)
+    qs = ca.SX.sym("q", N + 2)
+    funcs = {
+        "e_p": (link_errors, ca.Function("e", [qs], [link_errors(path, qs, L_HALF)])),
+        "normalized": (normalized_link_errors,
+                       ca.Function("n", [qs], [normalized_link_errors(path, qs, L_HALF)])),
+        "ends": (lambda p, q, l: np.concatenate(link_end_errors(p, q, l)),
+                 ca.Function("b", [qs], [ca.vertcat(*link_end_errors(path, qs, L_HALF))])),
+    }
+    for _ in range(5):
+        q = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-1, 1, N)]
+        for name, (numeric, symbolic) in funcs.items():
+            np.testing.assert_allclose(np.asarray(symbolic(q)).ravel(), numeric(path, q, L_HALF),
+                                       atol=1e-13, err_msg=name)
+
+
+# ------------------------------------------------------------------ straight robot, straight path
+@pytest.mark.parametrize("slope, intercept", [(0.0, 0.0), (0.5, -0.3), (-2.0, 1.0)])
+def test_parallel_robot_on_a_line(slope, intercept):
+    """A straight robot parallel to the line at signed distance d: every metric is d-ish."""
+    d = 0.15
+    path = Line(slope, intercept)
+    alpha = math.atan(slope)
+    normal = np.array([-math.sin(alpha), math.cos(alpha)])   # grad Phi / ||grad Phi||
+    p = np.array([0.4, 0.4 * slope + intercept]) + d * normal
+    q = straight(N, alpha, p)
+    np.testing.assert_allclose(link_errors(path, q, L_HALF), d * math.hypot(1, slope), atol=1e-12)
+    np.testing.assert_allclose(normalized_link_errors(path, q, L_HALF), d, atol=1e-12)
+    np.testing.assert_allclose(link_distances(path, q, L_HALF), d, atol=1e-12)
+    tail, head = link_end_errors(path, q, L_HALF)
+    np.testing.assert_allclose(tail, d * math.hypot(1, slope), atol=1e-12)
+    np.testing.assert_allclose(head, d * math.hypot(1, slope), atol=1e-12)
+    np.testing.assert_allclose(link_areas(path, q, L_HALF), 2 * L_HALF * d, atol=1e-12)
+
+
+def test_straight_robot_across_a_line_by_hand():
+    """The x-axis (Phi = y), a straight robot at 40 deg whose body crosses it inside link 3."""
+    path = Line(0.0)
+    alpha = math.radians(40.0)
+    shift = 0.13                                   # move the robot along its own axis [m]
+    p = shift * np.array([math.cos(alpha), math.sin(alpha)])
+    q = straight(N, alpha, p)
+    (xt, yt), (xh, yh) = link_ends(q, L_HALF)
+    X, Y = link_positions(q, L_HALF)
+    # on Phi = y the signed distance is y; along the body it is linear
+    expected = np.array([area_linear(a, b, L_HALF) for a, b in zip(yt, yh)])
+    crossing = int(np.nonzero(yt * yh < 0)[0][0])
+    assert crossing == 2                              # link 3 crosses, at an interior point
+    np.testing.assert_allclose(link_areas(path, q, L_HALF), expected, atol=1e-13)
+    # the crossing link's area by the triangle formula, fully by hand
+    s0 = -Y[crossing] / math.sin(alpha)             # arc length of the crossing from the centre
+    a, b = L_HALF + s0, L_HALF - s0
+    assert link_areas(path, q, L_HALF)[crossing] == pytest.approx(
+        0.5 * math.sin(alpha) * (a**2 + b**2), abs=1e-13)
+    np.testing.assert_allclose(link_errors(path, q, L_HALF), Y, atol=1e-14)
+    np.testing.assert_allclose(link_distances(path, q, L_HALF), Y, atol=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    slope=st.floats(-3, 3), intercept=st.floats(-1, 1),
+    heading=st.floats(-math.pi, math.pi), px=st.floats(-1, 1), py=st.floats(-1, 1),
+    n=st.integers(2, 7), l=st.floats(0.05, 0.5),
+)
+def test_areas_of_straight_robots_on_lines(slope, intercept, heading, px, py, n, l):
+    path = Line(slope, intercept)
+    q = straight(n, heading, (px, py))
+    (xt, yt), (xh, yh) = link_ends(q, l)
+    g = math.hypot(1.0, slope)
+    d_t = (yt - slope * xt - intercept) / g          # signed distances of the ends
+    d_h = (yh - slope * xh - intercept) / g
+    expected = np.array([area_linear(a, b, l) for a, b in zip(d_t, d_h)])
+    np.testing.assert_allclose(link_areas(path, q, l), expected, rtol=1e-9, atol=1e-12)
+    # on a line Phi / ||grad Phi|| is the exact signed distance
+    np.testing.assert_allclose(normalized_link_errors(path, q, l), link_distances(path, q, l),
+                               atol=1e-9)
+
+
+def test_zigzag_with_every_centre_on_the_path():
+    """theta_i = +-alpha alternately: all link centres lie on y = 0, every link crosses it.
+
+    e_p is exactly zero although the robot is a zigzag; the end errors are -+ l sin(alpha)
+    and each link's area is two triangles, l^2 sin(alpha).
+    """
+    alpha = math.radians(12.5)
+    theta = alpha * (-1.0) ** np.arange(N)
+    q = np.r_[0.3, 0.0, theta]
+    path = Line(0.0)
+    np.testing.assert_allclose(link_errors(path, q, L_HALF), 0.0, atol=1e-15)
+    tail, head = link_end_errors(path, q, L_HALF)
+    np.testing.assert_allclose(np.abs(tail), L_HALF * math.sin(alpha), atol=1e-15)
+    np.testing.assert_allclose(head, -tail, atol=1e-15)
+    np.testing.assert_allclose(link_areas(path, q, L_HALF), L_HALF**2 * math.sin(alpha),
+                               atol=1e-14)
+
+
+# ------------------------------------------------------------------ chords of a circle
+@pytest.mark.parametrize("radius", [0.5, 1.0, 3.0])
+def test_robot_on_the_chords_of_a_circle(radius):
+    q, beta = chord_robot(radius, N, L_HALF, start_angle=0.4)
+    path = Circle(radius)
+    h = radius * math.cos(beta)                      # distance of a chord's midpoint from 0
+    tail, head = link_end_errors(path, q, L_HALF)
+    np.testing.assert_allclose(tail, 0.0, atol=1e-13)      # every joint is on the circle
+    np.testing.assert_allclose(head, 0.0, atol=1e-13)
+    np.testing.assert_allclose(link_errors(path, q, L_HALF), h**2 - radius**2, atol=1e-13)
+    np.testing.assert_allclose(link_errors(path, q, L_HALF), -L_HALF**2, atol=1e-13)
+    np.testing.assert_allclose(link_distances(path, q, L_HALF), h - radius, atol=1e-12)
+    np.testing.assert_allclose(normalized_link_errors(path, q, L_HALF),
+                               (h**2 - radius**2) / (2 * h), atol=1e-13)
+    # area: integral_{-l}^{l} (R - sqrt(h^2 + s^2)) ds, by hand
+    exact = L_HALF * radius - h**2 * math.log((L_HALF + radius) / h)
+    np.testing.assert_allclose(link_areas(path, q, L_HALF), exact, rtol=1e-12, atol=1e-15)
+
+
+def test_area_quadrature_converges_on_a_curved_path():
+    rng = np.random.default_rng(2)
+    path = Sinusoid()
+    q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-0.6, 0.6, N)]
+    coarse = link_areas(path, q, L_HALF, samples=8)
+    fine = link_areas(path, q, L_HALF, samples=32, scan=257)
+    np.testing.assert_allclose(coarse, fine, atol=1e-10)
+
+
+def test_potential_bounds_the_distance_on_the_sinusoid():
+    """For Phi = y - sin x, |Phi| is the vertical distance to the path: never below the distance."""
+    rng = np.random.default_rng(3)
+    path = Sinusoid()
+    for _ in range(5):
+        q = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-1, 1, N)]
+        e = link_errors(path, q, L_HALF)
+        d = link_distances(path, q, L_HALF)
+        assert np.all(np.abs(d) <= np.abs(e) + 1e-12)
+        assert np.all(np.sign(d) == np.sign(e))
+        # and the area is at most the integral of |Phi| along the link
+        s, w = np.polynomial.legendre.leggauss(64)
+        X, Y = link_positions(q, L_HALF)
+        th = q[2:]
+        pts_x = X[:, None] + L_HALF * s * np.cos(th)[:, None]
+        pts_y = Y[:, None] + L_HALF * s * np.sin(th)[:, None]
+        upper = L_HALF * (np.abs(path.phi(pts_x, pts_y)) * w).sum(axis=1)
+        assert np.all(link_areas(path, q, L_HALF) <= upper + 1e-6)
+
+
+def test_far_from_the_path_the_window_grows():
+    q = straight(N, 0.0, (10.0, 0.0))                # robot along x, 10 m from a unit circle
+    X, _ = link_positions(q, L_HALF)
+    np.testing.assert_allclose(link_distances(Circle(1.0), q, L_HALF), X - 1.0, atol=1e-9)
+    np.testing.assert_allclose(
+        link_distances(Circle(1.0), q, L_HALF, window=(-12, 12, -12, 12)), X - 1.0, atol=1e-9)
+
+
+def test_batches_equal_one_by_one():
+    rng = np.random.default_rng(4)
+    path = Sinusoid()
+    qs = np.c_[rng.uniform(-1, 1, (3, 2)), rng.uniform(-0.5, 0.5, (3, N))]
+    for f in (link_errors, normalized_link_errors, link_distances, link_areas):
+        batch = f(path, qs, L_HALF)
+        assert batch.shape == (3, N)
+        for i in range(3):
+            np.testing.assert_allclose(batch[i], f(path, qs[i], L_HALF), atol=1e-12)
+    tail, head = link_end_errors(path, qs, L_HALF)
+    assert tail.shape == head.shape == (3, N)
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("func", [link_errors, link_end_errors, normalized_link_errors,
+                                  link_distances, link_areas])
+def test_bad_input_is_refused_by_name(func):
+    q = straight(N, 0.0)
+    with pytest.raises(TypeError, match="path must be"):
+        func("y - sin(x)", q, L_HALF)
+    with pytest.raises(ValueError, match="l must be > 0"):
+        func(Sinusoid(), q, 0.0)
+    with pytest.raises(ValueError, match="q must have length"):
+        func(Sinusoid(), np.zeros(3), L_HALF)
+    with pytest.raises(ValueError, match="q must contain only finite"):
+        func(Sinusoid(), np.r_[np.nan, q[1:]], L_HALF)
+    with pytest.raises(ValueError, match="n_links"):
+        func(Sinusoid(), q, L_HALF, n_links=5)
+
+
+def test_bad_options_of_the_numerical_metrics():
+    q = straight(N, 0.0)
+    with pytest.raises(ValueError, match="samples"):
+        link_areas(Sinusoid(), q, L_HALF, samples=0)
+    with pytest.raises(ValueError, match="scan"):
+        link_areas(Sinusoid(), q, L_HALF, scan=1)
+    with pytest.raises(ValueError, match="window"):
+        link_areas(Sinusoid(), q, L_HALF, window=(1, 0, 0, 1))
+    with pytest.raises(ValueError, match="window"):
+        link_distances(Sinusoid(), q, L_HALF, window=(0, 1))
+    with pytest.raises(ValueError, match="resolution"):
+        link_distances(Sinusoid(), q, L_HALF, resolution=3)
+    with pytest.raises(TypeError, match="no closed form"):
+        link_areas(Sinusoid(), ca.SX.sym("q", N + 2), L_HALF)
+    with pytest.raises(ValueError, match="grad Phi vanishes"):
+        normalized_link_errors(Circle(1.0), np.r_[0.5, 0.0, 0.0, 0.0], 0.5)
+    with pytest.raises(ValueError, match="the path has no point within"):
+        link_distances(Path.from_expression("x**2 + y**2 + 1"), q, L_HALF)
+
+
+# ------------------------------------------------------------------ the chord configuration
+@pytest.mark.parametrize("path, start", [(Sinusoid(), (-1.2, math.sin(-1.2))),
+                                         (Circle(1.5), (1.5, 0.0)),
+                                         (Line(-0.7, 0.2), (0.3, 0.0))])
+@pytest.mark.parametrize("h", [1, -1])
+def test_chord_configuration_puts_every_joint_on_the_path(path, start, h):
+    from snaketutor.shape_metrics import chord_configuration
+
+    q = chord_configuration(path, start, N, L_HALF, h=h)
+    tail, head = link_end_errors(path, q, L_HALF)
+    np.testing.assert_allclose(tail, 0.0, atol=1e-12)
+    np.testing.assert_allclose(head, 0.0, atol=1e-12)
+    (xt, yt), (xh, yh) = link_ends(q, L_HALF)
+    np.testing.assert_allclose(xh[:-1], xt[1:], atol=1e-12)       # a connected chain
+    np.testing.assert_allclose(yh[:-1], yt[1:], atol=1e-12)
+    # the tail end is the start's projection; the body travels in the direction h
+    _, gx, gy = path.phi_and_grad(xt[0], yt[0])
+    tangent = h * np.array([-float(gy), float(gx)])
+    assert np.dot(tangent, [math.cos(q[2]), math.sin(q[2])]) > 0
+
+
+def test_chord_configuration_on_a_circle_is_the_regular_polygon():
+    from snaketutor.shape_metrics import chord_configuration
+
+    q = chord_configuration(Circle(1.0), (1.0, 0.0), N, L_HALF, h=1)
+    beta = math.asin(L_HALF)
+    # h = +1 on x^2 + y^2 - 1 runs counter-clockwise from (1, 0); each chord turns by 2 beta
+    np.testing.assert_allclose(np.diff(q[2:]), 2 * beta, atol=1e-12)
+    assert q[2] == pytest.approx(math.pi / 2 + beta, abs=1e-12)
+
+
+def test_chord_configuration_refuses_impossible_requests():
+    from snaketutor.shape_metrics import chord_configuration
+
+    with pytest.raises(ValueError, match="no point of the path at distance"):
+        chord_configuration(Circle(0.1), (0.1, 0.0), N, L_HALF)      # diameter < a link
+    with pytest.raises(ValueError, match="start must be a point"):
+        chord_configuration(Sinusoid(), (0.0, 0.0, 0.0), N, L_HALF)
+    with pytest.raises(ValueError, match="h must be"):
+        chord_configuration(Sinusoid(), (0.0, 0.0), N, L_HALF, h=0)
+    with pytest.raises(ValueError, match="n_links"):
+        chord_configuration(Sinusoid(), (0.0, 0.0), 1, L_HALF)
