@@ -15,6 +15,10 @@ parts:
     chapters:
       - file: book/link_errors
       - file: book/mpc
+  - caption: Closed loop and results
+    chapters:
+      - file: book/closed_loop
+      - file: book/table1
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -635,7 +635,7 @@ def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: 
 
 __all__ += ["figure4_angles_velocities", "figure5_link_errors", "figure6_snapshots",
             "closed_loop_animation", "closed_loop_animation_html", "closed_loop_summary",
-            "closed_loop_grid", "snapshot_indices"]
+            "closed_loop_grid", "snapshot_indices", "SNAPSHOT_TIMES"]
 
 #: [s] the times of the paper's Fig. 6 snapshots ("roughly at times t = 3, 6, 10, 13 s")
 SNAPSHOT_TIMES = (3.0, 6.0, 10.0, 13.0)
@@ -1192,6 +1192,11 @@ def table1_figure(rows, *, figsize=(11.0, 3.6)):
     -------
     matplotlib Figure
     """
+    from .experiments import Table1Row
+
+    rows = list(rows)
+    if not all(isinstance(r, Table1Row) for r in rows):
+        raise TypeError("rows must be Table1Row objects (from snaketutor.experiments.table1())")
     known = sorted((r for r in rows if r.case.estimate == "known"), key=lambda r: r.case.horizon)
     if not known:
         raise ValueError("rows must contain at least one case with the current known")
@@ -1230,6 +1235,11 @@ def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(10.0, 5.
     -------
     matplotlib Figure
     """
+    from .experiments import SensitivityStudy
+
+    if not isinstance(study, SensitivityStudy):
+        raise TypeError(f"study must be a SensitivityStudy (from snaketutor.experiments."
+                        f"sensitivity()), got {type(study).__name__}")
     recs = study.records()
     labels = [f"{r['group']}: {r['value']}" for r in recs]
     y = np.arange(len(recs))[::-1]

@@ -245,7 +245,7 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     -------
     ipywidgets.VBox
         The controls and the output. ``box.run()`` runs it from code; ``box.result`` holds the
-        last result shown.
+        last result shown, ``box.status`` the status line.
     """
     import html
     import math
@@ -263,14 +263,14 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     duration = check_real("duration", duration, positive=True)
     if not 2.0 <= duration <= 30.0:
         raise ValueError(f"duration must be between 2 and 30 s in the explorer, got {duration}")
-    style = {"description_width": "initial"}
-    common = dict(continuous_update=False, style=style)
-    wide = widgets.Layout(width="340px")
+    style = {"description_width": "120px"}
+    common = dict(continuous_update=False, style=style, layout=widgets.Layout(width="300px"))
+    wide = widgets.Layout(width="300px")
     c = {
         "path": widgets.Dropdown(options=list(CLOSED_LOOP_PATHS), description="path", style=style,
                                  layout=wide),
-        "expression": widgets.Text(value="y - 0.8*sin(0.8*x)", description="Φ(x, y) =",
-                                   placeholder="e.g. y - 0.5*sin(1.5*x)", layout=wide, **common),
+        "expression": widgets.Text(value="y - 0.8*sin(0.8*x)", description="typed Φ(x, y) =",
+                                   placeholder="e.g. y - 0.5*sin(1.5*x)", **common),
         "horizon": widgets.FloatSlider(value=2.0, min=0.2, max=3.0, step=0.1,
                                        description="horizon T [s]", **common),
         "duration": widgets.FloatSlider(value=duration, min=2.0, max=30.0, step=1.0,
@@ -290,12 +290,16 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
         "vcy": widgets.FloatSlider(value=0.1, min=-0.5, max=0.5, step=0.05,
                                    description="current V_cy [m/s]", **common),
         "estimate": widgets.ToggleButtons(options=list(ESTIMATES), value="known",
-                                          description="estimate", style=style),
+                                          description="current estimate",
+                                          style={"description_width": "120px",
+                                                 "button_width": "90px"}),
         "seed": widgets.BoundedIntText(value=0, min=0, max=2**31 - 1, description="seed",
-                                       style=style, layout=widgets.Layout(width="160px")),
+                                       style={"description_width": "40px"},
+                                       layout=widgets.Layout(width="160px")),
     }
     button = widgets.Button(description="Run", button_style="primary", icon="play")
-    bar = widgets.IntProgress(value=0, min=0, max=1, description="", layout=widgets.Layout(width="240px"))
+    bar = widgets.IntProgress(value=0, min=0, max=1, description="",
+                              layout=widgets.Layout(width="160px"))
     status = widgets.HTML()
     out = widgets.Output()
     box = widgets.VBox()
@@ -342,11 +346,12 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
         return result
 
     button.on_click(run)
-    left = widgets.VBox([c[n] for n in ("path", "expression", "horizon", "duration", "estimate",
-                                        "seed")])
-    middle = widgets.VBox([c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
-    right = widgets.VBox([c["vcx"], c["vcy"], widgets.HBox([button, bar]), status])
-    box.children = [widgets.HBox([left, middle, right]), out]
+    left = widgets.VBox([c[n] for n in ("horizon", "duration", "vcx", "vcy")])
+    right = widgets.VBox([c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
+    box.children = [widgets.HBox([c["path"], c["expression"]]), widgets.HBox([left, right]),
+                    widgets.HBox([c["estimate"], c["seed"]]),
+                    widgets.HBox([button, bar, status]), out]
+    box.status = status
     box.result = None
     box.run = run
     box.controls = c

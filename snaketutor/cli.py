@@ -1,0 +1,297 @@
+"""The command line: ``python -m snaketutor simulate`` and ``python -m snaketutor table1``.
+
+``simulate`` runs one closed loop (Section 4 of the paper) with every setting of
+:class:`snaketutor.mpc.MPCSettings` as a flag, writes the result (``--out run.npz`` or
+``run.json``) and the figures (``--plot DIR``: Figs. 4, 5 and 6 of the paper as PNG files).
+``table1`` runs the eight cases of Table 1 and prints ours beside the paper's numbers
+(``--csv FILE`` writes them). A progress bar goes to stderr (``--quiet`` turns it off); results
+go to stdout. Bad flags or values end with a message and exit code 2.
+
+Examples
+--------
+::
+
+    python -m snaketutor simulate --horizon 1 --duration 10 --out run.npz --plot figures/
+    python -m snaketutor simulate --path "y - 0.5*sin(1.5*x)" --estimate unknown
+    python -m snaketutor table1 --csv table1.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import json
+import math
+import sys
+import warnings
+from pathlib import Path as FilePath
+
+__all__ = ["main", "build_parser"]
+
+_DEFAULTS = None
+
+
+def _defaults():
+    global _DEFAULTS
+    if _DEFAULTS is None:
+        from .mpc import MPCSettings
+
+        _DEFAULTS = MPCSettings()
+    return _DEFAULTS
+
+
+def _floats(text: str) -> tuple[float, ...]:
+    """``"1,1,1"`` -> (1.0, 1.0, 1.0), for the weight flags."""
+    try:
+        values = tuple(float(v) for v in text.replace(" ", "").split(",") if v != "")
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of numbers (e.g. 1,1,1,1,1,15)") from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
+def _float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m snaketutor`` (two subcommands)."""
+    from .experiments import CASE_KEYS, PATH_SPECS
+    from .simulation import ESTIMATES, PAPER_CURRENT
+
+    d = _defaults()
+    parser = argparse.ArgumentParser(
+        prog="python -m snaketutor",
+        description="Closed-loop runs of the shape-fitting MPC of 'MPC Path Following with "
+                    "Macroscopic Shape Adjustment for AIAUVs' (Section 4, Table 1).",
+        formatter_class=_Formatter)
+    sub = parser.add_subparsers(dest="command", metavar="{simulate,table1}", required=True)
+
+    sim = sub.add_parser(
+        "simulate", formatter_class=_Formatter,
+        help="run one closed loop, print its metrics, optionally save it and plot it",
+        description="Run the MPC (11)-(13) in closed loop with the kinematic plant (3) and print "
+                    "the metrics of Table 1. Defaults are the paper's settings (Section 4); the "
+                    "ones the paper does not state (--half-length, --tol, --max-iter, "
+                    "--duration) are ours.")
+    g = sim.add_argument_group("the path and the run")
+    g.add_argument("--path", default="sinusoid", metavar="SPEC",
+                   help="the path: " + "; ".join(f"'{k}' = {v}" for k, v in PATH_SPECS.items())
+                        + "; or any potential Phi(x, y) in Python syntax, e.g. "
+                          "'y - 0.5*sin(1.5*x)'")
+    g.add_argument("--current", nargs=2, type=_float, default=list(PAPER_CURRENT),
+                   metavar=("VCX", "VCY"), help="the true ocean current V_c [m/s]")
+    g.add_argument("--estimate", choices=ESTIMATES, default="known",
+                   help="the MPC's current estimate: V_c itself, a fresh draw from "
+                        "N(V_c, 0.04^2 I) at every step, or zero")
+    g.add_argument("--seed", type=int, default=0, help="seed of the stochastic estimate")
+    g.add_argument("--duration", type=_float, default=15.0,
+                   help="simulated time [s], a multiple of --dt (15 s is our reading)")
+    g.add_argument("--q0", type=_floats, default=None, metavar="PX,PY,TH1,...",
+                   help="initial configuration (p_x, p_y [m], theta_1..theta_N [rad]), "
+                        "comma-separated; write --q0=-1,-1,0,... when it starts with a minus; "
+                        "default the paper's p = (-1, -1), all angles 0")
+    m = sim.add_argument_group("MPC settings (MPCSettings fields; (13) and Section 4)")
+    m.add_argument("--n-links", type=int, default=d.n_links, help="N, the number of links")
+    m.add_argument("--half-length", type=_float, default=d.half_length,
+                   help="l [m], half a link's length (not stated in the paper)")
+    m.add_argument("--horizon", type=_float, default=d.horizon, help="T_mpc [s]")
+    m.add_argument("--dt", type=_float, default=d.dt, help="delta_mpc [s], the sampling interval")
+    m.add_argument("--Q", type=_floats, default=None, metavar="W1,...,WN",
+                   help="diagonal of Q (12a), tail first; default (13a): 1,...,1,15")
+    m.add_argument("--F", type=_floats, default=None, metavar="W1,...,WN",
+                   help="diagonal of the terminal weight F (12b); default (13b): 1,...,1,15")
+    m.add_argument("--R", type=_floats, default=None, metavar="W1,...,WN+2",
+                   help="diagonal of R (12a), N + 2 entries; default (13c): 0.01,0.01 then "
+                        "30*pi/180 for every link")
+    m.add_argument("--w-N", type=_float, default=d.w_N, dest="w_N",
+                   help="w_N, the weight of the head-velocity term (12a)")
+    m.add_argument("--k", type=_float, default=d.k, help="k, the guidance gain of (9)")
+    m.add_argument("--h", type=int, choices=(-1, 1), default=d.h,
+                   help="h, the direction of travel in (9) (-1: towards +x on the sinusoid)")
+    m.add_argument("--joint-limit", type=_float, default=math.degrees(d.joint_limit),
+                   help="phi_max [deg] of (11c)")
+    m.add_argument("--angular-rate-limit", type=_float,
+                   default=math.degrees(d.angular_rate_limit),
+                   help="limit on every link-angle rate [deg/s] of (11d)")
+    m.add_argument("--linear-rate-limit", type=_float, default=d.linear_rate_limit,
+                   help="limit on u_px and u_py [m/s] of (11d)")
+    m.add_argument("--tol", type=_float, default=d.tol, help="ipopt's tolerance (ours)")
+    m.add_argument("--max-iter", type=int, default=d.max_iter, help="ipopt's iteration limit")
+    o = sim.add_argument_group("output")
+    o.add_argument("--out", default=None, metavar="FILE",
+                   help="write the result: FILE.npz (reload with SimulationResult.load) or "
+                        "FILE.json")
+    o.add_argument("--plot", default=None, metavar="DIR",
+                   help="write fig4_angles_velocities.png, fig5_link_errors.png and "
+                        "fig6_snapshots.png into DIR (created if needed)")
+    o.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    o.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+    tab = sub.add_parser(
+        "table1", formatter_class=_Formatter,
+        help="run the eight cases of Table 1; print ours beside the paper's numbers",
+        description="Run the cases of the paper's Table 1 (horizons 0.2 to 2.5 s with the "
+                    "current known; known, stochastic and unknown current at 2 s) and print our "
+                    "average link error, average solve time and number of active joint-angle "
+                    "constraints beside the paper's. Takes some seconds per case.")
+    tab.add_argument("--cases", type=lambda s: [c for c in s.split(",") if c], default=None,
+                     metavar="KEY,...", help="only these cases, of: " + ", ".join(CASE_KEYS))
+    tab.add_argument("--duration", type=_float, default=15.0, help="simulated time per case [s]")
+    tab.add_argument("--seed", type=int, default=0, help="seed of the stochastic estimate")
+    tab.add_argument("--half-length", type=_float, default=d.half_length,
+                     help="l [m] (not stated in the paper)")
+    tab.add_argument("--csv", default=None, metavar="FILE", help="also write the table as CSV")
+    tab.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    return parser
+
+
+def _settings_from(args) -> dict:
+    from .mpc import MPCSettings
+
+    names = {f.name for f in dataclasses.fields(MPCSettings)}
+    settings = {n: getattr(args, n) for n in names}
+    settings["joint_limit"] = math.radians(args.joint_limit)
+    settings["angular_rate_limit"] = math.radians(args.angular_rate_limit)
+    return settings
+
+
+def _print_metrics(metrics: dict, stream) -> None:
+    rows = [("average link error (Table 1)", f"{metrics['avg_link_error']:.5f}"),
+            ("RMS link error", f"{metrics['rms_link_error']:.5f}"),
+            ("average solve time [s]", f"{metrics['avg_solve_time']:.4f}"),
+            ("active joint-angle constraints", f"{metrics['active_constraints']}"),
+            ("largest joint-angle violation [rad]", f"{metrics['max_joint_violation']:.2e}"),
+            ("largest input violation", f"{metrics['max_input_violation']:.2e}"),
+            ("failed solves", f"{metrics.get('failures', 0)}"),
+            ("wall time [s]", f"{metrics.get('wall_time', float('nan')):.1f}")]
+    width = max(len(r[0]) for r in rows)
+    for name, value in rows:
+        print(f"{name:<{width}}  {value}", file=stream)
+
+
+def _simulate(args, parser, stdout, stderr) -> int:
+    import numpy as np
+
+    from .experiments import path_from_spec
+    from .mpc import ShapeMPC
+    from .progress import TextProgress
+    from .simulation import simulate
+
+    sim_parser = parser._subparsers._group_actions[0].choices["simulate"]
+    if args.out is not None and FilePath(args.out).suffix not in (".npz", ".json"):
+        sim_parser.error(f"argument --out: {args.out!r} must end in .npz or .json")
+    try:
+        path = path_from_spec(args.path)
+    except (ValueError, TypeError) as exc:
+        sim_parser.error(f"argument --path: {exc}")
+    try:
+        mpc = ShapeMPC(path, **_settings_from(args))
+        q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
+        progress = None if args.quiet else TextProgress("simulate", stream=stderr)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            result = simulate(mpc, q0, args.duration, tuple(args.current),
+                              estimate=args.estimate, seed=args.seed, progress=progress)
+    except (ValueError, TypeError) as exc:
+        sim_parser.error(str(exc))
+    for w in caught:
+        print(f"warning: {str(w.message).splitlines()[0]}", file=stderr)
+    if args.json:
+        print(json.dumps(result.metrics, indent=2), file=stdout)
+    else:
+        print(f"path {path.name}: Phi = {path.expr}; T = {mpc.settings.horizon:g} s, "
+              f"{args.estimate} current {tuple(args.current)} m/s, {args.duration:g} s", file=stdout)
+        _print_metrics(result.metrics, stdout)
+    if args.out is not None:
+        out = FilePath(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if out.suffix == ".npz":
+            result.save(out)
+        else:
+            out.write_text(result.to_json(), encoding="utf-8")
+        print(f"wrote {out}", file=stdout)
+    if args.plot is not None:
+        for name in _plot(result, FilePath(args.plot)):
+            print(f"wrote {name}", file=stdout)
+    return 0
+
+
+def _plot(result, folder: FilePath) -> list[FilePath]:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    from .plotting import (SNAPSHOT_TIMES, figure4_angles_velocities, figure5_link_errors,
+                           figure6_snapshots)
+
+    folder.mkdir(parents=True, exist_ok=True)
+    end = float(result.t[-1])
+    times = [t for t in SNAPSHOT_TIMES if t <= end]       # the paper's times, if the run has them
+    if len(times) < 2:
+        times = [end * f for f in (0.2, 0.45, 0.7, 0.95)]
+    written = []
+    for name, make in (("fig4_angles_velocities.png", figure4_angles_velocities),
+                       ("fig5_link_errors.png", figure5_link_errors),
+                       ("fig6_snapshots.png", lambda r: figure6_snapshots(r, times).figure)):
+        fig = make(result)
+        fig.savefig(folder / name, dpi=110)
+        plt.close(fig)
+        written.append(folder / name)
+    return written
+
+
+def _table1(args, parser, stdout, stderr) -> int:
+    from .experiments import format_table1, table1, write_table1_csv
+    from .progress import TextProgress
+
+    tab_parser = parser._subparsers._group_actions[0].choices["table1"]
+    progress = None if args.quiet else TextProgress("table1", stream=stderr)
+    try:
+        rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
+                      half_length=args.half_length, keep_results=False)
+    except (ValueError, TypeError) as exc:
+        tab_parser.error(str(exc))
+    print(format_table1(rows), file=stdout)
+    print(f"\n(our numbers: {args.duration:g} s per case; solve times are wall times on this "
+          f"machine)", file=stdout)
+    if args.csv is not None:
+        csv_path = FilePath(args.csv)
+        csv_path.parent.mkdir(parents=True, exist_ok=True)
+        write_table1_csv(rows, csv_path)
+        print(f"wrote {csv_path}", file=stdout)
+    return 0
+
+
+def main(argv=None, *, stdout=None, stderr=None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    0 on success; 2 for a bad flag or value (argparse's convention), with the message on
+    stderr.
+    """
+    stdout = sys.stdout if stdout is None else stdout
+    stderr = sys.stderr if stderr is None else stderr
+    parser = build_parser()
+    # argparse writes --help to sys.stdout and usage errors to sys.stderr
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        try:
+            args = parser.parse_args(argv)
+            if args.command == "simulate":
+                return _simulate(args, parser, stdout, stderr)
+            return _table1(args, parser, stdout, stderr)
+        except SystemExit as exc:          # argparse: --help (0) or an error (2)
+            return int(exc.code) if isinstance(exc.code, int) else (0 if exc.code is None else 2)

@@ -1,0 +1,141 @@
+"""Progress bars for long closed-loop runs: one for a terminal, one for a notebook page.
+
+Both are callables ``progress(done, total)``, the signature :func:`snaketutor.simulation.simulate`
+and :func:`snaketutor.experiments.table1` call after every closed-loop sample. They redraw only
+when the whole percentage changes (at most about 100 redraws per run), so they cost nothing
+next to the solves.
+
+- :class:`TextProgress` writes a one-line bar to a stream (the command line uses ``sys.stderr``,
+  so the results on ``stdout`` stay clean for pipes).
+- :class:`DisplayProgress` shows the bar in a Jupyter output and updates it in place
+  (a display handle); the executed notebook keeps the final state, so the rendered book shows the
+  finished bar with the elapsed time, without any JavaScript.
+"""
+
+from __future__ import annotations
+
+import html
+import sys
+import time
+
+from ._validation import check_int
+
+__all__ = ["TextProgress", "DisplayProgress", "bar_text"]
+
+
+def bar_text(done: int, total: int, *, width: int = 30, label: str = "",
+             elapsed: float | None = None) -> str:
+    """``label [#########.........]  30% (3/10) 1.2 s`` for ``done`` of ``total``.
+
+    Examples
+    --------
+    >>> bar_text(3, 10, width=10, label="table1")
+    'table1 [###.......]  30% (3/10)'
+    """
+    done = check_int("done", done, minimum=0)
+    total = check_int("total", total, minimum=1)
+    width = check_int("width", width, minimum=1)
+    frac = min(done / total, 1.0)
+    filled = int(round(frac * width))
+    text = f"[{'#' * filled}{'.' * (width - filled)}] {100 * frac:3.0f}% ({done}/{total})"
+    if label:
+        text = f"{label} {text}"
+    if elapsed is not None:
+        text += f" {elapsed:.1f} s"
+    return text
+
+
+class _Progress:
+    def __init__(self, label: str = "", width: int = 30):
+        if not isinstance(label, str):
+            raise TypeError(f"label must be a string, got {type(label).__name__}")
+        self.label = label
+        self.width = check_int("width", width, minimum=1)
+        self._last = None
+        self._start = time.perf_counter()
+        self.finished = False
+
+    @property
+    def elapsed(self) -> float:
+        """Seconds since the bar was made."""
+        return time.perf_counter() - self._start
+
+    def __call__(self, done: int, total: int) -> None:
+        percent = int(100 * min(done / max(total, 1), 1.0))
+        if percent == self._last and done < total:
+            return
+        self._last = percent
+        self._draw(done, total)
+        if done >= total and not self.finished:
+            self.finished = True
+            self._finish(done, total)
+
+    def _draw(self, done, total):  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _finish(self, done, total):
+        pass
+
+
+class TextProgress(_Progress):
+    """A one-line text bar on ``stream`` (default ``sys.stderr``), redrawn with ``\\r``.
+
+    Parameters
+    ----------
+    label : str
+        Shown before the bar.
+    stream : file-like, optional
+        Where to write; default ``sys.stderr``.
+    width : int
+        Characters of the bar.
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> bar = TextProgress("run", stream=out, width=4)
+    >>> for k in range(1, 5):
+    ...     bar(k, 4)
+    >>> out.getvalue().splitlines()[-1].split("\\r")[-1].startswith("run [####] 100% (4/4)")
+    True
+    """
+
+    def __init__(self, label: str = "", stream=None, width: int = 30):
+        super().__init__(label, width)
+        self.stream = sys.stderr if stream is None else stream
+
+    def _draw(self, done, total):
+        self.stream.write("\r" + bar_text(done, total, width=self.width, label=self.label,
+                                          elapsed=self.elapsed))
+        self.stream.flush()
+
+    def _finish(self, done, total):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+class DisplayProgress(_Progress):
+    """A bar in a Jupyter output, updated in place; the final state stays in the notebook.
+
+    The bar is an HTML ``<progress>`` element with a text fallback (``text/plain``), shown
+    through an IPython display handle, so it needs no widget JavaScript in the rendered book.
+    """
+
+    def __init__(self, label: str = "", width: int = 30):
+        super().__init__(label, width)
+        from IPython.display import display
+
+        self._handle = display(self._bundle(0, 1), raw=True, display_id=True)
+
+    def _bundle(self, done, total):
+        text = bar_text(done, total, width=self.width, label=self.label, elapsed=self.elapsed)
+        label = html.escape(self.label)
+        tail = html.escape(text.split("]", 1)[1].strip())
+        markup = (f'<div class="snaketutor-progress" style="font-family: monospace">{label} '
+                  f'<progress value="{done}" max="{total}" style="width: 16em"></progress> '
+                  f"{tail}</div>")
+        return {"text/plain": text, "text/html": markup}
+
+    def _draw(self, done, total):
+        if self._handle is not None:
+            self._handle.update(self._bundle(done, total), raw=True)

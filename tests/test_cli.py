@@ -1,0 +1,157 @@
+"""Tests of the command line ``python -m snaketutor`` (in process through ``main(argv)``, and
+once through a real subprocess): flags, outputs, and exit code 2 for bad input."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from snaketutor.cli import build_parser, main
+from snaketutor.mpc import MPCSettings, ShapeMPC
+from snaketutor.paths import Sinusoid
+from snaketutor.simulation import SimulationResult, simulate
+
+FAST = ["--horizon", "0.3", "--duration", "1", "--quiet"]
+
+
+def run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_every_mpc_setting_has_a_flag():
+    flags = {a.dest for a in build_parser()._subparsers._group_actions[0].choices["simulate"]._actions}
+    fields = {f.name for f in MPCSettings.__dataclass_fields__.values()}
+    assert fields <= flags
+
+
+def test_help_explains_the_flags():
+    code, out, err = run(["simulate", "--help"])
+    assert code == 0
+    out = " ".join(out.split())                      # argparse wraps the lines
+    for text in ("--path", "sinusoid", "any potential Phi(x, y) in Python syntax", "--estimate",
+                 "--joint-limit", "phi_max [deg]", "--out", ".npz", "--plot", "--seed", "--R",
+                 "(13c)", "--current", "[m/s]", "--duration", "--half-length"):
+        assert text in out, text
+    code, out, _ = run(["table1", "--help"])
+    assert code == 0 and "--csv" in out and "T0.2" in out
+    code, out, _ = run(["--help"])
+    assert code == 0 and "simulate" in out and "table1" in out
+
+
+def test_simulate_prints_metrics_equal_to_the_package(tmp_path):
+    code, out, err = run(["simulate", *FAST, "--out", str(tmp_path / "r.npz")])
+    assert code == 0, err
+    direct = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=1.0)
+    assert f"{direct.metrics['avg_link_error']:.5f}" in out
+    loaded = SimulationResult.load(tmp_path / "r.npz")
+    np.testing.assert_array_equal(loaded.q, direct.q)
+    assert f"wrote {tmp_path / 'r.npz'}" in out
+
+
+def test_simulate_flags_reach_the_settings(tmp_path):
+    out_file = tmp_path / "sub" / "r.json"
+    code, out, err = run(["simulate", "--horizon", "0.2", "--duration", "0.5", "--quiet",
+                          "--joint-limit", "20", "--angular-rate-limit", "30",
+                          "--linear-rate-limit", "0.8", "--half-length", "0.15", "--w-N", "2",
+                          "--k", "1.5", "--h", "-1", "--Q", "1,1,1,1,1,10", "--F", "2,2,2,2,2,2",
+                          "--R", "0.1,0.1,1,1,1,1,1,1", "--tol", "1e-7", "--max-iter", "200",
+                          "--current", "-0.1", "0.05", "--estimate", "stochastic", "--seed", "7",
+                          "--path", "line:0.5,0.2", "--out", str(out_file)])
+    assert code == 0, err
+    data = json.loads(out_file.read_text())
+    s = data["info"]["settings"]
+    assert s["joint_limit"] == pytest.approx(math.radians(20))
+    assert s["angular_rate_limit"] == pytest.approx(math.radians(30))
+    assert (s["linear_rate_limit"], s["half_length"], s["w_N"], s["k"], s["h"]) == \
+        (0.8, 0.15, 2.0, 1.5, -1)
+    assert s["Q"] == [1, 1, 1, 1, 1, 10] and s["F"] == [2] * 6 and s["R"][:2] == [0.1, 0.1]
+    assert (s["tol"], s["max_iter"], s["horizon"]) == (1e-7, 200, 0.2)
+    assert data["info"]["current"] == [-0.1, 0.05] and data["info"]["seed"] == 7
+    assert data["info"]["estimate"] == "stochastic"
+    assert "x" in data["info"]["path"] and len(data["t"]) == 6
+
+
+def test_simulate_with_an_expression_q0_and_json_metrics():
+    code, out, err = run(["simulate", *FAST, "--path", "y - 0.5*sin(1.5*x)", "--json",
+                          "--q0=-1,-0.5,0,0,0,0,0,0"])
+    assert code == 0, err
+    metrics = json.loads(out)
+    assert metrics["failures"] == 0 and metrics["avg_link_error"] > 0
+
+
+def test_simulate_writes_the_figures(tmp_path):
+    code, out, err = run(["simulate", *FAST, "--plot", str(tmp_path / "figs")])
+    assert code == 0, err
+    for name in ("fig4_angles_velocities.png", "fig5_link_errors.png", "fig6_snapshots.png"):
+        file = tmp_path / "figs" / name
+        assert file.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and file.stat().st_size > 5000
+
+
+def test_progress_bar_goes_to_stderr():
+    code, out, err = run(["simulate", "--horizon", "0.2", "--duration", "0.5"])
+    assert code == 0
+    assert "100% (5/5)" in err and "%" not in out.replace("%)", "")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["simulate", "--bogus"], "unrecognized arguments: --bogus"),
+        (["simulate", "--horizon", "abc"], "argument --horizon: 'abc' is not a number"),
+        (["simulate", "--horizon", "1.05"], "horizon must be a positive whole multiple of dt"),
+        (["simulate", "--estimate", "perfect"], "argument --estimate: invalid choice"),
+        (["simulate", "--path", "abs(x)"], "argument --path: expression refused"),
+        (["simulate", "--path", "circle:1,2"], "circle takes"),
+        (["simulate", "--Q", "1,a"], "argument --Q: '1,a' is not a comma-separated list"),
+        (["simulate", "--Q", "1,1,1"], "Q must have 6 entries"),
+        (["simulate", "--out", "r.txt"], "must end in .npz or .json"),
+        (["simulate", "--duration", "0.25"], "duration must be a positive whole multiple"),
+        (["simulate", "--h", "0"], "argument --h: invalid choice"),
+        (["simulate", "--q0", "1,2"], "q0 must have length"),
+        (["simulate", "--current", "0.1"], "argument --current: expected 2 arguments"),
+        (["table1", "--cases", "T3"], "unknown case 'T3'"),
+        (["table1", "--duration", "-1"], "duration must be > 0"),
+        (["frobnicate"], "invalid choice: 'frobnicate'"),
+        ([], "the following arguments are required"),
+    ],
+)
+def test_bad_input_exits_with_code_2_and_a_message(argv, message):
+    code, out, err = run(argv)
+    assert code == 2
+    assert message in err
+    assert "usage:" in err
+
+
+def test_table1_prints_ours_beside_the_papers_and_writes_csv(tmp_path):
+    code, out, err = run(["table1", "--cases", "T0.2,unknown", "--duration", "1", "--quiet",
+                          "--csv", str(tmp_path / "t.csv")])
+    assert code == 0, err
+    assert "T_mpc = 0.2 s" in out and "Unknown current" in out
+    assert "0.00703" in out and "0.01928" in out and "51" in out
+    with open(tmp_path / "t.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["key"] for r in rows] == ["T0.2", "unknown"]
+    direct = simulate(ShapeMPC(Sinusoid(), horizon=0.2), duration=1.0)
+    assert float(rows[0]["avg_link_error"]) == pytest.approx(direct.metrics["avg_link_error"],
+                                                             rel=1e-12)
+
+
+def test_module_runs_as_a_subprocess(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "snaketutor", "simulate", "--horizon", "0.2",
+                           "--duration", "0.3", "--out", str(tmp_path / "r.json")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "average link error (Table 1)" in proc.stdout and "100% (3/3)" in proc.stderr
+    assert len(json.loads((tmp_path / "r.json").read_text())["t"]) == 4
+    bad = subprocess.run([sys.executable, "-m", "snaketutor", "simulate", "--nope"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "unrecognized arguments: --nope" in bad.stderr
