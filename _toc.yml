@@ -3,19 +3,23 @@ format: jb-book
 root: book/intro
 parts:
   - caption: Foundations
+    numbered: true
     chapters:
       - file: book/notation
       - file: book/kinematics
   - caption: Paths and guidance
+    numbered: true
     chapters:
       - file: book/paths
       - file: book/guidance
       - file: book/model
   - caption: The shape-fitting MPC
+    numbered: true
     chapters:
       - file: book/link_errors
       - file: book/mpc
   - caption: Closed loop and results
+    numbered: true
     chapters:
       - file: book/closed_loop
       - file: book/table1
