@@ -26,3 +26,5 @@ parts:
   - caption: Back matter
     chapters:
       - file: book/bibliography
+      - file: book/instructors
+      - file: book/api

@@ -3,17 +3,28 @@
 
     python3 tasks.py book    build the book (executes every chapter) into _build/html
     python3 tasks.py test    run every test: package tests, doctests, every chapter cell by cell
+    python3 tasks.py lab     open JupyterLab on the chapters (book/), which open as notebooks
+    python3 tasks.py export  execute every chapter and write it as a notebook into notebooks/
 
-Both first create an isolated virtual environment in .venv from requirements.txt (pinned
-exactly) and install the package into it with ``pip install -e .``; this happens once, and
+Each first creates an isolated virtual environment in .venv from requirements.txt (pinned
+exactly) and installs the package into it with ``pip install -e .``; this happens once, and
 again only when requirements.txt or pyproject.toml change. Extra arguments after ``test`` go to
-pytest (``python3 tasks.py test -k kinematics``).
+pytest (``python3 tasks.py test -k kinematics``), after ``lab`` to JupyterLab
+(``python3 tasks.py lab --no-browser``); ``export`` takes chapter names
+(``python3 tasks.py export kinematics guidance``) and ``--no-solutions`` (leave out the code and
+text of the exercises' solutions, for homework).
+
+``test`` also installs Debian's ``chromium`` for the browser test (tests/test_browser.py) when
+it is missing and this is a root shell with apt-get (once); otherwise that test is skipped and
+says why.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
+import shutil
 import subprocess
 import sys
 import venv
@@ -56,15 +67,162 @@ def ensure_env() -> None:
     STAMP.write_text(fingerprint)
 
 
+# Every Sphinx warning is fatal, unresolved references included (tests/test_browser.py builds
+# with the same flags).
+BOOK_FLAGS = ("--builder", "html", "-W", "-n", "--keep-going")
+
+
 def book(args: list[str]) -> None:
     ensure_env()
-    _run(BIN / "jupyter-book", "build", ".", "--builder", "html", "-W", "-n", "--keep-going", *args)
+    _run(BIN / "jupyter-book", "build", ".", *BOOK_FLAGS, *args)
     print(f"\nThe book is built. Open: file://{ROOT / '_build' / 'html' / 'index.html'}")
+
+
+def ensure_chromium() -> None:
+    """Install Debian's chromium for the browser test when missing, if this is root with apt."""
+    if shutil.which("chromium"):
+        return
+    is_root = hasattr(os, "geteuid") and os.geteuid() == 0
+    if not (is_root and shutil.which("apt-get")):
+        print("chromium is missing and cannot be installed here (needs root and apt-get): "
+              "the browser test will be skipped.", flush=True)
+        return
+    print("Installing Debian's chromium for the browser test (once) ...", flush=True)
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    for cmd in (["apt-get", "update", "-qq"],
+                ["apt-get", "install", "-y", "-qq", "--no-install-recommends", "chromium"]):
+        result = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        if result.returncode != 0:
+            print(f"'{' '.join(cmd)}' failed (the browser test will be skipped):\n"
+                  f"{result.stderr.strip()[-2000:]}", flush=True)
+            return
 
 
 def test(args: list[str]) -> None:
     ensure_env()
-    _run(PY, "-m", "pytest", *args)
+    ensure_chromium()
+    # Two workers (the machine's cores); each chapter and each test file stays on one worker,
+    # so a chapter's cells run in order in one kernel and the book is built once.
+    parallel = [] if any(a.startswith(("-n", "--numprocesses", "-p")) for a in args) \
+        else ["-n", "2", "--dist", "loadfile"]
+    _run(PY, "-m", "pytest", *parallel, *args)
+
+
+def lab(args: list[str]) -> None:
+    ensure_env()
+    _lab_settings()
+    extra = []
+    if hasattr(os, "geteuid") and os.geteuid() == 0 and "--allow-root" not in args:
+        extra.append("--allow-root")  # JupyterLab refuses to start as root without it
+    _run(BIN / "jupyter-lab", f"--ServerApp.root_dir={ROOT / 'book'}", *extra, *args)
+
+
+def _lab_settings() -> None:
+    """Make JupyterLab open the chapters (.md) as notebooks on a double click (jupytext)."""
+    settings = VENV / "share" / "jupyter" / "lab" / "settings" / "overrides.json"
+    text = (
+        '{\n  "@jupyterlab/docmanager-extension:plugin": {\n    "defaultViewers": {\n'
+        '      "markdown": "Jupytext Notebook",\n      "myst": "Jupytext Notebook"\n'
+        "    }\n  }\n}\n"
+    )
+    if not settings.exists() or settings.read_text() != text:
+        settings.parent.mkdir(parents=True, exist_ok=True)
+        settings.write_text(text)
+
+
+def export(args: list[str]) -> None:
+    ensure_env()
+    _run(PY, Path(__file__).resolve(), "_export", *args)
+
+
+def _export(args: list[str]) -> None:
+    """(Runs inside .venv.) Execute the chapters in book/ and write them to notebooks/."""
+    import jupytext
+    import nbformat
+    import yaml
+    from nbclient import NotebookClient
+
+    no_solutions = "--no-solutions" in args
+    wanted = [a for a in args if a != "--no-solutions"]
+    unknown = [a for a in wanted if a.startswith("-")]
+    if unknown:
+        sys.exit(f"export: unknown option {unknown[0]} (known: --no-solutions)")
+    chapters = [path for path in _toc_files(yaml.safe_load((ROOT / "_toc.yml").read_text()))
+                if _is_notebook(path)]
+    if wanted:
+        names = {Path(path).stem: path for path in chapters}
+        missing = [w for w in wanted if Path(w).stem not in names]
+        if missing:
+            sys.exit(f"export: no chapter named {', '.join(missing)}; "
+                     f"the chapters are: {', '.join(names)}")
+        chapters = [names[Path(w).stem] for w in wanted]
+    out = ROOT / "notebooks"
+    out.mkdir(exist_ok=True)
+    if (ROOT / "book" / "_static").is_dir():
+        shutil.copytree(ROOT / "book" / "_static", out / "_static", dirs_exist_ok=True)
+    for path in chapters:
+        print(f"executing {path} ...", flush=True)
+        nb = jupytext.read(path, fmt="md:myst")
+        NotebookClient(nb, timeout=600, kernel_name="python3",
+                       resources={"metadata": {"path": str(ROOT / "book")}}).execute()
+        if no_solutions:
+            nb.cells = _without_solutions(nb.cells)
+        nb.metadata.pop("jupytext", None)  # a plain .ipynb, not paired with a text file
+        target = out / (path.stem + ".ipynb")
+        nbformat.write(nb, target)
+        print(f"  -> {target.relative_to(ROOT)}", flush=True)
+    print(f"\n{len(chapters)} notebooks in {out}")
+
+
+def _toc_files(node) -> list[Path]:
+    """The files of _toc.yml in reading order (root first)."""
+    files = []
+    if isinstance(node, dict):
+        for key in ("root", "file"):
+            if isinstance(node.get(key), str):
+                files.append(ROOT / (node[key] + ("" if node[key].endswith(".md") else ".md")))
+        for value in node.values():
+            if isinstance(value, (list, dict)):
+                files.extend(_toc_files(value))
+    elif isinstance(node, list):
+        for item in node:
+            files.extend(_toc_files(item))
+    return files
+
+
+def _is_notebook(path: Path) -> bool:
+    return path.exists() and "format_name: myst" in path.read_text(encoding="utf-8")[:600]
+
+
+def _without_solutions(cells) -> list:
+    """Drop everything between ```{solution-start} and ```{solution-end} (both included)."""
+    start = re.compile(r"^\s*(`{3,}|:{3,})\{solution-start\}")
+    end = re.compile(r"^\s*(`{3,}|:{3,})\{solution-end\}")
+    kept, inside, close = [], False, None
+    for cell in cells:
+        if cell.cell_type != "markdown":
+            if not inside:
+                kept.append(cell)
+            continue
+        lines = []
+        for line in cell.source.splitlines():
+            if close is not None:          # the closing fence of solution-start/-end
+                if line.strip() == close:
+                    close = None
+                continue
+            if not inside and (m := start.match(line)):
+                inside, close = True, m.group(1)
+                continue
+            if inside and (m := end.match(line)):
+                inside, close = False, m.group(1)
+                continue
+            if not inside:
+                lines.append(line)
+        cell.source = "\n".join(lines).strip("\n")
+        if cell.source:
+            kept.append(cell)
+    return kept
 
 
 def clean(args: list[str]) -> None:
@@ -73,7 +231,8 @@ def clean(args: list[str]) -> None:
     shutil.rmtree(ROOT / "_build", ignore_errors=True)
 
 
-COMMANDS = {"book": book, "test": test, "clean": clean}
+COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "clean": clean,
+            "_export": _export}
 
 
 def main(argv: list[str]) -> None:

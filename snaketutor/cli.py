@@ -131,6 +131,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="limit on u_px and u_py [m/s] of (11d)")
     m.add_argument("--tol", type=_float, default=d.tol, help="ipopt's tolerance (ours)")
     m.add_argument("--max-iter", type=int, default=d.max_iter, help="ipopt's iteration limit")
+    from .backends import BACKENDS
+
+    m.add_argument("--solver", choices=sorted(BACKENDS), default="ipopt",
+                   help="the back-end that solves (11)-(13): "
+                        + "; ".join(f"{k}: {v}" for k, v in BACKENDS.items()))
     o = sim.add_argument_group("output")
     o.add_argument("--out", default=None, metavar="FILE",
                    help="write the result: FILE.npz (reload with SimulationResult.load) or "
@@ -199,7 +204,7 @@ def _simulate(args, parser, stdout, stderr) -> int:
     except (ValueError, TypeError) as exc:
         sim_parser.error(f"argument --path: {exc}")
     try:
-        mpc = ShapeMPC(path, **_settings_from(args))
+        mpc = ShapeMPC(path, solver=args.solver, **_settings_from(args))
         q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
         progress = None if args.quiet else TextProgress("simulate", stream=stderr)
         with warnings.catch_warnings(record=True) as caught:

@@ -155,3 +155,16 @@ def test_module_runs_as_a_subprocess(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "snaketutor", "simulate", "--nope"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "unrecognized arguments: --nope" in bad.stderr
+
+
+def test_solver_flag_selects_the_back_end(tmp_path):
+    out_file = tmp_path / "r.json"
+    code, out, err = run(["simulate", *FAST, "--solver", "opti", "--out", str(out_file)])
+    assert code == 0, err
+    data = json.loads(out_file.read_text())
+    assert data["info"]["solver"] == "opti"
+    reference = simulate(ShapeMPC(Sinusoid(), horizon=0.3, solver="ipopt"), duration=1.0)
+    # a different back-end, the same problem: the same closed loop within solver tolerance
+    np.testing.assert_allclose(np.asarray(data["q"]), reference.q, atol=1e-6)
+    code, _, err = run(["simulate", *FAST, "--solver", "snopt"])
+    assert code == 2 and "--solver" in err

@@ -1,0 +1,38 @@
+"""The API reference page (book/api.md) documents every public module of the package."""
+
+from __future__ import annotations
+
+import pkgutil
+import re
+from pathlib import Path
+
+import snaketutor
+
+API_PAGE = Path(__file__).resolve().parent.parent / "book" / "api.md"
+
+
+def public_modules() -> set[str]:
+    return {
+        f"snaketutor.{info.name}"
+        for info in pkgutil.iter_modules(snaketutor.__path__)
+        if not info.name.startswith("_")
+    }
+
+
+def documented_modules() -> list[str]:
+    return re.findall(r"^\.\. automodule:: (\S+)\s*$", API_PAGE.read_text(encoding="utf-8"),
+                      flags=re.MULTILINE)
+
+
+def test_every_public_module_is_on_the_api_page():
+    missing = public_modules() - set(documented_modules())
+    assert not missing, (
+        f"book/api.md has no automodule for {sorted(missing)}: add a '## `<module>`' section "
+        "with an eval-rst automodule directive"
+    )
+
+
+def test_the_api_page_documents_each_module_once_and_only_real_ones():
+    documented = documented_modules()
+    assert len(documented) == len(set(documented)), "a module is documented twice"
+    assert set(documented) <= public_modules(), set(documented) - public_modules()

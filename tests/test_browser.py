@@ -1,0 +1,462 @@
+"""The rendered book, tested as a reader sees it: every page in headless Chromium, offline.
+
+The book is built once per test session (the full build, every chapter executed, with the
+flags of ``python3 tasks.py book``: ``-W -n``) into a temporary folder and served over
+``http://127.0.0.1`` by a threaded ``http.server`` (file:// breaks RequireJS in some cases).
+Every page is then opened in Debian's ``chromium`` driven by Playwright, and must show:
+
+- no console error, no uncaught exception, no failed request (network error or HTTP >= 400);
+- no request leaving 127.0.0.1 (every other address is intercepted, refused and reported);
+- MathJax finished (``MathJax.startup.promise``), no math left untypeset and no TeX error;
+- every image loaded (``naturalWidth > 0``);
+- on pages with embedded widget state: every widget view rendered by the widget manager
+  (``.jupyter-widgets`` elements, sliders included), with the initial output;
+- every exercise solution dropdown and every hidden input opening when clicked.
+
+A full-page screenshot of each page goes to ``artifacts/screenshots/`` (ignored by git).
+Without a browser (no ``chromium``: ``python3 tasks.py test`` installs it as root with apt-get)
+or without Playwright the browser tests are skipped, with the reason. The checks of the built
+HTML itself (internal links and anchors, no external asset, a downloadable executed notebook
+per chapter) need no browser and always run.
+
+Set ``SNAKETUTOR_BUILT_BOOK=<folder with index.html>`` to reuse a finished build while
+working on these tests; without it the book is built, as in CI.
+"""
+
+from __future__ import annotations
+
+import functools
+import html.parser
+import importlib.util
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+SCREENSHOTS = ROOT / "artifacts" / "screenshots"
+
+# The flags of /work/.library-documented headless runs on this kind of machine: without the
+# background-networking ones Chromium tries (and fails) to reach Google's hosts at start.
+CHROMIUM_FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
+
+WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
+
+
+def _tasks_module():
+    spec = importlib.util.spec_from_file_location("snaketutor_tasks", ROOT / "tasks.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _toc_docnames() -> list[str]:
+    """The pages of _toc.yml, in reading order (``book/intro``, ...)."""
+    def walk(node):
+        if isinstance(node, dict):
+            for key in ("root", "file"):
+                if isinstance(node.get(key), str):
+                    yield node[key].removesuffix(".md")
+            for value in node.values():
+                if isinstance(value, (dict, list)):
+                    yield from walk(value)
+        elif isinstance(node, list):
+            for item in node:
+                yield from walk(item)
+
+    return list(walk(yaml.safe_load((ROOT / "_toc.yml").read_text(encoding="utf-8"))))
+
+
+# Pages Sphinx and its extensions generate besides the chapters.
+GENERATED_PAGES = ["index", "genindex", "search", "py-modindex", "prf-prf"]
+PAGES = [f"{name}.html" for name in _toc_docnames() + GENERATED_PAGES]
+
+
+# --------------------------------------------------------------------------------------------
+# the build and the server
+# --------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="session")
+def built_book(tmp_path_factory) -> Path:
+    """The book, built once per session with the flags of ``tasks.py book``: its html folder."""
+    reuse = os.environ.get("SNAKETUTOR_BUILT_BOOK")
+    if reuse:
+        html_dir = Path(reuse)
+        assert (html_dir / "index.html").is_file(), f"SNAKETUTOR_BUILT_BOOK={reuse} has no index.html"
+        return html_dir
+    out = tmp_path_factory.mktemp("book-build")
+    jupyter_book = Path(sys.executable).parent / "jupyter-book"
+    cmd = [str(jupyter_book), "build", str(ROOT), "--path-output", str(out),
+           *_tasks_module().BOOK_FLAGS]
+    start = time.perf_counter()
+    result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    elapsed = time.perf_counter() - start
+    log = result.stdout + result.stderr
+    (out / "build.log").write_text(log)
+    if result.returncode != 0:
+        pytest.fail(f"the book build failed (exit {result.returncode}, {elapsed:.0f} s): "
+                    f"{' '.join(cmd)}\n...\n{log[-6000:]}", pytrace=False)
+    print(f"\nbook built in {elapsed:.0f} s into {out}")
+    return out / "_build" / "html"
+
+
+class _QuietHandler(SimpleHTTPRequestHandler):
+    def log_message(self, *args):  # keep the test output clean
+        pass
+
+
+@pytest.fixture(scope="session")
+def site(built_book):
+    """The built book served on http://127.0.0.1:<free port>/ (a threaded http.server)."""
+    handler = functools.partial(_QuietHandler, directory=str(built_book))
+    server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}/"
+    server.shutdown()
+    server.server_close()
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Debian chromium, driven by Playwright (a fresh temporary profile)."""
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.skip("Playwright is not installed (it is pinned in requirements.txt)")
+    executable = shutil.which("chromium")
+    if executable is None:
+        pytest.skip("Debian's chromium is not installed: `python3 tasks.py test` installs it "
+                    "(apt-get install chromium) when run as root with apt-get; "
+                    "the browser tests need it")
+    manager = sync_playwright().start()
+    try:
+        # Playwright gives every launch a fresh temporary --user-data-dir and adds --headless.
+        chromium = manager.chromium.launch(executable_path=executable, headless=True,
+                                           args=CHROMIUM_FLAGS)
+    except Exception as exc:  # a browser that does not start is a skip with its reason
+        manager.stop()
+        pytest.skip(f"chromium at {executable} did not start under Playwright: {exc}")
+    yield chromium
+    chromium.close()
+    manager.stop()
+
+
+# --------------------------------------------------------------------------------------------
+# in the browser, page by page
+# --------------------------------------------------------------------------------------------
+
+MATHJAX_DONE = """async () => {
+  if (!document.querySelector('script[src*="mathjax"]')) return 'no math on this page';
+  for (let i = 0; i < 400; i++) {
+    if (window.MathJax && MathJax.startup && MathJax.startup.promise) break;
+    await new Promise(r => setTimeout(r, 50));
+  }
+  if (!(window.MathJax && MathJax.startup && MathJax.startup.promise)) return 'MathJax did not start';
+  await MathJax.startup.promise;
+  return 'typeset';
+}"""
+
+RAW_TEX = r"""() => {
+  const skip = 'script, style, pre, code, textarea, noscript, mjx-container, .highlight';
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT, {
+    acceptNode: n => (n.parentElement && !n.parentElement.closest(skip))
+      ? NodeFilter.FILTER_ACCEPT : NodeFilter.FILTER_REJECT});
+  const raw = [];
+  while (walker.nextNode()) {
+    const t = walker.currentNode.nodeValue;
+    if (/\\\(|\\\[|\$\$|\$[^$\s][^$]*\$/.test(t)) raw.push(t.trim().slice(0, 100));
+  }
+  const untypeset = [...document.querySelectorAll('.math')]
+    .filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.trim().slice(0, 100));
+  const errors = [...document.querySelectorAll('mjx-merror')]
+    .map(e => (e.getAttribute('data-mjx-error') || e.textContent).slice(0, 100));
+  return {raw, untypeset, errors};
+}"""
+
+IMAGES = """async () => {
+  const imgs = [...document.images];
+  imgs.forEach(i => { i.loading = 'eager'; });
+  await Promise.all(imgs.map(i => i.complete ? null : new Promise(r => {
+    i.addEventListener('load', r); i.addEventListener('error', r); setTimeout(r, 15000); })));
+  return {count: imgs.length,
+          broken: imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.currentSrc || i.src)};
+}"""
+
+WIDGET_VIEWS = """() => {
+  const views = [...document.querySelectorAll('script[type="application/vnd.jupyter.widget-view+json"]')];
+  const rendered = views.filter(s => {
+    const area = s.previousElementSibling;
+    return area && area.classList.contains('widget-subarea') && area.querySelector('.jupyter-widgets');
+  });
+  return {views: views.length, rendered: rendered.length};
+}"""
+
+WIDGET_DETAILS = """() => {
+  const areas = [...document.querySelectorAll('.widget-subarea')];
+  return areas.map(a => {
+    const outputs = [...a.querySelectorAll('.widget-output')];
+    const filled = outputs.filter(o => o.textContent.trim() || o.querySelector('img, svg, canvas'));
+    return {elements: a.querySelectorAll('.jupyter-widgets').length,
+            sliders: a.querySelectorAll('.widget-slider, .widget-hslider').length,
+            controls: a.querySelectorAll('input, select, button, textarea, .widget-slider').length,
+            outputs: outputs.length, filled: filled.length,
+            images: a.querySelectorAll('img').length};
+  });
+}"""
+
+
+def _is_local(url: str) -> bool:
+    parts = urlsplit(url)
+    if parts.scheme in ("data", "blob", "about", "chrome-error"):
+        return True
+    return parts.scheme in ("http", "https") and parts.hostname in ("127.0.0.1", "localhost")
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page_in_the_browser(page, site, built_book, browser):
+    if not (built_book / page).is_file():
+        if page.removesuffix(".html") in GENERATED_PAGES:
+            pytest.skip(f"Sphinx generated no {page} for this book")
+        pytest.fail(f"{page} is in _toc.yml but was not built", pytrace=False)
+    problems: list[str] = []
+    external: list[str] = []
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+
+    def route(route_):
+        url = route_.request.url
+        if _is_local(url):
+            route_.continue_()
+        else:
+            external.append(url)
+            route_.abort()
+
+    context.route("**/*", route)
+    tab = context.new_page()
+    tab.on("console", lambda msg: msg.type == "error" and problems.append(
+        f"console error: {msg.text} (at {msg.location.get('url', '?')}:{msg.location.get('lineNumber', '?')})"))
+    tab.on("pageerror", lambda exc: problems.append(f"uncaught exception: {exc}"))
+    tab.on("requestfailed", lambda req: _is_local(req.url) and problems.append(
+        f"request failed: {req.url} ({req.failure})"))
+    tab.on("response", lambda resp: resp.status >= 400 and problems.append(
+        f"HTTP {resp.status}: {resp.url}"))
+    try:
+        tab.goto(site + page, wait_until="load", timeout=60_000)
+        if page == "index.html":  # a meta refresh to the root chapter
+            tab.wait_for_url(re.compile(r".*/book/.*\.html$"), timeout=15_000)
+            tab.wait_for_load_state("load")
+        html_text = tab.content()
+
+        state = tab.evaluate(MATHJAX_DONE)
+        if state == "MathJax did not start":
+            problems.append("MathJax did not start")
+        tex = tab.evaluate(RAW_TEX)
+        problems += [f"raw TeX left in the text: {t!r}" for t in tex["raw"][:5]]
+        problems += [f"math not typeset: {t!r}" for t in tex["untypeset"][:5]]
+        problems += [f"TeX error in MathJax: {t!r}" for t in tex["errors"][:5]]
+
+        images = tab.evaluate(IMAGES)
+        problems += [f"image did not load: {src}" for src in images["broken"]]
+
+        if WIDGET_STATE in html_text:
+            _check_widgets(tab, problems)
+
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        tab.screenshot(path=str(SCREENSHOTS / (page.removesuffix(".html").replace("/", "__") + ".png")),
+                       full_page=True)
+
+        _check_dropdowns(tab, problems)
+    finally:
+        context.close()
+    if external:
+        problems.insert(0, f"{len(external)} request(s) left 127.0.0.1 (refused): "
+                           + ", ".join(sorted(set(external))[:10]))
+    assert not problems, f"{page}:\n  " + "\n  ".join(problems)
+
+
+def _check_widgets(tab, problems: list[str]) -> None:
+    try:
+        tab.wait_for_function(
+            "() => { const v = document.querySelectorAll('script[type=\"application/vnd.jupyter.widget-view+json\"]');"
+            " return v.length > 0 && document.querySelectorAll('.widget-subarea .jupyter-widgets').length > 0; }",
+            timeout=30_000)
+        tab.wait_for_timeout(500)  # let the remaining views attach
+    except Exception:  # noqa: BLE001 - reported below with the counts
+        pass
+    counts = tab.evaluate(WIDGET_VIEWS)
+    if counts["views"] == 0 or counts["rendered"] < counts["views"]:
+        problems.append(f"widgets not rendered: {counts['rendered']} of {counts['views']} widget "
+                        "views have a .jupyter-widgets element (the embedded state is there, so "
+                        "the widget manager did not render it)")
+        return
+    for i, area in enumerate(tab.evaluate(WIDGET_DETAILS)):
+        if area["controls"] == 0:
+            problems.append(f"widget {i + 1}: rendered without any control (slider, box, button)")
+        if area["outputs"] and not area["filled"]:
+            problems.append(f"widget {i + 1}: none of its {area['outputs']} outputs shows the "
+                            "initial output (figure or text) from the embedded state")
+
+
+def _check_dropdowns(tab, problems: list[str]) -> None:
+    """Exercise solutions (sphinx-exercise + togglebutton) and hidden inputs open on a click."""
+    solutions = tab.locator("div.solution.dropdown")
+    for i in range(solutions.count()):
+        solution = solutions.nth(i)
+        body = solution.locator(":scope > :not(.admonition-title)").first
+        label = solution.get_attribute("id") or f"solution {i + 1}"
+        if body.count() == 0:
+            problems.append(f"{label}: the solution dropdown is empty")
+            continue
+        if body.is_visible():
+            problems.append(f"{label}: the solution shows before it is opened (the dropdown "
+                            "was not set up)")
+            continue
+        solution.locator(":scope > .admonition-title").click()
+        try:
+            body.wait_for(state="visible", timeout=5_000)
+        except Exception:  # noqa: BLE001
+            problems.append(f"{label}: the solution dropdown did not open when clicked")
+    hidden = tab.locator("details.hide")
+    for i in range(hidden.count()):
+        details = hidden.nth(i)
+        content = details.locator(":scope > :not(summary)").first
+        details.locator(":scope > summary").click()
+        try:
+            content.wait_for(state="visible", timeout=5_000)
+        except Exception:  # noqa: BLE001
+            problems.append(f"hidden input {i + 1}: did not open when clicked")
+
+
+def test_every_built_page_is_checked(built_book):
+    built = {p.relative_to(built_book).as_posix() for p in built_book.rglob("*.html")
+             if "_static" not in p.parts}
+    assert built <= set(PAGES), f"pages built but not opened in the browser: {sorted(built - set(PAGES))}"
+
+
+# --------------------------------------------------------------------------------------------
+# the built HTML, without a browser
+# --------------------------------------------------------------------------------------------
+
+LOADING = {  # (tag, attribute) pairs that make the browser load something
+    ("script", "src"), ("img", "src"), ("iframe", "src"), ("source", "src"), ("video", "src"),
+    ("audio", "src"), ("embed", "src"), ("object", "data"), ("input", "src"),
+}
+LINK_LOADS = {"stylesheet", "preload", "modulepreload", "icon", "shortcut", "manifest", "prefetch"}
+
+
+class _Collector(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.ids: set[str] = set()
+        self.refs: list[tuple[str, str, str]] = []   # (tag, attribute, value)
+        self.loads: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        for key in ("id", "name"):
+            if attrs.get(key) and (key == "id" or tag == "a"):
+                self.ids.add(attrs[key])
+        for attribute in ("href", "src", "data"):
+            value = attrs.get(attribute)
+            if value is None:
+                continue
+            self.refs.append((tag, attribute, value))
+            external = value.startswith(("http://", "https://", "//"))
+            rel = set((attrs.get("rel") or "").lower().split())
+            if external and ((tag, attribute) in LOADING or (tag == "link" and rel & LINK_LOADS)):
+                self.loads.append(f"<{tag} {attribute}={value}>")
+
+
+@pytest.fixture(scope="session")
+def parsed_pages(built_book):
+    pages = {}
+    for path in built_book.rglob("*.html"):
+        if "_static" in path.relative_to(built_book).parts:
+            continue
+        collector = _Collector()
+        collector.feed(path.read_text(encoding="utf-8", errors="replace"))
+        pages[path] = collector
+    return pages
+
+
+def test_internal_links_and_anchors_resolve(built_book, parsed_pages):
+    broken = []
+    ids_of = {path.resolve(): c.ids for path, c in parsed_pages.items()}
+    for path, collector in parsed_pages.items():
+        for tag, attribute, value in collector.refs:
+            if value.startswith(("http://", "https://", "//", "mailto:", "javascript:", "data:",
+                                 "tel:")) or tag in ("meta",):
+                continue
+            parts = urlsplit(value)
+            target = (path.parent / unquote(parts.path)).resolve() if parts.path else path.resolve()
+            where = f"{path.relative_to(built_book)}: <{tag} {attribute}={value}>"
+            if parts.path and not target.exists():
+                broken.append(f"{where} -> no file {target.relative_to(built_book.resolve()) if target.is_relative_to(built_book.resolve()) else target}")
+                continue
+            if target.is_dir():
+                target = target / "index.html"
+            if parts.fragment and target.suffix == ".html":
+                ids = ids_of.get(target)
+                if ids is None:  # a page outside the parsed set (e.g. _static)
+                    continue
+                if unquote(parts.fragment) not in ids:
+                    broken.append(f"{where} -> no element with id {parts.fragment!r}")
+    assert not broken, f"{len(broken)} broken internal link(s):\n  " + "\n  ".join(broken[:50])
+
+
+def test_nothing_is_loaded_from_the_network(built_book, parsed_pages):
+    loads = [f"{path.relative_to(built_book)}: {load}"
+             for path, c in parsed_pages.items() for load in c.loads]
+    css_urls = []
+    url_in_css = re.compile(r"""(?:@import\s+(?:url\()?|url\()\s*['"]?((?:https?:)?//[^'")\s]+)""")
+    for css in built_book.joinpath("_static").rglob("*.css"):
+        for match in url_in_css.finditer(css.read_text(encoding="utf-8", errors="replace")):
+            css_urls.append(f"{css.relative_to(built_book)}: {match.group(1)}")
+    assert not loads + css_urls, "assets loaded from the network:\n  " + "\n  ".join(loads + css_urls)
+
+
+def test_mathjax_and_widget_scripts_are_served_from_the_build(built_book):
+    assert (built_book / "_static" / "mathjax" / "tex-chtml.js").is_file()
+    fonts = list((built_book / "_static" / "mathjax" / "output" / "chtml" / "fonts").rglob("*.woff"))
+    assert fonts, "MathJax's CHTML fonts are missing from the build"
+    for name in ("require.js", "embed-amd.js"):
+        assert (built_book / "_static" / "jupyter-widgets" / name).stat().st_size > 10_000
+
+
+def _notebook_chapters() -> list[str]:
+    return [doc for doc in _toc_docnames()
+            if "format_name: myst" in (ROOT / f"{doc}.md").read_text(encoding="utf-8")[:600]]
+
+
+@pytest.mark.parametrize("doc", _notebook_chapters())
+def test_each_chapter_offers_its_executed_notebook(doc, built_book):
+    page = (built_book / f"{doc}.html").read_text(encoding="utf-8")
+    link = re.search(r'href="([^"]+\.ipynb)"', page)
+    assert link, f"{doc}.html has no .ipynb download link"
+    notebook = json.loads((built_book / f"{doc}.html").parent.joinpath(link.group(1))
+                          .resolve().read_text(encoding="utf-8"))
+    code = [c for c in notebook["cells"] if c["cell_type"] == "code"]
+    assert code and any(c.get("outputs") for c in code), f"{link.group(1)} has no outputs"
+    assert all(c.get("execution_count") for c in code if "".join(c["source"]).strip()), (
+        f"{link.group(1)} has code cells that were not executed")
+    if WIDGET_STATE in page:
+        state = notebook["metadata"].get("widgets", {}).get(WIDGET_STATE, {}).get("state")
+        assert state, f"{link.group(1)} lost the widget state the page embeds"
