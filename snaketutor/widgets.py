@@ -263,14 +263,22 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     duration = check_real("duration", duration, positive=True)
     if not 2.0 <= duration <= 30.0:
         raise ValueError(f"duration must be between 2 and 30 s in the explorer, got {duration}")
-    style = {"description_width": "120px"}
-    common = dict(continuous_update=False, style=style, layout=widgets.Layout(width="300px"))
-    wide = widgets.Layout(width="300px")
+    # Layout: every label gets a fixed column of its own (description_width), wide enough for
+    # the longest one, so a label never runs into the slider or into the readout of the control
+    # beside it; the two columns of sliders wrap below each other where the page is narrow.
+    style = {"description_width": "125px"}
+    column = widgets.Layout(width="300px")            # one slider: 125 px label, track, readout
+    tips = {"known": "the MPC plans with the true current",
+            "stochastic": "the MPC plans with a noisy estimate, drawn at every sample",
+            "unknown": "the MPC plans with no current"}
+    common = dict(continuous_update=False, style=style, layout=column)
     c = {
         "path": widgets.Dropdown(options=list(CLOSED_LOOP_PATHS), description="path", style=style,
-                                 layout=wide),
+                                 layout=widgets.Layout(width="98%", max_width="560px")),
         "expression": widgets.Text(value="y - 0.8*sin(0.8*x)", description="typed Φ(x, y) =",
-                                   placeholder="e.g. y - 0.5*sin(1.5*x)", **common),
+                                   placeholder="e.g. y - 0.5*sin(1.5*x)", continuous_update=False,
+                                   style=style,
+                                   layout=widgets.Layout(width="98%", max_width="560px")),
         "horizon": widgets.FloatSlider(value=2.0, min=0.2, max=3.0, step=0.1,
                                        description="horizon T [s]", **common),
         "duration": widgets.FloatSlider(value=duration, min=2.0, max=30.0, step=1.0,
@@ -289,13 +297,14 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
                                    description="current V_cx [m/s]", **common),
         "vcy": widgets.FloatSlider(value=0.1, min=-0.5, max=0.5, step=0.05,
                                    description="current V_cy [m/s]", **common),
+        # (its label is a widget of its own, beside it: a ToggleButtons' own description
+        # puts the buttons on a line below it in the rendered book)
         "estimate": widgets.ToggleButtons(options=list(ESTIMATES), value="known",
-                                          description="current estimate",
-                                          style={"description_width": "120px",
-                                                 "button_width": "90px"}),
+                                          tooltips=[tips.get(e, e) for e in ESTIMATES],
+                                          style={"button_width": "86px"}),
         "seed": widgets.BoundedIntText(value=0, min=0, max=2**31 - 1, description="seed",
                                        style={"description_width": "40px"},
-                                       layout=widgets.Layout(width="160px")),
+                                       layout=widgets.Layout(width="150px")),
     }
     button = widgets.Button(description="Run", button_style="primary", icon="play")
     bar = widgets.IntProgress(value=0, min=0, max=1, description="",
@@ -305,10 +314,12 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     box = widgets.VBox()
 
     def show(result, title):
-        out.clear_output(wait=True)
-        with out:
-            closed_loop_summary(result, title=title)
-            plt.show()
+        # The figure goes straight into the Output widget's state (no output capture): a
+        # headless executor (the book build, nbval) then has no capture messages to route.
+        fig = closed_loop_summary(result, title=title)
+        out.outputs = ()
+        out.append_display_data(fig)
+        plt.close(fig)
         box.result = result
 
     def run(_=None):
@@ -346,11 +357,25 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
         return result
 
     button.on_click(run)
-    left = widgets.VBox([c[n] for n in ("horizon", "duration", "vcx", "vcy")])
-    right = widgets.VBox([c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
-    box.children = [widgets.HBox([c["path"], c["expression"]]), widgets.HBox([left, right]),
-                    widgets.HBox([c["estimate"], c["seed"]]),
-                    widgets.HBox([button, bar, status]), out]
+
+    def heading(text):
+        return widgets.HTML(f"<b>{text}</b>", layout=widgets.Layout(margin="6px 0 0 4px"))
+
+    def wrap(align="center"):  # a row whose items wrap onto the next line where it is narrow
+        return widgets.Layout(flex_flow="row wrap", align_items=align, width="100%",
+                              grid_gap="2px 12px")
+
+    left = widgets.VBox([heading("loop and current")]
+                        + [c[n] for n in ("horizon", "duration", "vcx", "vcy")])
+    right = widgets.VBox([heading("weights of the cost (13)")]
+                         + [c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
+    estimate_label = widgets.HTML(
+        "<div style='text-align: right; padding-right: 8px'>current estimate</div>",
+        layout=widgets.Layout(width=style["description_width"]))
+    box.children = [widgets.VBox([c["path"], c["expression"]]),
+                    widgets.HBox([left, right], layout=wrap("flex-start")),
+                    widgets.HBox([estimate_label, c["estimate"], c["seed"]], layout=wrap()),
+                    widgets.HBox([button, bar, status], layout=wrap()), out]
     box.status = status
     box.result = None
     box.run = run
