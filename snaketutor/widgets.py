@@ -16,11 +16,53 @@ from ._validation import check_int, check_real
 from .kinematics import head_position, relative_angles
 from .plotting import draw_robot, robot_axes, wave_configuration
 
-__all__ = ["JOINT_LIMIT_DEG", "kinematics_explorer"]
+__all__ = ["JOINT_LIMIT_DEG", "kinematics_explorer", "render_into", "live_output"]
 
 #: [deg] joint-angle limit of the paper's simulation study ((11c), Section 4).
 JOINT_LIMIT_DEG = 25.0
 
+
+
+def render_into(out, draw, **kwargs):
+    """Run ``draw(**kwargs)`` and put what it shows (figures, HTML, printed text) into ``out``.
+
+    The outputs are captured in the kernel and written to the Output widget's state directly,
+    instead of being captured by the front end (``with out:``, as ``interactive_output`` does).
+    A headless executor (the book build, nbval) then routes no messages back to the kernel for
+    the widget; nbclient can wait forever, now and then, when it does (seen here with both
+    ipykernel 6 and 7). In JupyterLab the result is the same either way.
+
+    Returns
+    -------
+    whatever ``draw`` returns
+    """
+    from IPython.utils.capture import capture_output
+
+    with capture_output() as captured:
+        result = draw(**kwargs)
+    outputs = []
+    if captured.stdout:
+        outputs.append({"output_type": "stream", "name": "stdout", "text": captured.stdout})
+    for rich in captured.outputs:
+        outputs.append({"output_type": "display_data", "data": rich.data,
+                        "metadata": rich.metadata})
+    plt.close("all")
+    out.outputs = tuple(outputs)
+    return result
+
+
+def live_output(draw, controls):
+    """An Output widget showing ``draw(**values of controls)``, redrawn when a control changes
+    (what ``ipywidgets.interactive_output`` does, through :func:`render_into`)."""
+    out = widgets.Output()
+
+    def update(_=None):
+        render_into(out, draw, **{name: w.value for name, w in controls.items()})
+
+    for w in controls.values():
+        w.observe(update, names="value")
+    update()
+    return out
 
 def _draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
     """The explorer's figure: the robot of a joint-angle wave, CoM and head marked."""
@@ -90,7 +132,7 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
         "heading_deg": widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=5.0,
                                            description="heading [°]", **common),
     }
-    out = widgets.interactive_output(_draw_wave_robot, controls)
+    out = live_output(_draw_wave_robot, controls)
     names = list(controls)
     left = widgets.VBox([controls[k] for k in names[:3]])
     right = widgets.VBox([controls[k] for k in names[3:]])
@@ -203,7 +245,7 @@ def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration:
         "duration": widgets.FloatSlider(value=duration, min=1, max=20, step=0.5,
                                         description="duration [s]", **common),
     }
-    out = widgets.interactive_output(_guidance_figure, controls)
+    out = live_output(_guidance_figure, controls)
     left = widgets.VBox([controls[n] for n in ("choice", "expression", "h")])
     right = widgets.VBox([controls[n] for n in ("k", "x0", "y0", "duration")])
     return widgets.VBox([widgets.HBox([left, right]), out])
@@ -316,10 +358,11 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     def show(result, title):
         # The figure goes straight into the Output widget's state (no output capture): a
         # headless executor (the book build, nbval) then has no capture messages to route.
-        fig = closed_loop_summary(result, title=title)
-        out.outputs = ()
-        out.append_display_data(fig)
-        plt.close(fig)
+        def summary():
+            closed_loop_summary(result, title=title)
+            plt.show()
+
+        render_into(out, summary)
         box.result = result
 
     def run(_=None):
