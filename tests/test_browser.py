@@ -44,6 +44,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
+BUILD_TIMEOUT = 900  # [s] for the full build inside the test
 SCREENSHOTS = ROOT / "artifacts" / "screenshots"
 
 # The flags of /work/.library-documented headless runs on this kind of machine: without the
@@ -107,7 +108,14 @@ def built_book(tmp_path_factory) -> Path:
     cmd = [str(jupyter_book), "build", str(ROOT), "--path-output", str(out),
            *_tasks_module().BOOK_FLAGS]
     start = time.perf_counter()
-    result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    try:  # the whole build takes ~1.5 min here; a stuck kernel must fail the test, not CI's clock
+        result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True,
+                                timeout=BUILD_TIMEOUT)
+    except subprocess.TimeoutExpired as exc:
+        log = (exc.stdout or b"").decode(errors="replace") if isinstance(exc.stdout, bytes) \
+            else (exc.stdout or "")
+        pytest.fail(f"the book build did not finish in {BUILD_TIMEOUT} s (a cell or the kernel "
+                    f"is stuck): {' '.join(cmd)}\n...\n{log[-6000:]}", pytrace=False)
     elapsed = time.perf_counter() - start
     log = result.stdout + result.stderr
     (out / "build.log").write_text(log)
