@@ -37,7 +37,6 @@ from .mpc import MPCSettings, ShapeMPC
 from .kinematics import k_matrix, link_positions
 from .paths import Circle, Line, Path, Sinusoid, distance_to_path
 from .simulation import (
-    ESTIMATES,
     PAPER_CURRENT,
     SimulationResult,
     closed_loop_metrics,

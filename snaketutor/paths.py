@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ._validation import SYMBOLIC_TYPES, check_real, is_symbolic
+from ._validation import SYMBOLIC_TYPES, check_real
 
 __all__ = [
     "x",

@@ -600,8 +600,6 @@ def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: 
     linear_rate_limit : float
         [m/s].
     """
-    from .kinematics import relative_angles
-
     t, q, u = (np.asarray(v, dtype=float) for v in (t, q, u))
     ax_phi, ax_lin, ax_ang = axes
     phi = np.rad2deg(relative_angles(q[:, 2:]))

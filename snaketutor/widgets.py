@@ -293,7 +293,6 @@ def closed_loop_explorer(initial=None, *, duration: float = 15.0):
     import math
     import warnings
 
-    from IPython.display import HTML, display
 
     from .experiments import path_from_spec
     from .mpc import ShapeMPC

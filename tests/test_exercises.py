@@ -64,7 +64,7 @@ def test_k_right_function_passes_for_every_n():
 
 
 def test_k_wrong_shape():
-    A, D = addition_matrix(6), difference_matrix(6)
+    D = difference_matrix(6)
     with fails_with(re.escape("wrong shape: expected (6, 6) for N = 6, got (5, 6)")
                     + ".*shape of A and D"):
         check_k_matrix(D)
