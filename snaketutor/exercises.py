@@ -34,7 +34,7 @@ from ._validation import check_int, check_real
 from .guidance import check_direction, check_gain, guidance_vector, lyapunov_rate
 from .kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
 from .model import kinematic_model, rk4_step
-from .paths import Path
+from .paths import Path, check_path
 
 __all__ = [
     "ExerciseError",
@@ -538,8 +538,7 @@ def check_guidance_vector(fn, path: Path, k: float = 2.7, h: int = -1, *, sample
     snaketutor.exercises.ExerciseError: the convergence term has the wrong sign: ...
     """
     _check_callable("fn", fn)
-    if not isinstance(path, Path):
-        raise TypeError(f"path must be a snaketutor.paths.Path, got {type(path).__name__}")
+    check_path(path)
     k = check_gain(k)
     h = check_direction(h)
     samples = check_int("samples", samples, minimum=1)
@@ -685,8 +684,7 @@ def check_lyapunov_rate(fn, path: Path, k: float = 2.7, *, samples: int = 8,
     snaketutor.exercises.ExerciseError: your Vdot is 2 times (10b): ...
     """
     _check_callable("fn", fn)
-    if not isinstance(path, Path):
-        raise TypeError(f"path must be a snaketutor.paths.Path, got {type(path).__name__}")
+    check_path(path)
     k = check_gain(k)
     samples = check_int("samples", samples, minimum=1)
     arity = _positional_arity(fn)

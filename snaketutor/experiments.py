@@ -35,7 +35,7 @@ import numpy as np
 from ._validation import check_int, check_real
 from .mpc import MPCSettings, ShapeMPC
 from .kinematics import k_matrix, link_positions
-from .paths import Circle, Line, Path, Sinusoid, distance_to_path
+from .paths import Circle, Line, Path, Sinusoid, check_path, distance_to_path
 from .simulation import (
     PAPER_CURRENT,
     SimulationResult,
@@ -819,8 +819,7 @@ def average_error_lower_bound(path: Path | None = None, q0=None, *, half_length:
     0.00377
     """
     path = Sinusoid() if path is None else path
-    if not isinstance(path, Path):
-        raise TypeError(f"path must be a snaketutor.paths.Path, got {type(path).__name__}")
+    check_path(path)
     if gradient_bound is None:
         if isinstance(path, Sinusoid):
             gradient_bound = math.sqrt(1.0 + (path.amplitude * path.frequency) ** 2)

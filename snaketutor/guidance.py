@@ -28,7 +28,7 @@ import numpy as np
 
 from ._validation import SYMBOLIC_TYPES, as_finite_array, check_real
 from .model import rk4_step
-from .paths import Path
+from .paths import check_path
 
 __all__ = [
     "rotation_matrix",
@@ -94,14 +94,6 @@ def check_direction(h) -> float:
     return float(h)
 
 
-def _check_path(path) -> None:
-    if not isinstance(path, Path):
-        raise TypeError(
-            "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
-            f"Path.from_expression(...)), got {type(path).__name__}"
-        )
-
-
 def guidance_vector(path, x, y, k, h):
     """The guidance vector field ``chi = h R(pi/2) grad Phi - k Phi grad Phi``, (9) in the paper.
 
@@ -143,7 +135,7 @@ def guidance_vector(path, x, y, k, h):
     >>> [float(c) for c in guidance_vector(Sinusoid(), 0.0, 0.0, k=2.7, h=-1)]
     [1.0, 1.0]
     """
-    _check_path(path)
+    check_path(path)
     k = check_gain(k)
     h = check_direction(h)
     phi, gx, gy = path.phi_and_grad(x, y)
@@ -155,7 +147,7 @@ def guidance_vector(path, x, y, k, h):
 
 def lyapunov_function(path, x, y):
     """``V = e^2 / 2`` with ``e = Phi(x, y)``, the Lyapunov function of (10) in the paper."""
-    _check_path(path)
+    check_path(path)
     phi = path.phi(x, y)
     return 0.5 * phi * phi
 
@@ -186,7 +178,7 @@ def lyapunov_rate(path, x, y, k):
     >>> float(lyapunov_rate(Sinusoid(), 0.0, 1.0, k=2.0))   # -2 * (1 + 1) * 1
     -4.0
     """
-    _check_path(path)
+    check_path(path)
     k = check_gain(k)
     phi, gx, gy = path.phi_and_grad(x, y)
     return -k * (gx * gx + gy * gy) * phi * phi   # (10b)
@@ -228,7 +220,7 @@ def integral_curve(path, xi0, k, h, duration, dt):
     >>> bool(abs(Sinusoid().phi(*xi[-1])) < 1e-5)
     True
     """
-    _check_path(path)
+    check_path(path)
     k = check_gain(k)
     h = check_direction(h)
     duration = check_real("duration", duration, positive=True)

@@ -39,7 +39,7 @@ from .guidance import guidance_vector
 from .kinematics import head_position, head_velocity, relative_angles
 from .model import kinematic_model, rk4_step
 from .backends import BACKENDS, make_backend
-from .paths import Path
+from .paths import Path, check_path
 from .shape_metrics import link_errors
 
 __all__ = ["MPCSettings", "ShapeMPC", "MPCPlan", "MPCSolveError", "ConstraintReport"]
@@ -332,11 +332,7 @@ class ShapeMPC:
 
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = "ipopt", **settings):
-        if not isinstance(path, Path):
-            raise TypeError(
-                f"path must be a snaketutor.paths.Path (e.g. Sinusoid(), Line(0.5), "
-                f"Path.from_expression('y - sin(x)')), got {type(path).__name__}"
-            )
+        check_path(path)
         unknown = set(settings) - {f.name for f in dataclasses.fields(MPCSettings)}
         if unknown:
             raise TypeError(

@@ -38,6 +38,7 @@ __all__ = [
     "x",
     "y",
     "Path",
+    "check_path",
     "Line",
     "Sinusoid",
     "Circle",
@@ -601,6 +602,17 @@ class Path:
         return ""
 
 
+
+def check_path(path) -> "Path":
+    """Return ``path`` if it is a :class:`Path`; otherwise raise a ``TypeError`` that says what
+    is accepted. The one check every public function taking a path uses."""
+    if not isinstance(path, Path):
+        raise TypeError(
+            "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
+            f"Path.from_expression('y - sin(x)')), got {type(path).__name__}"
+        )
+    return path
+
 def _check_potential(expr: sp.Expr) -> None:
     extra = expr.free_symbols - {x, y}
     if extra:
@@ -799,8 +811,7 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
     """
     import contourpy
 
-    if not isinstance(path, Path):
-        raise TypeError(f"path must be a snaketutor.paths.Path, got {type(path).__name__}")
+    check_path(path)
     try:
         x0, x1, y0, y1 = (check_real("window", float(v)) for v in window)
     except (TypeError, ValueError) as exc:

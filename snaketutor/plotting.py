@@ -332,7 +332,7 @@ def scheme_diagram(ax=None):
 from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 
 from .guidance import guidance_vector, integral_curve  # noqa: E402
-from .paths import Path  # noqa: E402
+from .paths import Path, check_path  # noqa: E402
 
 __all__ += ["path_axes", "draw_potential", "draw_guidance_field", "draw_guidance_case",
             "guidance_grid"]
@@ -651,9 +651,7 @@ def _check_result(result):
 def _result_path(result, path=None) -> Path:
     """The run's path: ``path`` if given, else rebuilt from the potential recorded in ``info``."""
     if path is not None:
-        if not isinstance(path, Path):
-            raise TypeError(f"path must be a snaketutor.paths.Path, got {type(path).__name__}")
-        return path
+        return check_path(path)
     return Path.from_expression(result.info["path"])
 
 

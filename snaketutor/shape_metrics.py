@@ -35,7 +35,7 @@ import numpy as np
 
 from ._validation import as_finite_array, check_int, check_real, is_symbolic
 from .kinematics import link_ends, link_positions, n_links_of
-from .paths import Path, distance_to_path
+from .paths import check_path, distance_to_path
 
 __all__ = [
     "link_errors",
@@ -50,14 +50,6 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 # Argument checks
 # --------------------------------------------------------------------------------------------
-
-def _check_path(path) -> None:
-    if not isinstance(path, Path):
-        raise TypeError(
-            "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
-            f"Path.from_expression(...)), got {type(path).__name__}"
-        )
-
 
 def _check_q(q, n_links, *, numeric_only: bool = False):
     """``q`` as a finite float array of shape (..., N+2) (or a CasADi vector); returns it."""
@@ -143,7 +135,7 @@ def link_errors(path, q, l, n_links: int | None = None):
     >>> link_errors(Line(0.0), [0.0, 0.1, 0.0, 0.0, 0.0], l=0.2).round(12)
     array([0.1, 0.1, 0.1])
     """
-    _check_path(path)
+    check_path(path)
     q = _check_q(q, n_links)
     X, Y = link_positions(q, l, n_links)          # (4)
     return path.phi(X, Y)                          # (8a) at every link centre
@@ -187,7 +179,7 @@ def link_end_errors(path, q, l, n_links: int | None = None):
     >>> np.allclose(tail, [-np.sin(0.1), 0.0]), np.allclose(head, [0.0, np.sin(0.1)])
     (True, True)
     """
-    _check_path(path)
+    check_path(path)
     q = _check_q(q, n_links)
     (xt, yt), (xh, yh) = link_ends(q, l, n_links)
     return path.phi(xt, yt), path.phi(xh, yh)
@@ -234,7 +226,7 @@ def normalized_link_errors(path, q, l, n_links: int | None = None):
     >>> normalized_link_errors(Circle(1.0), [2.0, 0.0, 0.0, 0.0], l=0.1).round(4)
     array([0.6868, 0.8119])
     """
-    _check_path(path)
+    check_path(path)
     q = _check_q(q, n_links)
     X, Y = link_positions(q, l, n_links)
     phi, gx, gy = path.phi_and_grad(X, Y)
@@ -336,7 +328,7 @@ def link_distances(path, q, l, n_links: int | None = None, *, window=None,
     >>> link_distances(Circle(1.0), [2.0, 0.0, 0.0, 0.0], l=0.1).round(12)
     array([0.9, 1.1])
     """
-    _check_path(path)
+    check_path(path)
     q = _check_q(q, n_links, numeric_only=True)
     window = _check_window(window)
     resolution = _check_resolution(resolution)
@@ -445,7 +437,7 @@ def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, sca
     >>> link_areas(Line(0.0), q, l=0.5).round(12)
     array([0.25, 0.25])
     """
-    _check_path(path)
+    check_path(path)
     q = _check_q(q, n_links, numeric_only=True)
     l = check_real("l", l, positive=True)
     samples = check_int("samples", samples, minimum=1)
@@ -557,7 +549,7 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = -1, sca
     >>> chord_configuration(Line(1.0), (0.0, 0.0), 3, 0.5).round(6)
     array([1.06066 , 1.06066 , 0.785398, 0.785398, 0.785398])
     """
-    _check_path(path)
+    check_path(path)
     n = check_int("n_links", n_links, minimum=2)
     l = check_real("l", l, positive=True)
     start = as_finite_array("start", start)
