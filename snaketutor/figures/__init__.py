@@ -3,6 +3,8 @@
 - :mod:`snaketutor.figures.robot`       -- the robot, its shapes and velocities, the corridor
   (Figs. 1 and 6)
 - :mod:`snaketutor.figures.diagrams`    -- the block diagram of the scheme (Fig. 3)
+- :mod:`snaketutor.figures.sketches`    -- labelled sketches: one link and its joint, the
+  chain that the forward kinematics (4) solves for
 - :mod:`snaketutor.figures.fields`      -- paths, the potential (6) and the guidance field (9)
 - :mod:`snaketutor.figures.plans`       -- one MPC plan: the predicted robots, its signals
 - :mod:`snaketutor.figures.closed_loop` -- a recorded closed loop: Figs. 4, 5 and 6
@@ -15,9 +17,9 @@ Every public name of these modules is importable from here, e.g.
 metres; axes are labelled with units.
 """
 
-from . import closed_loop, diagrams, fields, plans, player, realtime, robot, studies
+from . import closed_loop, diagrams, fields, plans, player, realtime, robot, sketches, studies
 
-_MODULES = (robot, diagrams, fields, plans, closed_loop, player, studies, realtime)
+_MODULES = (robot, diagrams, sketches, fields, plans, closed_loop, player, studies, realtime)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 

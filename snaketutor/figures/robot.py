@@ -179,7 +179,7 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(4.0, 2.6), l
         ax0 = axes.flat[0]
         ax0.plot([], [], "kx", mew=2, label="centre of mass p")
         ax0.plot([], [], "*", color="gold", mec="k", ms=10, label="head")
-        ax0.legend(loc="upper left", fontsize=8)
+        ax0.legend(loc="upper left", fontsize=9)
     return fig
 
 
