@@ -26,6 +26,7 @@ parts:
       - file: book/realtime
   - caption: Back matter
     chapters:
+      - file: book/glossary
       - file: book/bibliography
       - file: book/instructors
       - file: book/api
