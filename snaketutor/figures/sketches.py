@@ -198,8 +198,8 @@ def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0)
     ax : matplotlib Axes, optional
         Where to draw; a new figure of 7 x 3.2 in when None.
     theta : array_like, shape (N,), optional
-        The link angles [rad], tail first, ``N >= 2``; by default :data:`CHAIN_ANGLES_DEG`
-        in radians, a four-link robot.
+        The link angles [rad], tail first, ``N >= 2``; by default a four-link robot bent
+        into a V, at -55°, -20°, 20° and 55°.
     l : float
         Half the length of a link, in the sketch's units (> 0).
     fontsize : float
