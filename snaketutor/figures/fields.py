@@ -5,6 +5,8 @@
 - :func:`draw_potential`: filled contours of the potential ``Phi`` with the path, its zero level
   set (6).
 - :func:`draw_guidance_field`: streamlines or arrows of the guidance field (9).
+- :func:`draw_guidance_decomposition`: the guidance vector (9) at a few points, split into its
+  tangential part ``h R(pi/2) grad Phi`` and its normal part ``-k e grad Phi``.
 - :func:`draw_guidance_case`, :func:`guidance_grid`: integral curves of (9) and their error
   ``|Phi|`` against the Lyapunov prediction (the static companion of
   :func:`snaketutor.widgets.guidance_explorer`).
@@ -22,9 +24,11 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
+from matplotlib.ticker import MaxNLocator
 
-from ..guidance import guidance_vector, integral_curve
-from ..paths import Circle, Path, Sinusoid
+from .._validation import as_finite_array
+from ..guidance import check_direction, check_gain, guidance_vector, integral_curve
+from ..paths import Circle, Path, Sinusoid, check_path
 from .robot import robot_axes
 
 __all__ = [
@@ -32,6 +36,7 @@ __all__ = [
     "path_axes",
     "draw_potential",
     "draw_guidance_field",
+    "draw_guidance_decomposition",
     "draw_guidance_case",
     "guidance_grid",
     "draw_path",
@@ -122,6 +127,149 @@ def draw_guidance_field(ax, path: Path, k: float, h: float, *, window=PATH_WINDO
     GX, GY = _grid(window, 201)
     ax.contour(GX, GY, Z, levels=[0.0], colors="k", linewidths=2.2)
     path_axes(ax, window=window, title=ax.get_title() or f"{path.name}: k = {k:g}, h = {h:+g}")
+    return art
+
+
+#: colours of the two parts of (9) and of their sum, in :func:`draw_guidance_decomposition`
+_DECOMPOSITION_COLORS = {"tangential": "tab:blue", "normal": "tab:orange", "field": "k"}
+
+
+def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
+                                window=PATH_WINDOW, levels=None, arrow_scale=None,
+                                annotate: int | None = 0, fontsize: float = 10.0,
+                                legend: bool = True):
+    """The guidance vector (9) at a few points, drawn with its tangential and normal parts.
+
+    At each point ``xi`` three arrows start: the tangential part ``h R(pi/2) grad Phi(xi)``
+    (blue: along the level set through ``xi``), the normal part ``-k e(xi) grad Phi(xi)``
+    (orange: across the level sets, towards the path) and their sum, the guidance vector
+    ``chi(xi)`` of (9) (black). Thin dashed lines close the parallelogram of the sum. Behind
+    them: a few level sets ``Phi = c`` (thin grey, labelled with ``c``) and the path, the zero
+    level set (6), in black. All arrows share one scale, so their lengths compare.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes or None
+        Where to draw; None makes a new figure of 7 x 4.4 in.
+    path : snaketutor.paths.Path
+        The path (its potential ``Phi``).
+    points : array_like, shape (n, 2)
+        The points ``xi`` [m] where the arrows start.
+    k : float
+        Guidance gain ``k > 0`` of (9).
+    h : {1, -1}
+        Direction of travel in (9).
+    window : (x_min, x_max, y_min, y_max)
+        The plotted region [m].
+    levels : sequence of float, optional
+        The level sets drawn besides the path; default six values spread over the window.
+    arrow_scale : float, optional
+        Drawn length [m] per 1 m/s of velocity; default makes the longest arrow a sixth of
+        the window's width.
+    annotate : int or None, default 0
+        Index of the point whose arrows get text labels (None: no labels on the arrows).
+    fontsize : float, default 10
+        Size [pt] of the legend, the arrow labels and the level-set labels.
+    legend : bool, default True
+        Draw a legend naming the three arrows.
+
+    Returns
+    -------
+    dict
+        ``"tangential"``, ``"normal"``, ``"field"``: the three
+        :class:`matplotlib.quiver.Quiver` objects (their ``U``, ``V`` are the vectors [m/s],
+        their offsets the points), and ``"ax"``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a ``path`` that is not a :class:`~snaketutor.paths.Path`, ``k <= 0``, ``h`` not 1
+        or -1, or ``points`` not an array of finite pairs.
+
+    References
+    ----------
+    (9) in the paper (and (6) for the path).
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from snaketutor.paths import Sinusoid
+    >>> art = draw_guidance_decomposition(None, Sinusoid(), [[0.5, 1.2]], k=2.7, h=-1)
+    >>> t, n, chi = (float(art[name].U[0]) for name in ("tangential", "normal", "field"))
+    >>> bool(np.isclose(t + n, chi))
+    True
+    """
+    check_path(path)
+    k = check_gain(k)
+    h = check_direction(h)
+    pts = as_finite_array("points", points, last_dim=2).reshape(-1, 2)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 4.4), layout="constrained")
+    px, py = pts[:, 0], pts[:, 1]
+    phi, gx, gy = (np.asarray(v, dtype=float) * np.ones_like(px)
+                   for v in path.phi_and_grad(px, py))
+    parts = {
+        "tangential": (-h * gy, h * gx),        # h R(pi/2) grad Phi; R(pi/2)(a, b) = (-b, a)
+        "normal": (-k * phi * gx, -k * phi * gy),  # -k e grad Phi
+    }
+    parts["field"] = guidance_vector(path, px, py, k, h)     # chi, (9)
+    parts["field"] = tuple(np.asarray(c, dtype=float) * np.ones_like(px) for c in parts["field"])
+    if arrow_scale is None:
+        longest = max(float(np.max(np.hypot(*v))) for v in parts.values())
+        arrow_scale = (window[1] - window[0]) / 6 / max(longest, 1e-12)
+    # the level sets and the path
+    X, Y = _grid(window, 201)
+    with np.errstate(all="ignore"):
+        Z = np.asarray(path.phi(X, Y), dtype=float)
+    if levels is None:
+        finite = np.abs(Z[np.isfinite(Z)])
+        top = float(np.percentile(finite, 60)) if finite.size else 1.0
+        levels = MaxNLocator(6, symmetric=True).tick_values(-top, top)
+    levels = np.unique(np.asarray(levels, dtype=float))
+    levels = levels[levels != 0]
+    if levels.size:
+        cs = ax.contour(X, Y, Z, levels=levels, colors="0.6", linewidths=0.8,
+                        linestyles="solid")
+        ax.clabel(cs, fmt="%g", fontsize=fontsize)
+    ax.contour(X, Y, Z, levels=[0.0], colors="k", linewidths=2.2)
+    ax.plot([], [], "k-", lw=2.2, label=r"path $\Phi = 0$")
+    ax.plot([], [], "-", color="0.6", lw=0.8, label=r"level sets $\Phi = c$")
+    labels = {"tangential": r"tangential part $hR(\pi/2)\nabla\Phi$",
+              "normal": r"normal part $-k\,e\,\nabla\Phi$",
+              "field": r"guidance vector $\chi$ (9)"}
+    widths = {"tangential": 0.006, "normal": 0.006, "field": 0.008}
+    art = {}
+    for name in ("tangential", "normal", "field"):
+        u, v = parts[name]
+        art[name] = ax.quiver(px, py, u, v, color=_DECOMPOSITION_COLORS[name], angles="xy",
+                              scale_units="xy", scale=1.0 / arrow_scale, width=widths[name],
+                              zorder=4 if name == "field" else 3, label=labels[name])
+    # the parallelogram: tangential tip -> sum tip, normal tip -> sum tip
+    (tu, tv), (nu, nv), (cu, cv) = (parts[n] for n in ("tangential", "normal", "field"))
+    for i in range(len(px)):
+        for du, dv in ((tu[i], tv[i]), (nu[i], nv[i])):
+            ax.plot([px[i] + arrow_scale * du, px[i] + arrow_scale * cu[i]],
+                    [py[i] + arrow_scale * dv, py[i] + arrow_scale * cv[i]],
+                    ":", color="0.4", lw=1, zorder=2)
+    ax.plot(px, py, "o", color="k", ms=4, zorder=5)
+    if annotate is not None:
+        i = int(annotate)
+        for name, text in (("tangential", "tangential"), ("normal", "normal"),
+                           ("field", r"$\chi$")):
+            u, v = parts[name][0][i], parts[name][1][i]
+            norm = max(float(np.hypot(u, v)), 1e-12)
+            du, dv = u / norm, v / norm            # the label sits beyond the arrow's tip
+            ax.annotate(text, (px[i] + arrow_scale * u, py[i] + arrow_scale * v),
+                        xytext=(6 * du, 6 * dv), textcoords="offset points",
+                        ha="left" if du > 0.3 else "right" if du < -0.3 else "center",
+                        va="bottom" if dv > 0.3 else "top" if dv < -0.3 else "center",
+                        fontsize=fontsize, color=_DECOMPOSITION_COLORS[name], zorder=6)
+    path_axes(ax, window=window, title=ax.get_title() or None)
+    if legend:      # below the axes, so that it hides no arrow
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+                  fontsize=fontsize, frameon=False)
+    art["ax"] = ax
     return art
 
 
