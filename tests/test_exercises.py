@@ -155,7 +155,7 @@ MISTAKES = {
     "you used l / 2": lambda q, l: fk(q, l / 2),
     r"you used K instead of K\^T": lambda q, l: (-l * _K(q) @ np.cos(q[2:]) + q[0],
                                                -l * _K(q) @ np.sin(q[2:]) + q[1]),
-    r"you left out \+ e p": lambda q, l: (-l * _K(q).T @ np.cos(q[2:]),
+    r"you left out \+ 1 p": lambda q, l: (-l * _K(q).T @ np.cos(q[2:]),
                                          -l * _K(q).T @ np.sin(q[2:])),
     r"the sign of the l K\^T term is wrong": lambda q, l: (l * _K(q).T @ np.cos(q[2:]) + q[0],
                                                          l * _K(q).T @ np.sin(q[2:]) + q[1]),
@@ -177,7 +177,7 @@ def test_fk_one_coordinate_wrong():
         X, Y = fk(q, l)
         return X, Y - q[1]
 
-    with fails_with(r"your X is right, but your Y: you left out \+ e p"):
+    with fails_with(r"your X is right, but your Y: you left out \+ 1 p"):
         check_link_positions(y_without_p)
 
     def y_off(q, l):

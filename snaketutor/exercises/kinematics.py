@@ -149,12 +149,12 @@ def _fk_variants(q: np.ndarray, l: float) -> dict[str, tuple[np.ndarray, np.ndar
             (-2 * l * K.T @ c + e * px, -2 * l * K.T @ s + e * py),
         "you used l / 2: in (4) l is already half the length of a link":
             (-0.5 * l * K.T @ c + e * px, -0.5 * l * K.T @ s + e * py),
-        "you used K instead of K^T: (4) is X = -l K^T cos(theta) + e p_x":
+        "you used K instead of K^T: (4) is X = -l K^T cos(theta) + 1 p_x":
             (-l * K @ c + e * px, -l * K @ s + e * py),
-        "you left out + e p: (4) adds the centre of mass, X = -l K^T cos(theta) + e p_x and "
-        "Y = -l K^T sin(theta) + e p_y":
+        "you left out + 1 p: (4) adds the centre of mass to every link, "
+        "X = -l K^T cos(theta) + 1 p_x and Y = -l K^T sin(theta) + 1 p_y (1: the vector of ones)":
             (-l * K.T @ c, -l * K.T @ s),
-        "the sign of the l K^T term is wrong: (4) is X = -l K^T cos(theta) + e p_x":
+        "the sign of the l K^T term is wrong: (4) is X = -l K^T cos(theta) + 1 p_x":
             (l * K.T @ c + e * px, l * K.T @ s + e * py),
         "cos and sin are swapped: X uses cos(theta) and Y uses sin(theta) in (4)":
             (-l * K.T @ s + e * px, -l * K.T @ c + e * py),
