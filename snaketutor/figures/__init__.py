@@ -9,15 +9,28 @@
 - :mod:`snaketutor.figures.player`      -- a recorded closed loop animated (matplotlib, HTML)
 - :mod:`snaketutor.figures.studies`     -- Table 1 and the sensitivity study
 - :mod:`snaketutor.figures.realtime`    -- solve-time profiles, the ladder, the horizon sweep
+- :mod:`snaketutor.figures.mpc_intro`   -- the receding horizon, a transcription's sparsity,
+  the multipliers of the limits, what the snake's MPC trades off
 
 Every public name of these modules is importable from here, e.g.
 ``from snaketutor.figures import draw_robot, figure4_angles_velocities``. All lengths are in
 metres; axes are labelled with units.
 """
 
-from . import closed_loop, diagrams, fields, plans, player, realtime, robot, studies
+from . import (
+    closed_loop,
+    diagrams,
+    fields,
+    mpc_intro,
+    plans,
+    player,
+    realtime,
+    robot,
+    studies,
+)
 
-_MODULES = (robot, diagrams, fields, plans, closed_loop, player, studies, realtime)
+_MODULES = (robot, diagrams, fields, plans, closed_loop, player, studies, realtime,
+            mpc_intro)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 
