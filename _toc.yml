@@ -17,6 +17,7 @@ parts:
     numbered: true
     chapters:
       - file: book/link_errors
+      - file: book/mpc_intro
       - file: book/mpc
   - caption: Closed loop and results
     numbered: true
