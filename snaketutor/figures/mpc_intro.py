@@ -285,12 +285,13 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
     """What the snake's MPC trades off, on one plan: the head pulled along the field (9), the
     body fitted to the path.
 
-    Drawn: the path; the plan's head trajectory; the robot at ``q_plan[0]`` (faint) and at
-    ``q_plan[step]``; at the latter, the head's velocity ``pdot_N`` (5) for ``qdot = u +
-    V_c,gen`` (3) and the guidance vector ``v_g,N`` (9) at the head, both as arrows from the
-    head (``arrow_scale`` metres per m/s), the two costs written beside them, and each link's
-    error ``e_i = Phi(X_i, Y_i)`` (8a) as a segment from the link centre to ``(X_i, Y_i -
-    e_i)``: for a path ``Phi = y - f(x)``, the paper's sinusoid among them, the error *is*
+    Drawn: the path; the plan's head trajectory; the robot at ``q_plan[step]``, and faintly
+    at the end of the horizon (and now, ``q_plan[0]``, when ``step > 0``); at ``step``, the
+    head's velocity ``pdot_N`` (5) for ``qdot = u + V_c,gen`` (3) and the guidance vector
+    ``v_g,N`` (9) at the head, both as arrows from the head (``arrow_scale`` metres per m/s),
+    the two costs written beside the head and below the body, and each link's error
+    ``e_i = Phi(X_i, Y_i)`` (8a) as a segment from the link centre to ``(X_i, Y_i - e_i)``:
+    for a path ``Phi = y - f(x)``, the paper's sinusoid among them, the error *is*
     this vertical offset and the segment ends on the path.
 
     Parameters
@@ -347,6 +348,8 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
     robot_axes(ax)
     draw_path(ax, path, (window[0] - 1, window[1] + 1, window[2] - 1, window[3] + 1))
     ax.plot(hx, hy, "-", color="goldenrod", lw=1.5, label="head's planned trajectory")
+    draw_robot(ax, q_plan[-1], l, alpha=0.3, mark_com=False, linewidth=2.0,
+               label="planned robot at the horizon's end")
     if step > 0:
         draw_robot(ax, q_plan[0], l, alpha=0.3, mark_com=False, linewidth=2.0)
     draw_robot(ax, q, l, mark_com=False, linewidth=3.0)
@@ -363,9 +366,9 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
                 xy=tip, xytext=(8, 4), textcoords="offset points", fontsize=fontsize,
                 color="tab:green")
     ax.annotate(r"body: $\mathbf{e}_p^T\mathbf{Q}\,\mathbf{e}_p$",
-                xy=(X[0], Y[0] - errors[0] / 2), xytext=(-10, -28),
+                xy=(X.mean(), min(Y.min(), (Y - errors).min())), xytext=(0, -10),
                 textcoords="offset points", fontsize=fontsize, color="tab:purple",
-                ha="right")
+                ha="center", va="top")
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
     return {"head_velocity": pdot, "guidance": v_g, "errors": errors}
