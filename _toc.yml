@@ -28,4 +28,5 @@ parts:
     chapters:
       - file: book/bibliography
       - file: book/instructors
+      - file: book/benchmark
       - file: book/api
