@@ -18,7 +18,7 @@ paper-faithful baseline (``opti-mx``) and against do-mpc. Timings are never asse
 tests; the tests assert the optimum and the closed-loop errors.
 
 ``--json FILE`` also writes the rows as JSON, in the schema of ``benchmarks/record.py`` (the
-"Making it real-time" chapter reads ``benchmarks/results.json``).
+appendix "the solver benchmark", book/benchmark.md, reads ``benchmarks/results.json``).
 """
 
 from __future__ import annotations

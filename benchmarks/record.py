@@ -2,7 +2,7 @@
 benchmark prints beside its results.
 
 ``bench_solvers.py --json FILE`` writes the record; :func:`load_benchmark` reads and checks it.
-The book's chapter "Making it real-time" reads the JSON itself.
+The book's appendix "the solver benchmark" (book/benchmark.md) reads the JSON itself.
 """
 
 from __future__ import annotations

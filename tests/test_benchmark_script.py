@@ -1,5 +1,5 @@
 """The benchmark command must not rot: a short run of benchmarks/bench_solvers.py writes the
-table and the JSON record the book's chapter reads. No timing is asserted."""
+table and the JSON record the book's appendix reads. No timing is asserted."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def test_a_short_benchmark_run_writes_table_and_record(tmp_path):
 
 
 def test_the_recorded_benchmark_is_complete():
-    """benchmarks/results.json (the chapter's source) has every variant of the benchmark."""
+    """benchmarks/results.json (the appendix's source) has every variant of the benchmark."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from bench_solvers import VARIANTS
     record = json.loads((ROOT / "benchmarks" / "results.json").read_text())
