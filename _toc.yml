@@ -30,4 +30,5 @@ parts:
       - file: book/glossary
       - file: book/bibliography
       - file: book/instructors
+      - file: book/benchmark
       - file: book/api
