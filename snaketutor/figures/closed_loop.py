@@ -92,21 +92,24 @@ def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     return out
 
 
-def figure4_angles_velocities(result, *, figsize=(11.0, 5.0)):
-    """The paper's Fig. 4: joint angles phi (left) and configuration velocities qdot (right).
+def figure4_angles_velocities(result, *, figsize=(7.0, 7.6)):
+    """The paper's Fig. 4: joint angles phi and configuration velocities qdot, stacked.
 
-    Left: ``phi_i(t_k)`` [deg] with the limits ``+-phi_max`` of (11c). Right, as in the paper,
-    the configuration velocities ``qdot = u + V_c,gen`` ((3), the TRUE current), drawn as the
-    steps they are (the input is held over each interval): the linear ones [m/s] on top, the
-    link-angle rates [deg/s] below. The limits of (11d) bound the INPUT ``u``, not ``qdot``:
-    for the link angles the two coincide (the current does not turn the links), for the
-    position the dashed lines ``+-u_max`` bound ``u`` and the dotted ones ``u_max + V_c`` bound
-    ``qdot`` itself.
+    Top: ``phi_i(t_k)`` [deg] with the limits ``+-phi_max`` of (11c) (the paper's left
+    panel). Middle and bottom, as in the paper's right panel, the configuration velocities
+    ``qdot = u + V_c,gen`` ((3), the TRUE current), drawn as the steps they are (the input is
+    held over each interval): the linear ones [m/s], then the link-angle rates [deg/s]. The
+    limits of (11d) bound the INPUT ``u``, not ``qdot``: for the link angles the two coincide
+    (the current does not turn the links), for the position the dashed lines ``+-u_max``
+    bound ``u`` and the dotted ones ``u_max + V_c`` bound ``qdot`` itself. The three panels
+    share the time axis; each legend sits to the right of its panel.
 
     Parameters
     ----------
     result : SimulationResult
         A recorded closed loop (nothing is solved).
+    figsize : (float, float)
+        [in] the figure's size; the default fits a book's column (7 in).
 
     Returns
     -------
@@ -122,59 +125,59 @@ def figure4_angles_velocities(result, *, figsize=(11.0, 5.0)):
     t = result.t
     n = result.n_links
     qdot = kinematic_model(result.q[:-1], result.u, current)           # (3)
-    tt = t                                                             # steps over [t_k, t_k+1)
-    steps = np.vstack([qdot, qdot[-1:]])
-    fig = plt.figure(figsize=figsize, layout="constrained")
-    gs = fig.add_gridspec(2, 2)
-    ax_phi = fig.add_subplot(gs[:, 0])
-    ax_lin = fig.add_subplot(gs[0, 1])
-    ax_ang = fig.add_subplot(gs[1, 1], sharex=ax_lin)
+    steps = np.vstack([qdot, qdot[-1:]])                               # over [t_k, t_k+1)
+    fig, (ax_phi, ax_lin, ax_ang) = plt.subplots(3, 1, figsize=figsize, sharex=True,
+                                                 layout="constrained")
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, max(n - 1, 1)))
     phi = np.rad2deg(result.joint_angles)
     for i in range(n - 1):
         ax_phi.plot(t, phi[:, i], lw=1.3, color=colors[i], label=rf"$\phi_{i + 1}$")
     lim = np.rad2deg(s["joint_limit"])
-    ax_phi.axhline(lim, color="k", ls="--", lw=1, label=rf"$\pm\phi_{{\max}}$ = ±{lim:g}° (11c)")
+    ax_phi.axhline(lim, color="k", ls="--", lw=1, label=rf"$\pm${lim:g}° (11c)")
     ax_phi.axhline(-lim, color="k", ls="--", lw=1)
     ax_phi.set_ylabel("joint angle φ [deg]")
-    ax_phi.set_title("relative joint angles φ = Dθ")
+    ax_phi.set_title("relative joint angles φ = Dθ", fontsize=10)
     vmax = s["linear_rate_limit"]
-    for i, (name, color) in enumerate(((r"$\dot p_x$", "tab:blue"), (r"$\dot p_y$", "tab:orange"))):
-        ax_lin.step(tt, steps[:, i], where="post", lw=1.4, color=color, label=name)
+    for i, (name, color) in enumerate(((r"$\dot p_x$", "tab:blue"),
+                                       (r"$\dot p_y$", "tab:orange"))):
+        ax_lin.step(t, steps[:, i], where="post", lw=1.4, color=color, label=name)
         for sign in (1, -1):
             ax_lin.axhline(sign * vmax + current[i], color=color, ls=":", lw=1)
-    ax_lin.axhline(vmax, color="k", ls="--", lw=1, label=rf"$\pm u_{{\max}}$ = ±{vmax:g} m/s (11d)")
+    ax_lin.axhline(vmax, color="k", ls="--", lw=1, label=rf"$\pm${vmax:g} m/s (11d)")
     ax_lin.axhline(-vmax, color="k", ls="--", lw=1)
-    ax_lin.plot([], [], "k:", lw=1, label=r"$\pm u_{\max} + V_c$ (bound on $\dot q$)")
-    ax_lin.set_ylabel("linear velocity [m/s]")
-    ax_lin.set_title(r"configuration velocities $\dot q = u + V_{c,gen}$ (3)")
+    ax_lin.plot([], [], "k:", lw=1, label=r"$\pm u_{\max} + V_c$")
+    ax_lin.set_ylabel("linear [m/s]")
+    ax_lin.set_title(r"configuration velocities $\dot q = u + V_{c,gen}$ (3)", fontsize=10)
     wmax = np.rad2deg(s["angular_rate_limit"])
     for i in range(n):
-        ax_ang.step(tt, np.rad2deg(steps[:, 2 + i]), where="post", lw=1.1,
-                    color=plt.cm.plasma(i / max(n - 1, 1) * 0.85), label=rf"$\dot\theta_{i + 1}$")
+        ax_ang.step(t, np.rad2deg(steps[:, 2 + i]), where="post", lw=1.1,
+                    color=plt.cm.plasma(i / max(n - 1, 1) * 0.85),
+                    label=rf"$\dot\theta_{i + 1}$")
     ax_ang.axhline(wmax, color="k", ls="--", lw=1, label=rf"±{wmax:g}°/s (11d)")
     ax_ang.axhline(-wmax, color="k", ls="--", lw=1)
     ax_ang.set_ylabel("link-angle rate [deg/s]")
-    for ax in (ax_phi, ax_ang):
-        ax.set_xlabel("time t [s]")
+    ax_ang.set_xlabel("time t [s]")
     for ax in (ax_phi, ax_lin, ax_ang):
         ax.grid(True, alpha=0.3)
         ax.set_xlim(t[0], t[-1])
-        ax.legend(fontsize=7, ncol=3 if ax is not ax_lin else 2, loc="lower right")
+        ax.legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5),
+                  borderaxespad=0.0)
     return fig
 
 
-def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(11.0, 3.6)):
+def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(7.0, 3.6)):
     """The paper's Fig. 5: each link's error ``e_p,i(t_k) = Phi(X_i, Y_i)`` (8a) over time.
 
     With ``zoom_after`` a second panel repeats the curves from that time on, where the start-up
-    no longer dominates the scale.
+    no longer dominates the scale. One legend, below the panels, names the links.
 
     Parameters
     ----------
     result : SimulationResult
     zoom_after : float or None
         [s] start of the zoomed panel; None for one panel.
+    figsize : (float, float)
+        [in] the figure's size; the default fits a book's column (7 in).
 
     Returns
     -------
@@ -198,21 +201,22 @@ def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(11.0
             ax.plot(t, e[:, i], lw=1.3, color=colors[i], label=name)
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_xlabel("time t [s]")
-        ax.set_ylabel(r"link error $e_{p,i} = \Phi(X_i, Y_i)$ " + unit)
         ax.grid(True, alpha=0.3)
-    axes[0].set_title("closed-loop link errors")
+    axes[0].set_ylabel(r"link error $e_{p,i} = \Phi(X_i, Y_i)$ " + unit)
+    axes[0].set_title("closed-loop link errors", fontsize=10)
     axes[0].set_xlim(t[0], t[-1])
     if zoom_after is not None:
         keep = t >= zoom_after
         axes[1].set_xlim(zoom_after, t[-1])
         span = max(float(np.abs(e[keep]).max()), 1e-12)
         axes[1].set_ylim(-1.1 * span, 1.1 * span)
-        axes[1].set_title(f"zoom: t ≥ {zoom_after:g} s")
-    axes[-1].legend(fontsize=7, ncol=2, loc="lower right")
+        axes[1].set_title(f"zoom: t ≥ {zoom_after:g} s", fontsize=10)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+               ncol=3, fontsize=9)
     return fig
 
 
-def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(11.0, 3.6),
+def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(7.0, 3.1),
                       trail: bool = True):
     """The paper's Fig. 6: the robot on the path at the samples nearest to ``times``.
 
@@ -239,30 +243,51 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
     if not idx:
         raise ValueError(f"times: none of {tuple(times)} s lies inside the run "
                          f"(0 to {result.t[-1]:g} s)")
-    if ax is None:
+    own_figure = ax is None
+    if own_figure:
         _, ax = plt.subplots(figsize=figsize, layout="constrained")
-    robot_axes(ax, title="the robot on the path near t = "
-               + ", ".join(f"{result.t[k]:g}" for k in idx) + " s")
+    robot_axes(ax)
+    ax.set_title("the robot near t = " + ", ".join(f"{result.t[k]:g}" for k in idx) + " s",
+                 fontsize=10)
     window = _result_window(result, idx, l)
     if trail:
         hx, hy = head_position(result.q, l)
         keep = (hx > window[0]) & (hx < window[1])
         ax.plot(hx[keep], hy[keep], ":", color="0.5", lw=1, label="head's trajectory")
     draw_path(ax, path, (window[0] - 1, window[1] + 1, window[2] - 1, window[3] + 1))
+    # labels never cover one another: a label that would overlap an earlier one moves up
+    # (its size estimated from the font: 9 pt, about 0.55 em per character)
+    fig = ax.figure
+    box = ax.get_window_extent()
+    per_inch_x = (window[1] - window[0]) / max(box.width / fig.dpi, 1e-6)
+    per_inch_y = (window[3] - window[2]) / max(box.height / fig.dpi, 1e-6)
+    per_inch = max(per_inch_x, per_inch_y)          # equal aspect: the larger one wins
+    line = 1.8 * 9 / 72 * per_inch          # with a margin: the layout shrinks the axes
+    placed = []
     for j, k in enumerate(idx):
         draw_robot(ax, result.q[k], l, mark_com=True, mark_head=True,
                    label="links" if j == 0 else None)
         (xt, yt), (xh, yh) = link_ends(result.q[k], l)
-        ax.annotate(f"t = {result.t[k]:g} s", (result.q[k, 0], max(yt.max(), yh.max()) + 0.12),
-                    ha="center", va="bottom", fontsize=9)
+        text = f"t = {result.t[k]:g} s"
+        half = 0.7 * len(text) * 0.55 * 9 / 72 * per_inch
+        x, y = result.q[k, 0], max(yt.max(), yh.max()) + 0.12
+        while any(abs(x - a) < half + b_half and abs(y - b) < line
+                  for a, b, b_half in placed):
+            y += line
+        placed.append((x, y, half))
+        ax.annotate(text, (x, y), ha="center", va="bottom", fontsize=9)
     ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2] - 0.1, window[3] + 0.2)
-    ax.legend(fontsize=8, loc="lower right")
+    top = max(y for _, y, _ in placed) + 1.2 * line
+    ax.set_ylim(window[2] - 0.1, max(window[3] + 0.2, top))
+    if own_figure:
+        ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3)
+    else:
+        ax.legend(fontsize=9, loc="lower right")
     return ax
 
 
 def closed_loop_summary(result, *, path=None, times=None, title: str | None = None,
-                        figsize=(11.0, 3.4)):
+                        figsize=(7.0, 3.4)):
     """One run at a glance: the robot at a few times on the path (left), link errors (right).
 
     Used by :func:`snaketutor.widgets.closed_loop_explorer`; reads a recorded result.
@@ -286,15 +311,16 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
     ax_e.set_xlabel("time t [s]")
     ax_e.set_ylabel(r"link errors $e_{p,i}$ " + _error_unit(result))
     ax_e.grid(True, alpha=0.3)
-    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}, active = {m['active_constraints']}, "
-                   f"failed solves = {m.get('failures', 0)}", fontsize=9)
+    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}, active = "
+                   f"{m['active_constraints']},\nfailed solves = {m.get('failures', 0)}",
+                   fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
-def closed_loop_grid(results, titles=None, *, ncols: int = 3, times=None,
-                     panel_size=(4.2, 2.6)):
+def closed_loop_grid(results, titles=None, *, ncols: int = 2, times=None,
+                     panel_size=(3.5, 2.4)):
     """Static companion of the closed-loop explorer: one panel per precomputed run.
 
     Each panel shows the path, the head's trajectory and the robot at a few times, titled with
@@ -332,5 +358,5 @@ def closed_loop_grid(results, titles=None, *, ncols: int = 3, times=None,
         ax.set_title(f"{label}mean |e| = {res.metrics['avg_link_error']:.4f}", fontsize=9)
         ax.legend().remove()
         for txt in list(ax.texts):
-            txt.set_fontsize(7)
+            txt.set_fontsize(9)
     return fig
