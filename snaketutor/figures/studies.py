@@ -92,7 +92,7 @@ def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(7.0, 5.4
         raise TypeError(f"study must be a SensitivityStudy (from snaketutor.studies.sensitivity."
                         f"sensitivity()), got {type(study).__name__}")
     recs = study.records()
-    labels = [f"{r['group']}: {r['value']}" for r in recs]
+    labels = [r["value"] for r in recs]              # each names what it changed
     y = np.arange(len(recs))[::-1]
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
     ax.barh(y + 0.2, [r["avg_link_error"] for r in recs], height=0.4,
