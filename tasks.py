@@ -28,6 +28,7 @@ says why.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import re
 import shutil
@@ -131,16 +132,31 @@ def test(args: list[str]) -> None:
 
 
 def lab(args: list[str]) -> None:
+    """JupyterLab on the repository: the chapters (book/) and the exported notebooks (notebooks/).
+
+    The file browser opens in book/; the chapters open as notebooks on a double click
+    (jupytext, with the repository's jupytext.toml), MyST roles and directives render in them
+    (jupyterlab-myst), and saving one leaves it byte-identical (tests/test_roundtrip.py).
+    """
     ensure_env()
     _lab_settings()
     extra = []
     if hasattr(os, "geteuid") and os.geteuid() == 0 and "--allow-root" not in args:
         extra.append("--allow-root")  # JupyterLab refuses to start as root without it
-    _run(BIN / "jupyter-lab", f"--ServerApp.root_dir={ROOT / 'book'}", *extra, *args)
+    if not any(a.startswith(("--ServerApp.default_url", "--LabApp.default_url")) for a in args):
+        extra.append("--ServerApp.default_url=/lab/tree/book")
+    _run(BIN / "jupyter-lab", f"--ServerApp.root_dir={ROOT}", *extra, *args)
 
 
 def _lab_settings() -> None:
-    """Make JupyterLab open the chapters (.md) as notebooks on a double click (jupytext)."""
+    """The chapters (.md) open as notebooks on a double click (jupytext); MyST renders in them.
+
+    JupyterLab reads these settings from .venv (share/jupyter/lab/settings/overrides.json), so
+    nothing of the user's own JupyterLab set-up changes. jupyterlab-myst (pinned in
+    requirements.txt) renders the MyST of the chapters' Markdown cells: cross-reference targets,
+    {cite}, {ref}, admonitions, math. It is on once installed; a `jupyter labextension disable`
+    of it in .venv is undone here.
+    """
     settings = VENV / "share" / "jupyter" / "lab" / "settings" / "overrides.json"
     text = (
         '{\n  "@jupyterlab/docmanager-extension:plugin": {\n    "defaultViewers": {\n'
@@ -150,6 +166,17 @@ def _lab_settings() -> None:
     if not settings.exists() or settings.read_text() != text:
         settings.parent.mkdir(parents=True, exist_ok=True)
         settings.write_text(text)
+    if not (VENV / "share" / "jupyter" / "labextensions" / "jupyterlab-myst").is_dir():
+        print("jupyterlab-myst is not installed in .venv: MyST will show as raw text in the "
+              "notebooks (pip install -r requirements.txt).", flush=True)
+    page_config = VENV / "etc" / "jupyter" / "labconfig" / "page_config.json"
+    if page_config.is_file():
+        config = json.loads(page_config.read_text() or "{}")
+        disabled = config.get("disabledExtensions") or {}
+        if disabled.get("jupyterlab-myst"):
+            disabled.pop("jupyterlab-myst")
+            page_config.write_text(json.dumps(config, indent=2) + "\n")
+            print("enabled jupyterlab-myst again (it was disabled in .venv)", flush=True)
 
 
 def export(args: list[str]) -> None:
