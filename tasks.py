@@ -30,7 +30,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -180,97 +179,9 @@ def _lab_settings() -> None:
 
 
 def export(args: list[str]) -> None:
+    """Execute the chapters and write them as self-contained notebooks into notebooks/."""
     ensure_env()
-    _run(PY, Path(__file__).resolve(), "_export", *args)
-
-
-def _export(args: list[str]) -> None:
-    """(Runs inside .venv.) Execute the chapters in book/ and write them to notebooks/."""
-    import jupytext
-    import nbformat
-    import yaml
-    from nbclient import NotebookClient
-
-    no_solutions = "--no-solutions" in args
-    wanted = [a for a in args if a != "--no-solutions"]
-    unknown = [a for a in wanted if a.startswith("-")]
-    if unknown:
-        sys.exit(f"export: unknown option {unknown[0]} (known: --no-solutions)")
-    chapters = [path for path in _toc_files(yaml.safe_load((ROOT / "_toc.yml").read_text()))
-                if _is_notebook(path)]
-    if wanted:
-        names = {Path(path).stem: path for path in chapters}
-        missing = [w for w in wanted if Path(w).stem not in names]
-        if missing:
-            sys.exit(f"export: no chapter named {', '.join(missing)}; "
-                     f"the chapters are: {', '.join(names)}")
-        chapters = [names[Path(w).stem] for w in wanted]
-    out = ROOT / "notebooks"
-    out.mkdir(exist_ok=True)
-    if (ROOT / "book" / "_static").is_dir():
-        shutil.copytree(ROOT / "book" / "_static", out / "_static", dirs_exist_ok=True)
-    for path in chapters:
-        print(f"executing {path} ...", flush=True)
-        nb = jupytext.read(path, fmt="md:myst")
-        NotebookClient(nb, timeout=600, kernel_name="python3",
-                       resources={"metadata": {"path": str(ROOT / "book")}}).execute()
-        if no_solutions:
-            nb.cells = _without_solutions(nb.cells)
-        nb.metadata.pop("jupytext", None)  # a plain .ipynb, not paired with a text file
-        target = out / (path.stem + ".ipynb")
-        nbformat.write(nb, target)
-        print(f"  -> {target.relative_to(ROOT)}", flush=True)
-    print(f"\n{len(chapters)} notebooks in {out}")
-
-
-def _toc_files(node) -> list[Path]:
-    """The files of _toc.yml in reading order (root first)."""
-    files = []
-    if isinstance(node, dict):
-        for key in ("root", "file"):
-            if isinstance(node.get(key), str):
-                files.append(ROOT / (node[key] + ("" if node[key].endswith(".md") else ".md")))
-        for value in node.values():
-            if isinstance(value, (list, dict)):
-                files.extend(_toc_files(value))
-    elif isinstance(node, list):
-        for item in node:
-            files.extend(_toc_files(item))
-    return files
-
-
-def _is_notebook(path: Path) -> bool:
-    return path.exists() and "format_name: myst" in path.read_text(encoding="utf-8")[:600]
-
-
-def _without_solutions(cells) -> list:
-    """Drop everything between ```{solution-start} and ```{solution-end} (both included)."""
-    start = re.compile(r"^\s*(`{3,}|:{3,})\{solution-start\}")
-    end = re.compile(r"^\s*(`{3,}|:{3,})\{solution-end\}")
-    kept, inside, close = [], False, None
-    for cell in cells:
-        if cell.cell_type != "markdown":
-            if not inside:
-                kept.append(cell)
-            continue
-        lines = []
-        for line in cell.source.splitlines():
-            if close is not None:          # the closing fence of solution-start/-end
-                if line.strip() == close:
-                    close = None
-                continue
-            if not inside and (m := start.match(line)):
-                inside, close = True, m.group(1)
-                continue
-            if inside and (m := end.match(line)):
-                inside, close = False, m.group(1)
-                continue
-            if not inside:
-                lines.append(line)
-        cell.source = "\n".join(lines).strip("\n")
-        if cell.source:
-            kept.append(cell)
-    return kept
+    _run(PY, "tools/export_notebooks.py", *args)
 
 
 def clean(args: list[str]) -> None:
@@ -280,7 +191,7 @@ def clean(args: list[str]) -> None:
 
 
 COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "bench": bench,
-            "clean": clean, "_export": _export}
+            "clean": clean}
 
 
 def main(argv: list[str]) -> None:
