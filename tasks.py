@@ -81,10 +81,65 @@ def ensure_env() -> None:
 BOOK_FLAGS = ("--builder", "html", "-W", "-n", "--keep-going")
 
 
+BUILD = ROOT / "_build"
+BUILT_STAMP = BUILD / "html" / ".snaketutor-built"   # written after a successful `book`
+# What the built HTML is made of: the chapters execute the package, so it counts too.
+BOOK_SOURCES = ("book", "snaketutor", "_config.yml", "_toc.yml", "requirements.txt")
+
+
 def book(args: list[str]) -> None:
+    """Build the book (every chapter executed) into _build/html; ``--student``: the edition
+    without the exercises' solutions into _build/student/html, from the full build's outputs."""
     ensure_env()
+    if "--student" in args:
+        args = [a for a in args if a != "--student"]
+        _ensure_built()
+        _run(PY, "tools/student_edition.py", "--from", BUILD,
+             "--out", BUILD / "student" / "html", *BOOK_FLAGS, *args)
+        return
+    BUILT_STAMP.unlink(missing_ok=True)
     _run(BIN / "jupyter-book", "build", ".", *BOOK_FLAGS, *args)
-    print(f"\nThe book is built. Open: file://{ROOT / '_build' / 'html' / 'index.html'}")
+    BUILT_STAMP.write_text("the last `python3 tasks.py book` succeeded\n")
+    print(f"\nThe book is built. Open: file://{BUILD / 'html' / 'index.html'}")
+
+
+def _newest_source() -> float:
+    newest = 0.0
+    for name in BOOK_SOURCES:
+        path = ROOT / name
+        files = [path] if path.is_file() else path.rglob("*")
+        for f in files:
+            if f.is_file() and not {"__pycache__", ".ipynb_checkpoints"} & set(f.parts):
+                newest = max(newest, f.stat().st_mtime)
+    return newest
+
+
+def _ensure_built() -> None:
+    """Build the book unless the last successful build is newer than every source."""
+    if BUILT_STAMP.is_file() and BUILT_STAMP.stat().st_mtime > _newest_source():
+        print(f"Reusing the book built in {BUILD / 'html'} (newer than every source).",
+              flush=True)
+        return
+    book([])
+
+
+def pdf(args: list[str]) -> None:
+    """The whole book as one PDF in _build/pdf/ (``--student``: the student edition)."""
+    ensure_env()
+    student = "--student" in args
+    args = [a for a in args if a != "--student"]
+    if student:
+        book(["--student"])
+        html, out = BUILD / "student" / "html", BUILD / "pdf" / "snaketutor-student.pdf"
+        edition = "The student edition, without the exercises' solutions."
+    else:
+        _ensure_built()
+        html, out = BUILD / "html", BUILD / "pdf" / "snaketutor.pdf"
+        edition = "The full edition, with the exercises' solutions."
+    ensure_chromium()
+    if not shutil.which("chromium"):
+        sys.exit("pdf: Chromium is needed to print the book (Debian's chromium).")
+    _run(PY, "tools/print_pdf.py", "--html", html, "--out", out, "--edition", edition, *args)
 
 
 def bench(args: list[str]) -> None:
@@ -99,22 +154,22 @@ def bench(args: list[str]) -> None:
 
 
 def ensure_chromium() -> None:
-    """Install Debian's chromium for the browser test when missing, if this is root with apt."""
+    """Install Debian's chromium (the browser test, the PDF) when missing, as root with apt."""
     if shutil.which("chromium"):
         return
     is_root = hasattr(os, "geteuid") and os.geteuid() == 0
     if not (is_root and shutil.which("apt-get")):
         print("chromium is missing and cannot be installed here (needs root and apt-get): "
-              "the browser test will be skipped.", flush=True)
+              "the browser test is skipped and no PDF can be printed.", flush=True)
         return
-    print("Installing Debian's chromium for the browser test (once) ...", flush=True)
+    print("Installing Debian's chromium for the browser test and the PDF (once) ...", flush=True)
     env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
     for cmd in (["apt-get", "update", "-qq"],
                 ["apt-get", "install", "-y", "-qq", "--no-install-recommends", "chromium"]):
         result = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
         if result.returncode != 0:
-            print(f"'{' '.join(cmd)}' failed (the browser test will be skipped):\n"
+            print(f"'{' '.join(cmd)}' failed (no browser test, no PDF):\n"
                   f"{result.stderr.strip()[-2000:]}", flush=True)
             return
 
@@ -190,8 +245,8 @@ def clean(args: list[str]) -> None:
     shutil.rmtree(ROOT / "_build", ignore_errors=True)
 
 
-COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "bench": bench,
-            "clean": clean}
+COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "pdf": pdf,
+            "bench": bench, "clean": clean}
 
 
 def main(argv: list[str]) -> None:
