@@ -2,6 +2,16 @@
 
 from __future__ import annotations
 
+import fcntl
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import pytest
 
 
@@ -19,3 +29,81 @@ def _bench_row(variant, median, p99=None, error=0.065, loop=0.05, speed=None, do
 def bench_row():
     """``bench_row(variant, median_ms, ...)``: a row of a comparison, made up for a test."""
     return _bench_row
+
+
+# --------------------------------------------------------------------------------------------
+# the built book, once per test run (tests/test_browser.py, test_pdf.py, test_student_edition.py)
+# --------------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD_TIMEOUT = 900  # [s] for the full build inside the tests
+
+
+def _tasks_module():
+    spec = importlib.util.spec_from_file_location("snaketutor_tasks", ROOT / "tasks.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _build_book(out: Path) -> dict:
+    """Build the book with the flags of ``tasks.py book`` under ``out``; the outcome."""
+    cmd = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(ROOT),
+           "--path-output", str(out), *_tasks_module().BOOK_FLAGS]
+    start = time.perf_counter()
+    try:  # the whole build takes a few minutes; a stuck kernel must fail the tests, not CI's clock
+        result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True,
+                                timeout=BUILD_TIMEOUT)
+        log, code = result.stdout + result.stderr, result.returncode
+    except subprocess.TimeoutExpired as exc:
+        log = (exc.stdout or b"").decode(errors="replace") if isinstance(exc.stdout, bytes) \
+            else (exc.stdout or "")
+        code = f"timeout after {BUILD_TIMEOUT} s (a cell or the kernel is stuck)"
+    (out / "build.log").write_text(log)
+    return {"cmd": " ".join(cmd), "returncode": code, "log_tail": log[-6000:],
+            "seconds": round(time.perf_counter() - start)}
+
+
+@pytest.fixture(scope="session")
+def built_book(tmp_path_factory) -> Path:
+    """The book built with the flags of ``tasks.py book``: its html folder (``jupyter_execute``
+    beside it).
+
+    ``SNAKETUTOR_BUILT_BOOK=<folder with index.html>`` reuses a finished build. Otherwise the book
+    is built once per test run: under pytest-xdist the first worker to ask builds it into the
+    run's shared temporary folder while the others wait on a lock, and all use that build.
+    """
+    reuse = os.environ.get("SNAKETUTOR_BUILT_BOOK")
+    if reuse:
+        html_dir = Path(reuse)
+        assert (html_dir / "index.html").is_file(), (
+            f"SNAKETUTOR_BUILT_BOOK={reuse} has no index.html")
+        return html_dir
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    out, outcome_file = shared / "book-build", shared / "book-build.json"
+    with open(shared / "book-build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not outcome_file.is_file():
+            out.mkdir(exist_ok=True)
+            outcome_file.write_text(json.dumps(_build_book(out)))
+        fcntl.flock(lock, fcntl.LOCK_UN)
+    outcome = json.loads(outcome_file.read_text())
+    if outcome["returncode"] != 0:
+        pytest.fail(f"the book build failed ({outcome['returncode']}, {outcome['seconds']} s): "
+                    f"{outcome['cmd']}\n...\n{outcome['log_tail']}", pytrace=False)
+    return out / "_build" / "html"
+
+
+@pytest.fixture(scope="session")
+def chromium_executable() -> str:
+    """Debian's chromium (with Playwright to drive it), or a skip that says which is missing."""
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        pytest.skip("Playwright is not installed (it is pinned in requirements.txt)")
+    executable = shutil.which("chromium")
+    if executable is None:
+        pytest.skip("Debian's chromium is not installed: `python3 tasks.py test` installs it "
+                    "(apt-get install chromium) when run as root with apt-get")
+    return executable

@@ -1,7 +1,8 @@
 """The rendered book, tested as a reader sees it: every page in headless Chromium, offline.
 
-The book is built once per test session (the full build, every chapter executed, with the
-flags of ``python3 tasks.py book``: ``-W -n``) into a temporary folder and served over
+The book is built once per test run (the full build, every chapter executed, with the flags
+of ``python3 tasks.py book``: ``-W -n``; the ``built_book`` fixture of tests/conftest.py, shared
+with the PDF and student-edition tests) into a temporary folder and served over
 ``http://127.0.0.1`` by a threaded ``http.server`` (file:// breaks RequireJS in some cases).
 Every page is then opened in Debian's ``chromium`` driven by Playwright, and must show:
 
@@ -27,15 +28,10 @@ from __future__ import annotations
 
 import functools
 import html.parser
-import importlib.util
 import json
-import os
 import re
 import shutil
-import subprocess
-import sys
 import threading
-import time
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
@@ -44,7 +40,6 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-BUILD_TIMEOUT = 900  # [s] for the full build inside the test
 SCREENSHOTS = ROOT / "artifacts" / "screenshots"
 
 # The flags of headless runs on this kind of machine (see book_metrics.py too): without the
@@ -60,13 +55,6 @@ CHROMIUM_FLAGS = [
 ]
 
 WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
-
-
-def _tasks_module():
-    spec = importlib.util.spec_from_file_location("snaketutor_tasks", ROOT / "tasks.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _toc_docnames() -> list[str]:
@@ -94,38 +82,6 @@ PAGES = [f"{name}.html" for name in _toc_docnames() + GENERATED_PAGES]
 # --------------------------------------------------------------------------------------------
 # the build and the server
 # --------------------------------------------------------------------------------------------
-
-@pytest.fixture(scope="session")
-def built_book(tmp_path_factory) -> Path:
-    """The book, built once per session with the flags of ``tasks.py book``: its html folder."""
-    reuse = os.environ.get("SNAKETUTOR_BUILT_BOOK")
-    if reuse:
-        html_dir = Path(reuse)
-        assert (html_dir / "index.html").is_file(), (
-            f"SNAKETUTOR_BUILT_BOOK={reuse} has no index.html")
-        return html_dir
-    out = tmp_path_factory.mktemp("book-build")
-    jupyter_book = Path(sys.executable).parent / "jupyter-book"
-    cmd = [str(jupyter_book), "build", str(ROOT), "--path-output", str(out),
-           *_tasks_module().BOOK_FLAGS]
-    start = time.perf_counter()
-    try:  # the whole build takes ~1.5 min here; a stuck kernel must fail the test, not CI's clock
-        result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True,
-                                timeout=BUILD_TIMEOUT)
-    except subprocess.TimeoutExpired as exc:
-        log = (exc.stdout or b"").decode(errors="replace") if isinstance(exc.stdout, bytes) \
-            else (exc.stdout or "")
-        pytest.fail(f"the book build did not finish in {BUILD_TIMEOUT} s (a cell or the kernel "
-                    f"is stuck): {' '.join(cmd)}\n...\n{log[-6000:]}", pytrace=False)
-    elapsed = time.perf_counter() - start
-    log = result.stdout + result.stderr
-    (out / "build.log").write_text(log)
-    if result.returncode != 0:
-        pytest.fail(f"the book build failed (exit {result.returncode}, {elapsed:.0f} s): "
-                    f"{' '.join(cmd)}\n...\n{log[-6000:]}", pytrace=False)
-    print(f"\nbook built in {elapsed:.0f} s into {out}")
-    return out / "_build" / "html"
-
 
 class _QuietHandler(SimpleHTTPRequestHandler):
     def log_message(self, *args):  # keep the test output clean
