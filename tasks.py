@@ -1,28 +1,38 @@
 #!/usr/bin/env python3
 """The project's commands, with nothing but Python 3.11 and pip needed to run them.
 
-    python3 tasks.py book    build the book (executes every chapter) into _build/html
-    python3 tasks.py test    ruff, then every test: package, doctests, every chapter cell by cell
-    python3 tasks.py lab     open JupyterLab on the chapters (book/), which open as notebooks
-    python3 tasks.py export  execute every chapter and write it as a notebook into notebooks/
-    python3 tasks.py bench   run the solver benchmark, benchmarks/bench_solvers.py
+    python3 tasks.py book            build the book (executes every chapter) into _build/html
+    python3 tasks.py test            ruff, then every test: package, doctests, every chapter
+    python3 tasks.py lab             JupyterLab on the repository, opening in book/: the
+                                     chapters open as notebooks, their MyST rendered
+    python3 tasks.py pdf             the whole book as one PDF: _build/pdf/snaketutor.pdf
+    python3 tasks.py book --student  the student edition, without the exercises' solutions,
+                                     into _build/student/html (pdf --student: its PDF)
+    python3 tasks.py export          execute every chapter, write it as a notebook into notebooks/
+    python3 tasks.py bench           run the solver benchmark, benchmarks/bench_solvers.py
 
 Each first creates an isolated virtual environment in .venv from requirements.txt (pinned
 exactly) and installs the package into it with ``pip install -e .``; this happens once, and
 again only when requirements.txt or pyproject.toml change. Extra arguments after ``test`` go to
 pytest (``python3 tasks.py test -k kinematics``), after ``lab`` to JupyterLab
-(``python3 tasks.py lab --no-browser``); ``export`` takes chapter names
-(``python3 tasks.py export kinematics guidance``) and ``--no-solutions`` (leave out the code and
-text of the exercises' solutions, for homework); ``bench`` passes them on to the benchmark
-(``python3 tasks.py bench --steps 50``).
+(``python3 tasks.py lab --no-browser``), after ``book`` to jupyter-book; ``export`` takes
+chapter names (``python3 tasks.py export kinematics guidance``) and ``--no-solutions`` (leave out
+the code and text of the exercises' solutions, for homework); ``bench`` passes them on to the
+benchmark (``python3 tasks.py bench --steps 50``). What runs inside .venv lives in tools/
+(print_pdf.py, student_edition.py, export_notebooks.py), each with its own docstring.
+
+``pdf`` and ``book --student`` reuse the HTML and the executed notebooks of the last successful
+``book`` when it is newer than every source (book/, snaketutor/, _config.yml, _toc.yml,
+requirements.txt), and build the book first otherwise; the student edition is made from those
+executed notebooks without running the chapters again.
 
 ``bench`` also installs the benchmark's own requirements (benchmarks/requirements.txt: do-mpc,
 which neither the package nor the book needs) into .venv, constrained by requirements.txt so
 that no pinned version changes; once, and again when either file changes.
 
-``test`` also installs Debian's ``chromium`` for the browser test (tests/test_browser.py) when
-it is missing and this is a root shell with apt-get (once); otherwise that test is skipped and
-says why.
+``test`` and ``pdf`` also install Debian's ``chromium`` (the browser test, tests/test_browser.py,
+and the PDF's printer) when it is missing and this is a root shell with apt-get (once);
+otherwise the browser tests are skipped and say why, and ``pdf`` stops.
 """
 
 from __future__ import annotations
