@@ -93,6 +93,7 @@ BOOK_FLAGS = ("--builder", "html", "-W", "-n", "--keep-going")
 
 BUILD = ROOT / "_build"
 BUILT_STAMP = BUILD / "html" / ".snaketutor-built"   # written after a successful `book`
+STUDENT_STAMP = BUILD / "student" / "html" / ".snaketutor-built"   # ... and `book --student`
 # What the built HTML is made of: the chapters execute the package, so it counts too.
 BOOK_SOURCES = ("book", "snaketutor", "_config.yml", "_toc.yml", "requirements.txt")
 
@@ -104,8 +105,10 @@ def book(args: list[str]) -> None:
     if "--student" in args:
         args = [a for a in args if a != "--student"]
         _ensure_built()
+        STUDENT_STAMP.unlink(missing_ok=True)
         _run(PY, "tools/student_edition.py", "--from", BUILD,
              "--out", BUILD / "student" / "html", *BOOK_FLAGS, *args)
+        STUDENT_STAMP.write_text("the last `python3 tasks.py book --student` succeeded\n")
         return
     BUILT_STAMP.unlink(missing_ok=True)
     _run(BIN / "jupyter-book", "build", ".", *BOOK_FLAGS, *args)
@@ -139,7 +142,11 @@ def pdf(args: list[str]) -> None:
     student = "--student" in args
     args = [a for a in args if a != "--student"]
     if student:
-        book(["--student"])
+        _ensure_built()
+        if STUDENT_STAMP.is_file() and STUDENT_STAMP.stat().st_mtime > BUILT_STAMP.stat().st_mtime:
+            print(f"Reusing the student edition in {BUILD / 'student' / 'html'}.", flush=True)
+        else:
+            book(["--student"])
         html, out = BUILD / "student" / "html", BUILD / "pdf" / "snaketutor-student.pdf"
         edition = "The student edition, without the exercises' solutions."
     else:
