@@ -164,6 +164,14 @@ PREPARE = r"""async () => {
     if (el.scrollWidth > outer + 2 && outer > 0) {
       el.style.zoom = (outer / el.scrollWidth).toFixed(3); report.scaled++; }
   }
+  // blocks kept on one page (the theme's break-inside: avoid) may break when they are long,
+  // rather than leave most of a page empty: those taller than 0.6 of a page
+  const pageHeight = (297 - %(vertical_mm)s) / 25.4 * 96 / %(scale)s;
+  for (const el of document.querySelectorAll('.admonition, details, div.highlight, table, ' +
+                                             '.cell, .cell_output, .cell_input')) {
+    if (el.getBoundingClientRect().height > 0.6 * pageHeight) {
+      el.style.breakInside = 'auto'; report.split = (report.split || 0) + 1; }
+  }
   const h1 = document.querySelector('article h1, main h1, h1');
   report.title = h1 ? h1.innerText.replace(/#\s*$/, '').trim() : document.title;
   // a numbered chapter: its number is the first part of its sections' numbers (4.1. -> 4)
@@ -241,7 +249,8 @@ def print_book(html: Path, out: Path, edition: str, only: list[str] | None = Non
             for i, doc in enumerate(pages, start=1):
                 tab.goto(site + f"{doc}.html", wait_until="load", timeout=120_000)
                 tab.add_style_tag(content=PRINT_CSS)
-                report = tab.evaluate(PREPARE)
+                report = tab.evaluate(PREPARE % {
+                    "vertical_mm": MARGIN_MM["top"] + MARGIN_MM["bottom"], "scale": SCALE})
                 tab.add_style_tag(content=PAGE_CSS % {
                     **MARGIN_MM, "first_page": printed,
                     "title": _css_string(report["title"])})
