@@ -1,35 +1,45 @@
 #!/usr/bin/env python3
 """The project's commands, with nothing but Python 3.11 and pip needed to run them.
 
-    python3 tasks.py book    build the book (executes every chapter) into _build/html
-    python3 tasks.py test    ruff, then every test: package, doctests, every chapter cell by cell
-    python3 tasks.py lab     open JupyterLab on the chapters (book/), which open as notebooks
-    python3 tasks.py export  execute every chapter and write it as a notebook into notebooks/
-    python3 tasks.py bench   run the solver benchmark, benchmarks/bench_solvers.py
+    python3 tasks.py book            build the book (executes every chapter) into _build/html
+    python3 tasks.py test            ruff, then every test: package, doctests, every chapter
+    python3 tasks.py lab             JupyterLab on the repository, opening in book/: the
+                                     chapters open as notebooks, their MyST rendered
+    python3 tasks.py pdf             the whole book as one PDF: _build/pdf/snaketutor.pdf
+    python3 tasks.py book --student  the student edition, without the exercises' solutions,
+                                     into _build/student/html (pdf --student: its PDF)
+    python3 tasks.py export          execute every chapter, write it as a notebook into notebooks/
+    python3 tasks.py bench           run the solver benchmark, benchmarks/bench_solvers.py
 
 Each first creates an isolated virtual environment in .venv from requirements.txt (pinned
 exactly) and installs the package into it with ``pip install -e .``; this happens once, and
 again only when requirements.txt or pyproject.toml change. Extra arguments after ``test`` go to
 pytest (``python3 tasks.py test -k kinematics``), after ``lab`` to JupyterLab
-(``python3 tasks.py lab --no-browser``); ``export`` takes chapter names
-(``python3 tasks.py export kinematics guidance``) and ``--no-solutions`` (leave out the code and
-text of the exercises' solutions, for homework); ``bench`` passes them on to the benchmark
-(``python3 tasks.py bench --steps 50``).
+(``python3 tasks.py lab --no-browser``), after ``book`` to jupyter-book; ``export`` takes
+chapter names (``python3 tasks.py export kinematics guidance``) and ``--no-solutions`` (leave out
+the code and text of the exercises' solutions, for homework); ``bench`` passes them on to the
+benchmark (``python3 tasks.py bench --steps 50``). What runs inside .venv lives in tools/
+(print_pdf.py, student_edition.py, export_notebooks.py), each with its own docstring.
+
+``pdf`` and ``book --student`` reuse the HTML and the executed notebooks of the last successful
+``book`` when it is newer than every source (book/, snaketutor/, _config.yml, _toc.yml,
+requirements.txt), and build the book first otherwise; the student edition is made from those
+executed notebooks without running the chapters again.
 
 ``bench`` also installs the benchmark's own requirements (benchmarks/requirements.txt: do-mpc,
 which neither the package nor the book needs) into .venv, constrained by requirements.txt so
 that no pinned version changes; once, and again when either file changes.
 
-``test`` also installs Debian's ``chromium`` for the browser test (tests/test_browser.py) when
-it is missing and this is a root shell with apt-get (once); otherwise that test is skipped and
-says why.
+``test`` and ``pdf`` also install Debian's ``chromium`` (the browser test, tests/test_browser.py,
+and the PDF's printer) when it is missing and this is a root shell with apt-get (once);
+otherwise the browser tests are skipped and say why, and ``pdf`` stops.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -81,10 +91,72 @@ def ensure_env() -> None:
 BOOK_FLAGS = ("--builder", "html", "-W", "-n", "--keep-going")
 
 
+BUILD = ROOT / "_build"
+BUILT_STAMP = BUILD / "html" / ".snaketutor-built"   # written after a successful `book`
+STUDENT_STAMP = BUILD / "student" / "html" / ".snaketutor-built"   # ... and `book --student`
+# What the built HTML is made of: the chapters execute the package, so it counts too.
+BOOK_SOURCES = ("book", "snaketutor", "_config.yml", "_toc.yml", "requirements.txt")
+
+
 def book(args: list[str]) -> None:
+    """Build the book (every chapter executed) into _build/html; ``--student``: the edition
+    without the exercises' solutions into _build/student/html, from the full build's outputs."""
     ensure_env()
+    if "--student" in args:
+        args = [a for a in args if a != "--student"]
+        _ensure_built()
+        STUDENT_STAMP.unlink(missing_ok=True)
+        _run(PY, "tools/student_edition.py", "--from", BUILD,
+             "--out", BUILD / "student" / "html", *BOOK_FLAGS, *args)
+        STUDENT_STAMP.write_text("the last `python3 tasks.py book --student` succeeded\n")
+        return
+    BUILT_STAMP.unlink(missing_ok=True)
     _run(BIN / "jupyter-book", "build", ".", *BOOK_FLAGS, *args)
-    print(f"\nThe book is built. Open: file://{ROOT / '_build' / 'html' / 'index.html'}")
+    BUILT_STAMP.write_text("the last `python3 tasks.py book` succeeded\n")
+    print(f"\nThe book is built. Open: file://{BUILD / 'html' / 'index.html'}")
+
+
+def _newest_source() -> float:
+    newest = 0.0
+    for name in BOOK_SOURCES:
+        path = ROOT / name
+        files = [path] if path.is_file() else path.rglob("*")
+        for f in files:
+            if f.is_file() and not {"__pycache__", ".ipynb_checkpoints"} & set(f.parts):
+                newest = max(newest, f.stat().st_mtime)
+    return newest
+
+
+def _ensure_built() -> None:
+    """Build the book unless the last successful build is newer than every source."""
+    if BUILT_STAMP.is_file() and BUILT_STAMP.stat().st_mtime > _newest_source():
+        print(f"Reusing the book built in {BUILD / 'html'} (newer than every source).",
+              flush=True)
+        return
+    book([])
+
+
+def pdf(args: list[str]) -> None:
+    """The whole book as one PDF in _build/pdf/ (``--student``: the student edition)."""
+    ensure_env()
+    student = "--student" in args
+    args = [a for a in args if a != "--student"]
+    if student:
+        _ensure_built()
+        if STUDENT_STAMP.is_file() and STUDENT_STAMP.stat().st_mtime > BUILT_STAMP.stat().st_mtime:
+            print(f"Reusing the student edition in {BUILD / 'student' / 'html'}.", flush=True)
+        else:
+            book(["--student"])
+        html, out = BUILD / "student" / "html", BUILD / "pdf" / "snaketutor-student.pdf"
+        edition = "The student edition, without the exercises' solutions."
+    else:
+        _ensure_built()
+        html, out = BUILD / "html", BUILD / "pdf" / "snaketutor.pdf"
+        edition = "The full edition, with the exercises' solutions."
+    ensure_chromium()
+    if not shutil.which("chromium"):
+        sys.exit("pdf: Chromium is needed to print the book (Debian's chromium).")
+    _run(PY, "tools/print_pdf.py", "--html", html, "--out", out, "--edition", edition, *args)
 
 
 def bench(args: list[str]) -> None:
@@ -99,22 +171,22 @@ def bench(args: list[str]) -> None:
 
 
 def ensure_chromium() -> None:
-    """Install Debian's chromium for the browser test when missing, if this is root with apt."""
+    """Install Debian's chromium (the browser test, the PDF) when missing, as root with apt."""
     if shutil.which("chromium"):
         return
     is_root = hasattr(os, "geteuid") and os.geteuid() == 0
     if not (is_root and shutil.which("apt-get")):
         print("chromium is missing and cannot be installed here (needs root and apt-get): "
-              "the browser test will be skipped.", flush=True)
+              "the browser test is skipped and no PDF can be printed.", flush=True)
         return
-    print("Installing Debian's chromium for the browser test (once) ...", flush=True)
+    print("Installing Debian's chromium for the browser test and the PDF (once) ...", flush=True)
     env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
     for cmd in (["apt-get", "update", "-qq"],
                 ["apt-get", "install", "-y", "-qq", "--no-install-recommends", "chromium"]):
         result = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
         if result.returncode != 0:
-            print(f"'{' '.join(cmd)}' failed (the browser test will be skipped):\n"
+            print(f"'{' '.join(cmd)}' failed (no browser test, no PDF):\n"
                   f"{result.stderr.strip()[-2000:]}", flush=True)
             return
 
@@ -131,16 +203,31 @@ def test(args: list[str]) -> None:
 
 
 def lab(args: list[str]) -> None:
+    """JupyterLab on the repository: the chapters (book/) and the exported notebooks (notebooks/).
+
+    The file browser opens in book/; the chapters open as notebooks on a double click
+    (jupytext, with the repository's jupytext.toml), MyST roles and directives render in them
+    (jupyterlab-myst), and saving one leaves it byte-identical (tests/test_roundtrip.py).
+    """
     ensure_env()
     _lab_settings()
     extra = []
     if hasattr(os, "geteuid") and os.geteuid() == 0 and "--allow-root" not in args:
         extra.append("--allow-root")  # JupyterLab refuses to start as root without it
-    _run(BIN / "jupyter-lab", f"--ServerApp.root_dir={ROOT / 'book'}", *extra, *args)
+    if not any(a.startswith(("--ServerApp.default_url", "--LabApp.default_url")) for a in args):
+        extra.append("--ServerApp.default_url=/lab/tree/book")
+    _run(BIN / "jupyter-lab", f"--ServerApp.root_dir={ROOT}", *extra, *args)
 
 
 def _lab_settings() -> None:
-    """Make JupyterLab open the chapters (.md) as notebooks on a double click (jupytext)."""
+    """The chapters (.md) open as notebooks on a double click (jupytext); MyST renders in them.
+
+    JupyterLab reads these settings from .venv (share/jupyter/lab/settings/overrides.json), so
+    nothing of the user's own JupyterLab set-up changes. jupyterlab-myst (pinned in
+    requirements.txt) renders the MyST of the chapters' Markdown cells: cross-reference targets,
+    {cite}, {ref}, admonitions, math. It is on once installed; a `jupyter labextension disable`
+    of it in .venv is undone here.
+    """
     settings = VENV / "share" / "jupyter" / "lab" / "settings" / "overrides.json"
     text = (
         '{\n  "@jupyterlab/docmanager-extension:plugin": {\n    "defaultViewers": {\n'
@@ -150,100 +237,23 @@ def _lab_settings() -> None:
     if not settings.exists() or settings.read_text() != text:
         settings.parent.mkdir(parents=True, exist_ok=True)
         settings.write_text(text)
+    if not (VENV / "share" / "jupyter" / "labextensions" / "jupyterlab-myst").is_dir():
+        print("jupyterlab-myst is not installed in .venv: MyST will show as raw text in the "
+              "notebooks (pip install -r requirements.txt).", flush=True)
+    page_config = VENV / "etc" / "jupyter" / "labconfig" / "page_config.json"
+    if page_config.is_file():
+        config = json.loads(page_config.read_text() or "{}")
+        disabled = config.get("disabledExtensions") or {}
+        if disabled.get("jupyterlab-myst"):
+            disabled.pop("jupyterlab-myst")
+            page_config.write_text(json.dumps(config, indent=2) + "\n")
+            print("enabled jupyterlab-myst again (it was disabled in .venv)", flush=True)
 
 
 def export(args: list[str]) -> None:
+    """Execute the chapters and write them as self-contained notebooks into notebooks/."""
     ensure_env()
-    _run(PY, Path(__file__).resolve(), "_export", *args)
-
-
-def _export(args: list[str]) -> None:
-    """(Runs inside .venv.) Execute the chapters in book/ and write them to notebooks/."""
-    import jupytext
-    import nbformat
-    import yaml
-    from nbclient import NotebookClient
-
-    no_solutions = "--no-solutions" in args
-    wanted = [a for a in args if a != "--no-solutions"]
-    unknown = [a for a in wanted if a.startswith("-")]
-    if unknown:
-        sys.exit(f"export: unknown option {unknown[0]} (known: --no-solutions)")
-    chapters = [path for path in _toc_files(yaml.safe_load((ROOT / "_toc.yml").read_text()))
-                if _is_notebook(path)]
-    if wanted:
-        names = {Path(path).stem: path for path in chapters}
-        missing = [w for w in wanted if Path(w).stem not in names]
-        if missing:
-            sys.exit(f"export: no chapter named {', '.join(missing)}; "
-                     f"the chapters are: {', '.join(names)}")
-        chapters = [names[Path(w).stem] for w in wanted]
-    out = ROOT / "notebooks"
-    out.mkdir(exist_ok=True)
-    if (ROOT / "book" / "_static").is_dir():
-        shutil.copytree(ROOT / "book" / "_static", out / "_static", dirs_exist_ok=True)
-    for path in chapters:
-        print(f"executing {path} ...", flush=True)
-        nb = jupytext.read(path, fmt="md:myst")
-        NotebookClient(nb, timeout=600, kernel_name="python3",
-                       resources={"metadata": {"path": str(ROOT / "book")}}).execute()
-        if no_solutions:
-            nb.cells = _without_solutions(nb.cells)
-        nb.metadata.pop("jupytext", None)  # a plain .ipynb, not paired with a text file
-        target = out / (path.stem + ".ipynb")
-        nbformat.write(nb, target)
-        print(f"  -> {target.relative_to(ROOT)}", flush=True)
-    print(f"\n{len(chapters)} notebooks in {out}")
-
-
-def _toc_files(node) -> list[Path]:
-    """The files of _toc.yml in reading order (root first)."""
-    files = []
-    if isinstance(node, dict):
-        for key in ("root", "file"):
-            if isinstance(node.get(key), str):
-                files.append(ROOT / (node[key] + ("" if node[key].endswith(".md") else ".md")))
-        for value in node.values():
-            if isinstance(value, (list, dict)):
-                files.extend(_toc_files(value))
-    elif isinstance(node, list):
-        for item in node:
-            files.extend(_toc_files(item))
-    return files
-
-
-def _is_notebook(path: Path) -> bool:
-    return path.exists() and "format_name: myst" in path.read_text(encoding="utf-8")[:600]
-
-
-def _without_solutions(cells) -> list:
-    """Drop everything between ```{solution-start} and ```{solution-end} (both included)."""
-    start = re.compile(r"^\s*(`{3,}|:{3,})\{solution-start\}")
-    end = re.compile(r"^\s*(`{3,}|:{3,})\{solution-end\}")
-    kept, inside, close = [], False, None
-    for cell in cells:
-        if cell.cell_type != "markdown":
-            if not inside:
-                kept.append(cell)
-            continue
-        lines = []
-        for line in cell.source.splitlines():
-            if close is not None:          # the closing fence of solution-start/-end
-                if line.strip() == close:
-                    close = None
-                continue
-            if not inside and (m := start.match(line)):
-                inside, close = True, m.group(1)
-                continue
-            if inside and (m := end.match(line)):
-                inside, close = False, m.group(1)
-                continue
-            if not inside:
-                lines.append(line)
-        cell.source = "\n".join(lines).strip("\n")
-        if cell.source:
-            kept.append(cell)
-    return kept
+    _run(PY, "tools/export_notebooks.py", *args)
 
 
 def clean(args: list[str]) -> None:
@@ -252,8 +262,8 @@ def clean(args: list[str]) -> None:
     shutil.rmtree(ROOT / "_build", ignore_errors=True)
 
 
-COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "bench": bench,
-            "clean": clean, "_export": _export}
+COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "pdf": pdf,
+            "bench": bench, "clean": clean}
 
 
 def main(argv: list[str]) -> None:
