@@ -7,6 +7,8 @@
 - :mod:`snaketutor.figures.plans`       -- one MPC plan: the predicted robots, its signals
 - :mod:`snaketutor.figures.closed_loop` -- a recorded closed loop: Figs. 4, 5 and 6
 - :mod:`snaketutor.figures.player`      -- a recorded closed loop animated (matplotlib, HTML)
+- :mod:`snaketutor.figures.static_explorer` -- explorers for the static page: precomputed
+  cases switched by sliders in plain JavaScript (SVG)
 - :mod:`snaketutor.figures.studies`     -- Table 1 and the sensitivity study
 - :mod:`snaketutor.figures.realtime`    -- solve-time profiles, the ladder, the horizon sweep
 
@@ -15,9 +17,20 @@ Every public name of these modules is importable from here, e.g.
 metres; axes are labelled with units.
 """
 
-from . import closed_loop, diagrams, fields, plans, player, realtime, robot, studies
+from . import (
+    closed_loop,
+    diagrams,
+    fields,
+    plans,
+    player,
+    realtime,
+    robot,
+    static_explorer,
+    studies,
+)
 
-_MODULES = (robot, diagrams, fields, plans, closed_loop, player, studies, realtime)
+_MODULES = (robot, diagrams, fields, plans, closed_loop, player, static_explorer, studies,
+            realtime)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 

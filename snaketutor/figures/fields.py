@@ -9,6 +9,8 @@
   ``|Phi|`` against the Lyapunov prediction (the static companion of
   :func:`snaketutor.widgets.guidance_explorer`).
 - :func:`draw_path`: the path alone as a curve, for the figures of the robot on it.
+- :func:`guidance_window`: a window that follows the path and a curve near it (the explorers'
+  plotting window).
 
 All lengths are in metres; axes are labelled with units.
 
@@ -19,10 +21,12 @@ Equations (6) and (9) of the paper.
 
 from __future__ import annotations
 
+import contourpy  # matplotlib's own dependency
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
+from .._validation import check_real
 from ..guidance import guidance_vector, integral_curve
 from ..paths import Circle, Path, Sinusoid
 from .robot import robot_axes
@@ -35,6 +39,7 @@ __all__ = [
     "draw_guidance_case",
     "guidance_grid",
     "draw_path",
+    "guidance_window",
 ]
 
 #: [m] default window (x_min, x_max, y_min, y_max) of the path figures
@@ -136,8 +141,17 @@ def draw_guidance_case(ax_plane, ax_error, path: Path, k: float, h: float, start
     Returns
     -------
     t, xi : the integral curve (:func:`snaketutor.guidance.integral_curve`).
+
+    Notes
+    -----
+    ``window="auto"`` follows the path and the curve: :func:`guidance_window` of the curve.
     """
     t, xi = integral_curve(path, start, k, h, duration, dt)
+    if isinstance(window, str):
+        if window != "auto":
+            raise ValueError(f"window must be (x_min, x_max, y_min, y_max) or 'auto', "
+                             f"got {window!r}")
+        window = guidance_window(path, xi)
     if field:
         draw_guidance_field(ax_plane, path, k, h, window=window, density=0.7,
                             color_by_speed=False)
@@ -211,3 +225,73 @@ def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linew
     if label:
         ax.plot([], [], "-", color=color, lw=linewidth, label=label)
     return ax
+
+
+def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
+                    min_width: float = 4.0, aspect: float = 4 / 3,
+                    closed_extent: float = 12.0, resolution: int = 241):
+    """A window [m] that holds ``points`` (e.g. an integral curve) and the path near them.
+
+    The window is the bounding box of the points and of the part of the path, the zero set
+    (6), that lies within ``reach`` of their bounding box; a
+    closed piece of the path (a circle) of extent at most ``closed_extent`` that comes that
+    near is taken whole. It is padded by ``pad``, at least ``min_width`` wide, and widened
+    in x or y to the ratio ``aspect`` = width / height (for a panel of fixed shape with equal
+    axes).
+
+    Parameters
+    ----------
+    path : snaketutor.paths.Path
+    points : array_like, shape (..., 2)
+        Points that must be shown [m]; non-finite ones are ignored.
+
+    Returns
+    -------
+    (x_min, x_max, y_min, y_max)
+
+    Examples
+    --------
+    >>> from snaketutor.paths import Circle
+    >>> x0, x1, y0, y1 = guidance_window(Circle(3.0), [(-1.0, -1.0), (-2.1, -2.1)])
+    >>> bool(x0 < -3 < 3 < x1 and y0 < -3 < 3 < y1)
+    True
+    """
+    reach = check_real("reach", reach, nonnegative=True)
+    pad = check_real("pad", pad, nonnegative=True)
+    aspect = check_real("aspect", aspect, positive=True)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if not len(pts):
+        raise ValueError("points must hold at least one finite point (x, y)")
+    (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
+    box = [x0 - reach, x1 + reach, y0 - reach, y1 + reach]          # the neighbourhood
+    half = 0.5 * closed_extent
+    search = (box[0] - half, box[1] + half, box[2] - half, box[3] + half)
+    X, Y = _grid(search, resolution)
+    with np.errstate(all="ignore"):
+        Z = np.ma.masked_invalid(np.broadcast_to(np.asarray(path.phi(X, Y), dtype=float),
+                                                 X.shape))
+    keep = [pts]
+    for line in contourpy.contour_generator(X, Y, Z).lines(0.0):
+        if len(line) < 2:
+            continue
+        inside = ((line[:, 0] >= box[0]) & (line[:, 0] <= box[1])
+                  & (line[:, 1] >= box[2]) & (line[:, 1] <= box[3]))
+        if not inside.any():
+            continue
+        extent = np.ptp(line, axis=0).max()
+        closed = np.allclose(line[0], line[-1]) and extent <= closed_extent
+        keep.append(line if closed else line[inside])
+    allp = np.vstack(keep)
+    (x0, y0), (x1, y1) = allp.min(axis=0) - pad, allp.max(axis=0) + pad
+    if x1 - x0 < min_width:
+        cx = 0.5 * (x0 + x1)
+        x0, x1 = cx - 0.5 * min_width, cx + 0.5 * min_width
+    width, height = x1 - x0, y1 - y0
+    if width < aspect * height:
+        cx = 0.5 * (x0 + x1)
+        x0, x1 = cx - 0.5 * aspect * height, cx + 0.5 * aspect * height
+    else:
+        cy = 0.5 * (y0 + y1)
+        y0, y1 = cy - 0.5 * width / aspect, cy + 0.5 * width / aspect
+    return tuple(round(float(v), 3) for v in (x0, x1, y0, y1))
