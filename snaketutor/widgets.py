@@ -20,7 +20,6 @@ import numpy as np
 
 from ._validation import check_int, check_real
 from .figures import (
-    PATH_WINDOW,
     closed_loop_summary,
     draw_guidance_case,
     draw_robot,
@@ -85,6 +84,37 @@ def live_output(draw, controls):
     update()
     return out
 
+
+# Layouts that follow the width of the page (a 1024 px projector, a notebook beside a side
+# panel, a phone): every control fills its column (width 100 %, up to a maximum), the columns
+# are at least _COLUMN wide and wrap below each other where the row is narrower than two of
+# them. A slider's track is its width less the label (_LABEL) and the readout: at least 150 px.
+_LABEL = "125px"
+_COLUMN = "330px"
+
+
+def _fill(max_width: str = "460px") -> widgets.Layout:
+    """A control that fills its column, up to ``max_width``."""
+    return widgets.Layout(width="100%", max_width=max_width, min_width="0")
+
+
+def _column(children) -> widgets.VBox:
+    return widgets.VBox(children, layout=widgets.Layout(flex=f"1 1 {_COLUMN}", min_width="0",
+                                                        max_width="100%"))
+
+
+def _wrap(children, align: str = "flex-start") -> widgets.HBox:
+    """A row whose items wrap onto the next line where it is narrow."""
+    return widgets.HBox(children, layout=widgets.Layout(flex_flow="row wrap", width="100%",
+                                                        align_items=align,
+                                                        grid_gap="2px 16px"))
+
+
+def _side_label(text: str) -> widgets.HTML:
+    """A label in the labels' column, for a control whose own description would sit above it."""
+    return widgets.HTML(f"<div style='text-align: right; padding-right: 8px'>{text}</div>",
+                        layout=widgets.Layout(width=_LABEL, flex="0 0 auto"))
+
 def _draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
     """The explorer's figure: the robot of a joint-angle wave, CoM and head marked."""
     q = wave_configuration(n_links, np.deg2rad(amplitude_deg), np.deg2rad(phase_deg),
@@ -138,8 +168,8 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     l = check_real("l", l, positive=True)
     if not 0.05 <= l <= 0.5:
         raise ValueError(f"l must be between 0.05 and 0.5 m in the explorer, got {l}")
-    style = {"description_width": "initial"}
-    common = dict(continuous_update=False, style=style)
+    style = {"description_width": _LABEL}
+    common = dict(continuous_update=False, style=style, layout=_fill())
     controls = {
         "n_links": widgets.IntSlider(value=n_links, min=2, max=20, description="links N",
                                      **common),
@@ -156,9 +186,8 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     }
     out = live_output(_draw_wave_robot, controls)
     names = list(controls)
-    left = widgets.VBox([controls[k] for k in names[:3]])
-    right = widgets.VBox([controls[k] for k in names[3:]])
-    return widgets.VBox([widgets.HBox([left, right]), out])
+    return widgets.VBox([_wrap([_column([controls[k] for k in names[:3]]),
+                                _column([controls[k] for k in names[3:]])]), out])
 
 
 #: The explorer's ready-made paths (label -> constructor); "typed" reads the text box.
@@ -181,21 +210,22 @@ def _guidance_figure(choice, expression, k, h, x0, y0, duration):
         display(HTML(f"<p style='color:#b00'><b>Cannot use this expression.</b> "
                      f"{html.escape(str(exc))}</p>"))
         return None
-    fig, (ax_plane, ax_error) = plt.subplots(1, 2, figsize=(10, 4),
+    fig, (ax_plane, ax_error) = plt.subplots(1, 2, figsize=(7.5, 3.6),
                                              gridspec_kw={"width_ratios": [1.4, 1]})
     try:
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
+            # the window follows the path near the start and the curve (a circle whole)
             t, xi = draw_guidance_case(ax_plane, ax_error, path, k, h, (x0, y0),
-                                       duration=duration, dt=0.01, window=PATH_WINDOW)
+                                       duration=duration, dt=0.01, window="auto")
     except (FloatingPointError, ValueError) as exc:
         plt.close(fig)
         display(HTML(f"<p style='color:#b00'><b>The integral curve could not be computed.</b> "
                      f"{html.escape(str(exc))} (A typed potential may be undefined in part of "
                      f"the plane, e.g. log or sqrt of a negative number.)</p>"))
         return None
-    ax_plane.legend(fontsize=8, loc="upper left")
-    ax_error.legend(fontsize=8, loc="lower left")
+    ax_plane.legend(fontsize=9, loc="upper left", framealpha=0.85)
+    ax_error.legend(fontsize=9, loc="lower left")
     final = abs(float(path.phi(*xi[-1])))
     ax_error.set_title(f"|Φ| at t = {t[-1]:g} s: {final:.1e}", fontsize=9)
     fig.tight_layout()
@@ -237,18 +267,18 @@ def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration:
     duration = check_real("duration", duration, positive=True)
     if not 1.0 <= duration <= 20.0:
         raise ValueError(f"duration must be between 1 and 20 s in the explorer, got {duration}")
-    style = {"description_width": "initial"}
-    common = dict(continuous_update=False, style=style)
+    style = {"description_width": _LABEL}
+    common = dict(continuous_update=False, style=style, layout=_fill())
     controls = {
         "choice": widgets.Dropdown(options=list(GUIDANCE_PATHS), description="path",
-                                   style=style, layout=widgets.Layout(width="330px")),
+                                   style=style, layout=_fill()),
         "expression": widgets.Text(value="y - 0.5*sin(1.5*x) - 0.2*x", description="Φ(x, y) =",
-                                   placeholder="e.g. y - 0.5*sin(1.5*x)", **common,
-                                   layout=widgets.Layout(width="330px")),
+                                   placeholder="e.g. y - 0.5*sin(1.5*x)", **common),
         "k": widgets.FloatLogSlider(value=k, base=10, min=-1, max=1, step=0.05,
                                     description="gain k", readout_format=".2f", **common),
+        # (its label is a widget of its own, beside it, as in the closed-loop explorer)
         "h": widgets.ToggleButtons(options=[("h = -1", -1), ("h = +1", 1)], value=h,
-                                   description="direction", style=style),
+                                   style={"button_width": "80px"}),
         "x0": widgets.FloatSlider(value=x0, min=-4, max=4, step=0.1, description="start x [m]",
                                   **common),
         "y0": widgets.FloatSlider(value=y0, min=-4, max=4, step=0.1, description="start y [m]",
@@ -257,9 +287,11 @@ def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration:
                                         description="duration [s]", **common),
     }
     out = live_output(_guidance_figure, controls)
-    left = widgets.VBox([controls[n] for n in ("choice", "expression", "h")])
-    right = widgets.VBox([controls[n] for n in ("k", "x0", "y0", "duration")])
-    return widgets.VBox([widgets.HBox([left, right]), out])
+    direction = widgets.HBox([_side_label("direction"), controls["h"]],
+                             layout=widgets.Layout(flex_flow="row wrap", align_items="center"))
+    left = _column([controls["choice"], controls["expression"], direction])
+    right = _column([controls[n] for n in ("k", "x0", "y0", "duration")])
+    return widgets.VBox([_wrap([left, right]), out])
 
 
 #: The closed-loop explorer's paths (label -> specification for
@@ -304,20 +336,19 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
         raise ValueError(f"duration must be between 2 and 30 s in the explorer, got {duration}")
     # Layout: every label gets a fixed column of its own (description_width), wide enough for
     # the longest one, so a label never runs into the slider or into the readout of the control
-    # beside it; the two columns of sliders wrap below each other where the page is narrow.
-    style = {"description_width": "125px"}
-    column = widgets.Layout(width="300px")            # one slider: 125 px label, track, readout
+    # beside it; each slider fills its column (_fill), and the two columns of sliders wrap
+    # below each other where the page is narrow (_wrap).
+    style = {"description_width": _LABEL}
     tips = {"known": "the MPC plans with the true current",
             "stochastic": "the MPC plans with a noisy estimate, drawn at every sample",
             "unknown": "the MPC plans with no current"}
-    common = dict(continuous_update=False, style=style, layout=column)
+    common = dict(continuous_update=False, style=style, layout=_fill())
     c = {
         "path": widgets.Dropdown(options=list(CLOSED_LOOP_PATHS), description="path", style=style,
-                                 layout=widgets.Layout(width="98%", max_width="560px")),
+                                 layout=_fill("560px")),
         "expression": widgets.Text(value="y - 0.8*sin(0.8*x)", description="typed Φ(x, y) =",
                                    placeholder="e.g. y - 0.5*sin(1.5*x)", continuous_update=False,
-                                   style=style,
-                                   layout=widgets.Layout(width="98%", max_width="560px")),
+                                   style=style, layout=_fill("560px")),
         "horizon": widgets.FloatSlider(value=_PAPER.horizon, min=0.2, max=3.0, step=_PAPER.dt,
                                        description="horizon T [s]", **common),
         "duration": widgets.FloatSlider(value=duration, min=2.0, max=30.0, step=1.0,
@@ -358,7 +389,7 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
         # The figure goes straight into the Output widget's state (no output capture): a
         # headless executor (the book build, nbval) then has no capture messages to route.
         def summary():
-            closed_loop_summary(result, title=title)
+            closed_loop_summary(result, title=title, figsize=(7.5, 3.3))
             plt.show()
 
         render_into(out, summary)
@@ -404,21 +435,15 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
     def heading(text):
         return widgets.HTML(f"<b>{text}</b>", layout=widgets.Layout(margin="6px 0 0 4px"))
 
-    def wrap(align="center"):  # a row whose items wrap onto the next line where it is narrow
-        return widgets.Layout(flex_flow="row wrap", align_items=align, width="100%",
-                              grid_gap="2px 12px")
-
-    left = widgets.VBox([heading("loop and current")]
-                        + [c[n] for n in ("horizon", "duration", "vcx", "vcy")])
-    right = widgets.VBox([heading("weights of the cost (13)")]
-                         + [c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
-    estimate_label = widgets.HTML(
-        "<div style='text-align: right; padding-right: 8px'>current estimate</div>",
-        layout=widgets.Layout(width=style["description_width"]))
-    box.children = [widgets.VBox([c["path"], c["expression"]]),
-                    widgets.HBox([left, right], layout=wrap("flex-start")),
-                    widgets.HBox([estimate_label, c["estimate"], c["seed"]], layout=wrap()),
-                    widgets.HBox([button, bar, status], layout=wrap()), out]
+    left = _column([heading("loop and current")]
+                   + [c[n] for n in ("horizon", "duration", "vcx", "vcy")])
+    right = _column([heading("weights of the cost (13)")]
+                    + [c[n] for n in ("q_body", "q_head", "w_N", "r_ang", "r_lin")])
+    box.children = [widgets.VBox([c["path"], c["expression"]],
+                                 layout=widgets.Layout(width="100%")),
+                    _wrap([left, right]),
+                    _wrap([_side_label("current estimate"), c["estimate"], c["seed"]], "center"),
+                    _wrap([button, bar, status], "center"), out]
     box.status = status
     box.result = None
     box.run = run

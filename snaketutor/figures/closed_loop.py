@@ -4,7 +4,8 @@
   (3) against the limits (11c), (11d).
 - :func:`figure5_link_errors`: Fig. 5, each link's error (8a) over time.
 - :func:`snapshot_indices`, :func:`figure6_snapshots`: Fig. 6, the robot
-  on the path at a few times.
+  on the path at a few times, each labelled with its time (:func:`label_rows` keeps the
+  labels of robots close together apart).
 - :func:`closed_loop_summary`, :func:`closed_loop_grid`: one run at a glance (drawn by
   :func:`snaketutor.widgets.closed_loop_explorer`) and a grid of runs (its static companion).
 
@@ -29,7 +30,7 @@ from ..paths import Path, check_path
 from ..paths import y as _y
 from ..scenario import SNAPSHOT_TIMES
 from ..simulation import SimulationResult
-from .fields import draw_path
+from .fields import draw_path, guidance_window
 from .robot import draw_robot, robot_axes
 
 __all__ = [
@@ -39,6 +40,7 @@ __all__ = [
     "figure6_snapshots",
     "closed_loop_summary",
     "closed_loop_grid",
+    "label_rows",
 ]
 
 
@@ -213,7 +215,7 @@ def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(11.0
 
 
 def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(11.0, 3.6),
-                      trail: bool = True):
+                      trail: bool = True, window=None):
     """The paper's Fig. 6: the robot on the path at the samples nearest to ``times``.
 
     Links are red segments, link centres blue dots (as in the paper), the centre of mass a cross
@@ -227,6 +229,8 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
     path : Path, optional
         Default: rebuilt from ``result.info["path"]``.
     ax : matplotlib Axes, optional
+    window : (x_min, x_max, y_min, y_max), optional
+        [m] the region shown; default the snapshots' robots padded by 0.5 m.
 
     Returns
     -------
@@ -243,29 +247,81 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
         _, ax = plt.subplots(figsize=figsize, layout="constrained")
     robot_axes(ax, title="the robot on the path near t = "
                + ", ".join(f"{result.t[k]:g}" for k in idx) + " s")
-    window = _result_window(result, idx, l)
+    if window is None:
+        window = _result_window(result, idx, l)
+    window = tuple(float(v) for v in window)
     if trail:
         hx, hy = head_position(result.q, l)
         keep = (hx > window[0]) & (hx < window[1])
         ax.plot(hx[keep], hy[keep], ":", color="0.5", lw=1, label="head's trajectory")
     draw_path(ax, path, (window[0] - 1, window[1] + 1, window[2] - 1, window[3] + 1))
+    anchors, texts = [], []
     for j, k in enumerate(idx):
         draw_robot(ax, result.q[k], l, mark_com=True, mark_head=True,
                    label="links" if j == 0 else None)
         (xt, yt), (xh, yh) = link_ends(result.q[k], l)
-        ax.annotate(f"t = {result.t[k]:g} s", (result.q[k, 0], max(yt.max(), yh.max()) + 0.12),
-                    ha="center", va="bottom", fontsize=9)
+        anchors.append((float(result.q[k, 0]), float(max(yt.max(), yh.max())) + 0.08))
+        texts.append(f"t = {result.t[k]:g} s")
+    # labels of robots close together go on rows further up, so that none overlaps another
+    fontsize = 9.0
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2] - 0.1, window[3] + 0.2)
+    scale = _points_per_metre(ax)                           # [pt/m], a lower estimate
+    widths = [0.55 * fontsize * len(text) / scale for text in texts]   # [m], DejaVu Sans
+    height = 1.35 * fontsize / scale                                               # [m]
+    rows = label_rows(anchors, widths, height)
+    for text, (x, y), row in zip(texts, anchors, rows, strict=True):
+        ax.annotate(text, (x, y), xytext=(0, 1.35 * fontsize * row), textcoords="offset points",
+                    ha="center", va="bottom", fontsize=fontsize)
+    top = max([y + (row + 1) * height for (_, y), row in zip(anchors, rows, strict=True)],
+              default=window[3])
+    ax.set_xlim(window[0], window[1])
+    ax.set_ylim(window[2] - 0.1, max(window[3] + 0.2, top + 0.05))
     ax.legend(fontsize=8, loc="lower right")
     return ax
+
+
+def _points_per_metre(ax) -> float:
+    """[pt/m] of an equal-aspect axes as laid out now (the figure's layout is run once); 10 %
+    less, for what is added to the figure later."""
+    fig = ax.figure
+    fig.draw_without_rendering()
+    (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])
+    return 0.9 * abs(x1 - x0) * 72.0 / fig.dpi
+
+
+def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
+    """Rows for labels so that no two overlap: label ``i`` is a box of width ``widths[i]``
+    centred on ``anchors[i][0]`` with its bottom at ``anchors[i][1] + row * height`` (y up, any
+    one unit); each label, in order, takes the lowest row where it overlaps none placed before.
+
+    Examples
+    --------
+    >>> label_rows([(0, 0), (0.5, 0), (3, 0), (0.2, 5)], [1, 1, 1, 1], 0.5)
+    [0, 1, 0, 0]
+    """
+    placed, rows = [], []
+    for (x, y), w in zip(anchors, widths, strict=True):
+        row = 0
+        while True:
+            box = (x - w / 2, x + w / 2, y + row * height, y + (row + 1) * height)
+            if not any(box[0] < b[1] + gap and b[0] < box[1] + gap and box[2] < b[3]
+                       and b[2] < box[3] for b in placed):
+                break
+            row += 1
+        placed.append(box)
+        rows.append(row)
+    return rows
 
 
 def closed_loop_summary(result, *, path=None, times=None, title: str | None = None,
                         figsize=(11.0, 3.4)):
     """One run at a glance: the robot at a few times on the path (left), link errors (right).
 
-    Used by :func:`snaketutor.widgets.closed_loop_explorer`; reads a recorded result.
+    Used by :func:`snaketutor.widgets.closed_loop_explorer`; reads a recorded result. The left
+    panel shows the whole run and the path near it
+    (:func:`snaketutor.figures.fields.guidance_window`): a small closed path, such as a circle
+    the robot does not reach, is shown whole.
 
     Returns
     -------
@@ -277,7 +333,13 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
         times = [end * f for f in (0.2, 0.45, 0.7, 0.9)]
     fig, (ax_r, ax_e) = plt.subplots(1, 2, figsize=figsize, layout="constrained",
                                      gridspec_kw={"width_ratios": [1.6, 1.0]})
-    figure6_snapshots(result, times, path=path, ax=ax_r)
+    # the region shown holds the whole run and the path near it (a small closed path whole)
+    path = _result_path(result, path)
+    l = result.info["settings"]["half_length"]
+    (xt, yt), (xh, yh) = link_ends(result.q, l)
+    window = guidance_window(path, np.c_[np.r_[xt.ravel(), xh.ravel()],
+                                         np.r_[yt.ravel(), yh.ravel()]],
+                             reach=1.0, pad=0.4, min_width=0.0, aspect=None)
     m = result.metrics
     t, e = result.t, result.link_errors
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, result.n_links))
@@ -290,6 +352,8 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
                    f"failed solves = {m.get('failures', 0)}", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
+    # the robots last: their labels are placed on the figure as laid out
+    figure6_snapshots(result, times, path=path, ax=ax_r, window=window)
     return fig
 
 

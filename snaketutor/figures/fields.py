@@ -228,7 +228,7 @@ def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linew
 
 
 def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
-                    min_width: float = 4.0, aspect: float = 4 / 3,
+                    min_width: float = 4.0, aspect: float | None = 4 / 3,
                     closed_extent: float = 12.0, resolution: int = 241):
     """A window [m] that holds ``points`` (e.g. an integral curve) and the path near them.
 
@@ -237,7 +237,7 @@ def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
     closed piece of the path (a circle) of extent at most ``closed_extent`` that comes that
     near is taken whole. It is padded by ``pad``, at least ``min_width`` wide, and widened
     in x or y to the ratio ``aspect`` = width / height (for a panel of fixed shape with equal
-    axes).
+    axes; None: as the bounding box is).
 
     Parameters
     ----------
@@ -258,7 +258,8 @@ def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
     """
     reach = check_real("reach", reach, nonnegative=True)
     pad = check_real("pad", pad, nonnegative=True)
-    aspect = check_real("aspect", aspect, positive=True)
+    if aspect is not None:
+        aspect = check_real("aspect", aspect, positive=True)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if not len(pts):
@@ -288,7 +289,9 @@ def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
         cx = 0.5 * (x0 + x1)
         x0, x1 = cx - 0.5 * min_width, cx + 0.5 * min_width
     width, height = x1 - x0, y1 - y0
-    if width < aspect * height:
+    if aspect is None:
+        pass
+    elif width < aspect * height:
         cx = 0.5 * (x0 + x1)
         x0, x1 = cx - 0.5 * aspect * height, cx + 0.5 * aspect * height
     else:

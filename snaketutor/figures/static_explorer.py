@@ -50,7 +50,7 @@ from ..kinematics import head_position, link_ends, link_positions, relative_angl
 from ..mpc import MPCSettings
 from ..paths import Circle, Line, Path, Sinusoid, check_path
 from ..scenario import SNAPSHOT_TIMES
-from .closed_loop import _check_result, _error_unit, _result_path, snapshot_indices
+from .closed_loop import _check_result, _error_unit, _result_path, label_rows, snapshot_indices
 from .fields import guidance_window
 from .robot import wave_configuration
 
@@ -785,23 +785,6 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 300,
     return "".join(out)
 
 
-def _label_rows(spans, gap: float = 6.0) -> list[int]:
-    """For label spans ``(x_left, x_right)`` [px], the row of each so that no two labels of a
-    row overlap (greedy, from the left)."""
-    rows: list[float] = []          # right end of the last label of each row
-    out = [0] * len(spans)
-    for i in sorted(range(len(spans)), key=lambda j: spans[j][0]):
-        a, b = spans[i]
-        for r, end in enumerate(rows):
-            if a >= end + gap:
-                rows[r], out[i] = b, r
-                break
-        else:
-            rows.append(b)
-            out[i] = len(rows) - 1
-    return out
-
-
 def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
                           width_px: int = 720) -> str:
     """A recorded closed loop as a small SVG: the path, the head's trajectory (dotted) and the
@@ -851,19 +834,18 @@ def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
            f"stroke='#666' stroke-width='1.3' stroke-dasharray='2 3'/>"]
     out += [_robot_layer(result.q[k], l, panel) for k in idx]
     # a label above each robot; labels that would overlap go on rows further up
-    labels, spans, anchors = [], [], []
+    labels, anchors = [], []
     for k in idx:
         (xt, yt), (xh, yh) = link_ends(result.q[k], l)
-        text = f"t = {result.t[k]:g} s"
-        cx = float(panel.px(result.q[k, 0]))
-        w = 7.6 * len(text)
-        labels.append(text)
-        spans.append((cx - w / 2, cx + w / 2))
-        anchors.append(float(panel.py(max(yt.max(), yh.max()))) - 6)
-    rows = _label_rows(spans)
-    for text, (a, b), y, r in zip(labels, spans, anchors, rows, strict=True):
-        ty = max(y - r * (_TICK_PX + 3), top + _TICK_PX)
-        out.append(f"<text class='time' x='{_f((a + b) / 2)}' y='{_f(ty)}' "
+        labels.append(f"t = {result.t[k]:g} s")
+        # (x, bottom of the label) in pixels, y up for label_rows
+        anchors.append((float(panel.px(result.q[k, 0])),
+                        -float(panel.py(max(yt.max(), yh.max()))) + 6))
+    row_px = _TICK_PX + 3
+    rows = label_rows(anchors, [7.6 * len(text) for text in labels], row_px, gap=4.0)
+    for text, (x, y), r in zip(labels, anchors, rows, strict=True):
+        ty = max(-y - r * row_px, top + _TICK_PX)
+        out.append(f"<text class='time' x='{_f(x)}' y='{_f(ty)}' "
                    f"font-size='{_TICK_PX}' text-anchor='middle' fill='{_INK}' "
                    f"stroke='white' stroke-width='3' paint-order='stroke'>{text}</text>")
     out.append("</g>")
