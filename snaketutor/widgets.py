@@ -88,14 +88,15 @@ def live_output(draw, controls):
 # Layouts that follow the width of the page (a 1024 px projector, a notebook beside a side
 # panel, a phone): every control fills its column (width 100 %, up to a maximum), the columns
 # are at least _COLUMN wide and wrap below each other where the row is narrower than two of
-# them. A slider's track is its width less the label (_LABEL) and the readout: at least 150 px.
-_LABEL = "125px"
-_COLUMN = "330px"
+# them. A slider's track is its width less the label (_LABEL) and the readout (~95 px): at
+# least 150 px in a column of _COLUMN.
+_LABEL = "120px"
+_COLUMN = "365px"   # 120 px label + a 150 px track + the readout and margins
 
 
 def _fill(max_width: str = "460px") -> widgets.Layout:
-    """A control that fills its column, up to ``max_width``."""
-    return widgets.Layout(width="100%", max_width=max_width, min_width="0")
+    """A control that fills its column (less its 2 px margins), up to ``max_width``."""
+    return widgets.Layout(width="calc(100% - 4px)", max_width=max_width, min_width="0")
 
 
 def _column(children) -> widgets.VBox:
@@ -107,7 +108,7 @@ def _wrap(children, align: str = "flex-start") -> widgets.HBox:
     """A row whose items wrap onto the next line where it is narrow."""
     return widgets.HBox(children, layout=widgets.Layout(flex_flow="row wrap", width="100%",
                                                         align_items=align,
-                                                        grid_gap="2px 16px"))
+                                                        grid_gap="2px 6px"))
 
 
 def _side_label(text: str) -> widgets.HTML:
@@ -460,7 +461,8 @@ def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
                             estimates=("known", "stochastic", "unknown"), *, path=None,
                             duration: float = 10.0, current=PAPER_CURRENT, reuse=(),
                             jit: bool | None = False, progress=None) -> list[SimulationResult]:
-    """The closed loops of a grid, for :func:`snaketutor.figures.closed_loop_static_explorer`.
+    """The closed loops of a grid, for the explorer of the static page
+    (:func:`snaketutor.figures.static_explorer.closed_loop_static_explorer`).
 
     One run from the paper's start for every horizon ``T``, head weight ``w_N`` and current
     estimate, with the paper's other settings (13); one MPC is built per ``(T, w_N)`` and run

@@ -22,6 +22,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
+from matplotlib import patheffects
 
 from .._validation import check_int, check_real
 from ..kinematics import head_position, link_ends
@@ -266,17 +267,17 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
     fontsize = 9.0
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2] - 0.1, window[3] + 0.2)
-    scale = _points_per_metre(ax)                           # [pt/m], a lower estimate
-    widths = [0.55 * fontsize * len(text) / scale for text in texts]   # [m], DejaVu Sans
-    height = 1.35 * fontsize / scale                                               # [m]
-    rows = label_rows(anchors, widths, height)
+    for _ in range(2):   # the rows raise the top, which shrinks the scale: place them twice
+        scale = _points_per_metre(ax)                       # [pt/m], a lower estimate
+        widths = [0.55 * fontsize * len(text) / scale for text in texts]   # [m], DejaVu Sans
+        height = 1.35 * fontsize / scale                                  # [m]
+        rows = label_rows(anchors, widths, height)
+        top = max([y + (row + 1) * height for (_, y), row in zip(anchors, rows, strict=True)],
+                  default=window[3])
+        ax.set_ylim(window[2] - 0.1, max(window[3] + 0.2, top + 0.3 * height))
     for text, (x, y), row in zip(texts, anchors, rows, strict=True):
-        ax.annotate(text, (x, y), xytext=(0, 1.35 * fontsize * row), textcoords="offset points",
-                    ha="center", va="bottom", fontsize=fontsize)
-    top = max([y + (row + 1) * height for (_, y), row in zip(anchors, rows, strict=True)],
-              default=window[3])
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2] - 0.1, max(window[3] + 0.2, top + 0.05))
+        ax.annotate(text, (x, y + row * height), ha="center", va="bottom", fontsize=fontsize,
+                    path_effects=[patheffects.withStroke(linewidth=3, foreground="white")])
     ax.legend(fontsize=8, loc="lower right")
     return ax
 
@@ -348,12 +349,16 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
     ax_e.set_xlabel("time t [s]")
     ax_e.set_ylabel(r"link errors $e_{p,i}$ " + _error_unit(result))
     ax_e.grid(True, alpha=0.3)
-    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}, active = {m['active_constraints']}, "
+    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}\nactive = {m['active_constraints']}, "
                    f"failed solves = {m.get('failures', 0)}", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
-    # the robots last: their labels are placed on the figure as laid out
+    # the robots last: their labels are placed on the figure as laid out; the legend below
+    # the axes, where it covers no robot
     figure6_snapshots(result, times, path=path, ax=ax_r, window=window)
+    ax_r.title.set_fontsize(10)
+    ax_r.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=3,
+                frameon=False)
     return fig
 
 

@@ -578,7 +578,8 @@ _MARK_LINK = (f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{_RED}' stroke-width=
 
 def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     """The robot in configuration ``q`` as a small SVG: links red, link centres blue, the centre
-    of mass a cross and the head link's centre a star (as :func:`~snaketutor.figures.draw_robot`).
+    of mass a cross and the head link's centre a star (as
+    :func:`~snaketutor.figures.robot.draw_robot`).
 
     The robot is drawn in data coordinates [m] inside a group whose transform maps them to
     pixels (equal axes), so its coordinates can be read back from the markup: the polyline
@@ -655,7 +656,7 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
     xi : array_like, shape (n, 2)
         The curve [m] (:func:`snaketutor.guidance.integral_curve`).
     window : (x_min, x_max, y_min, y_max)
-        [m] (equal axes), e.g. :func:`snaketutor.figures.guidance_window`.
+        [m] (equal axes), e.g. :func:`snaketutor.figures.fields.guidance_window`.
     width_px : int
     arrows : int
         Arrows across the width.
@@ -878,7 +879,7 @@ def _viridis(n: int) -> list[str]:
 def closed_loop_errors_svg(result, *, ylim=None, width_px: int = 720,
                            height_px: int = 210) -> str:
     """Each link's error ``e_p,i = Φ(X_i, Y_i)`` (8a) over a recorded run, as a small SVG
-    (tail dark blue to head yellow, as :func:`~snaketutor.figures.figure5_link_errors`).
+    (tail dark blue to head yellow, as :func:`~snaketutor.figures.closed_loop.figure5_link_errors`).
 
     Parameters
     ----------
@@ -942,7 +943,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
     Every combination of the values given is drawn with :func:`robot_svg` (one fixed window
     for all, so that sizes compare): the robot of ``n_links`` links of half-length ``l`` whose
     joint angles follow the wave ``φ_i = a sin(ψ + (i - 1) δ)`` (amplitude, phase, phase
-    step; :func:`snaketutor.figures.wave_configuration`) with the mean link angle
+    step; :func:`snaketutor.figures.robot.wave_configuration`) with the mean link angle
     ``heading``. The note gives the head's position and the largest joint angle, flagged
     beyond the 25° limit (11c). The default grid has 1440 cases (about 1 MB of HTML).
 
@@ -1095,7 +1096,7 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
     (the RK4 steps of :func:`snaketutor.guidance.integral_curve`, taken for all cases of a path
     at once; the step is cut where the field is too stiff for it) is drawn in the plane
     (:func:`guidance_plane_svg`, in a window that holds the curves of every gain and the path
-    near them, :func:`snaketutor.figures.guidance_window`)
+    near them, :func:`snaketutor.figures.fields.guidance_window`)
     and its error ``|Φ(t)|`` against the formula of the Lyapunov argument
     (:func:`guidance_error_svg`). The default grid has 4 paths x 4 gains x 2 directions x 3
     starts = 96 cases.
