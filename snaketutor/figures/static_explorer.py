@@ -642,7 +642,7 @@ def _path_markup(panel: _Panel, path: Path, window, *, width: float = 2.2) -> st
                    for ln in _zero_set_lines(path, window))
 
 
-def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: int = 440,
+def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: int = 390,
                        arrows: int = 11) -> str:
     """An integral curve of (9) in the plane as a small SVG: the path (black), the directions
     of the field (grey arrows of one length), the curve (red) from its start (dot) to its
@@ -733,8 +733,8 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
 _ERROR_DECADES = (-12.0, 2.0)
 
 
-def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 300,
-                       height_px: int = 300) -> str:
+def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
+                       height_px: int = 320) -> str:
     """``|Φ(ξ(t))|`` of an integral curve on a log scale (red) and the formula
     ``|Φ(0)| exp(-k ∫ ||∇Φ||² dt)`` of the Lyapunov argument (dashed), as a small SVG.
 
@@ -787,7 +787,7 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 300,
 
 
 def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
-                          width_px: int = 720) -> str:
+                          width_px: int = 680) -> str:
     """A recorded closed loop as a small SVG: the path, the head's trajectory (dotted) and the
     robot at a few times (as the paper's Fig. 6), each labelled with its time; labels that
     would overlap are put on separate rows.
@@ -876,7 +876,7 @@ def _viridis(n: int) -> list[str]:
     return [to_hex(c) for c in colormaps["viridis"](np.linspace(0.0, 0.9, n))]
 
 
-def closed_loop_errors_svg(result, *, ylim=None, width_px: int = 720,
+def closed_loop_errors_svg(result, *, ylim=None, width_px: int = 680,
                            height_px: int = 210) -> str:
     """Each link's error ``e_p,i = Φ(X_i, Y_i)`` (8a) over a recorded run, as a small SVG
     (tail dark blue to head yellow, as :func:`~snaketutor.figures.closed_loop.figure5_link_errors`).
