@@ -2,8 +2,11 @@
 
 Each explorer returns a widget that redraws a figure from :mod:`snaketutor.figures` when a
 slider is released (``continuous_update=False``: one redraw per change, not one per pixel), and
-has a static companion figure in :mod:`snaketutor.figures` for the rendered book, where no
-kernel recomputes anything.
+has static companions in :mod:`snaketutor.figures` for the rendered book, where no kernel
+recomputes anything: a grid figure, and an explorer of precomputed cases that works in the
+page itself (:mod:`snaketutor.figures.static_explorer`; its closed loops are run here, by
+:func:`closed_loop_static_runs`). The layouts follow the page's width: the controls fill
+columns that wrap below each other, so nothing is cut off on a projector or a phone.
 """
 
 from __future__ import annotations
@@ -149,7 +152,9 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     The joint angles are ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` and the
     heading is the mean link angle (:func:`snaketutor.figures.robot.wave_configuration`); the figure
     is (4) in the paper drawn with the centre of mass ``p`` (cross) and the head (star). The
-    static companion for the rendered book is :func:`snaketutor.figures.robot.kinematics_grid`.
+    static companions for the rendered book are :func:`snaketutor.figures.robot.kinematics_grid`
+    and, interactive without a kernel,
+    :func:`snaketutor.figures.static_explorer.kinematics_static_explorer`.
 
     Parameters
     ----------
@@ -240,8 +245,11 @@ def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration:
     The typed potential is parsed safely (:meth:`snaketutor.paths.Path.from_expression`:
     checked against an allow-list, never evaluated); a refused or undefined expression is
     reported in words below the controls. The right panel shows ``|Φ(t)|`` on a log scale with
-    the Lyapunov prediction ``|Φ(0)| exp(-k ∫ ||∇Φ||² dt)`` of (10). The static companion for
-    the rendered book is :func:`snaketutor.figures.fields.guidance_grid`.
+    the Lyapunov prediction ``|Φ(0)| exp(-k ∫ ||∇Φ||² dt)`` of (10); the plane's window follows
+    the path near the start and the curve (:func:`snaketutor.figures.fields.guidance_window`).
+    The static companions for the rendered book are
+    :func:`snaketutor.figures.fields.guidance_grid` and, interactive without a kernel,
+    :func:`snaketutor.figures.static_explorer.guidance_static_explorer`.
 
     Parameters
     ----------
@@ -313,8 +321,10 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
     run, and the result is drawn with :func:`snaketutor.figures.closed_loop.closed_loop_summary`
     (the robot at four times and each link's error) with the Table 1 metrics in the title. Bad
     input (a refused expression, a horizon that is not a multiple of 0.1 s) is reported in words.
-    The static companion for the rendered book is
-    :func:`snaketutor.figures.closed_loop.closed_loop_grid`.
+    The static companions for the rendered book are
+    :func:`snaketutor.figures.closed_loop.closed_loop_grid` and, interactive without a kernel,
+    :func:`snaketutor.figures.static_explorer.closed_loop_static_explorer` (of the runs of
+    :func:`closed_loop_static_runs`).
 
     Parameters
     ----------
