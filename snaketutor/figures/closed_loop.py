@@ -265,16 +265,17 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
         texts.append(f"t = {result.t[k]:g} s")
     # labels of robots close together go on rows further up, so that none overlaps another
     fontsize = 9.0
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2] - 0.1, window[3] + 0.2)
+    xlim, ylim = (window[0], window[1]), (window[2] - 0.1, window[3] + 0.2)
     for _ in range(2):   # the rows raise the top, which shrinks the scale: place them twice
-        scale = _points_per_metre(ax)                       # [pt/m], a lower estimate
+        scale = _points_per_metre(ax, xlim, ylim)           # [pt/m], a lower estimate
         widths = [0.55 * fontsize * len(text) / scale for text in texts]   # [m], DejaVu Sans
         height = 1.35 * fontsize / scale                                  # [m]
         rows = label_rows(anchors, widths, height)
         top = max([y + (row + 1) * height for (_, y), row in zip(anchors, rows, strict=True)],
                   default=window[3])
-        ax.set_ylim(window[2] - 0.1, max(window[3] + 0.2, top + 0.3 * height))
+        ylim = (ylim[0], max(window[3] + 0.2, top + 0.3 * height))
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
     for text, (x, y), row in zip(texts, anchors, rows, strict=True):
         ax.annotate(text, (x, y + row * height), ha="center", va="bottom", fontsize=fontsize,
                     path_effects=[patheffects.withStroke(linewidth=3, foreground="white")])
@@ -282,13 +283,15 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
     return ax
 
 
-def _points_per_metre(ax) -> float:
-    """[pt/m] of an equal-aspect axes as laid out now (the figure's layout is run once); 10 %
-    less, for what is added to the figure later."""
+def _points_per_metre(ax, xlim, ylim) -> float:
+    """[pt/m] of an equal-aspect axes showing ``xlim`` x ``ylim`` in the box the figure gives
+    it before any layout engine runs (a constrained layout then enlarges the box a little:
+    the estimate errs towards wider labels, i.e. labels further apart)."""
     fig = ax.figure
-    fig.draw_without_rendering()
-    (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])
-    return 0.9 * abs(x1 - x0) * 72.0 / fig.dpi
+    box = ax.get_position(original=True)
+    width = box.width * fig.get_figwidth() * 72.0
+    height = box.height * fig.get_figheight() * 72.0
+    return min(width / (xlim[1] - xlim[0]), height / (ylim[1] - ylim[0]))
 
 
 def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
