@@ -21,6 +21,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
+from matplotlib.transforms import ScaledTranslation
 
 from .._validation import check_int, check_real
 from ..kinematics import head_position, link_ends
@@ -92,7 +93,7 @@ def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     return out
 
 
-def figure4_angles_velocities(result, *, figsize=(11.0, 5.0)):
+def figure4_angles_velocities(result, *, figsize=(7.0, 6.0)):
     """The paper's Fig. 4: joint angles phi (left) and configuration velocities qdot (right).
 
     Left: ``phi_i(t_k)`` [deg] with the limits ``+-phi_max`` of (11c). Right, as in the paper,
@@ -157,14 +158,20 @@ def figure4_angles_velocities(result, *, figsize=(11.0, 5.0)):
     ax_ang.set_ylabel("link-angle rate [deg/s]")
     for ax in (ax_phi, ax_ang):
         ax.set_xlabel("time t [s]")
-    for ax in (ax_phi, ax_lin, ax_ang):
+    for ax, ncol in ((ax_phi, 3), (ax_lin, 2), (ax_ang, 4)):
         ax.grid(True, alpha=0.3)
         ax.set_xlim(t[0], t[-1])
-        ax.legend(fontsize=7, ncol=3 if ax is not ax_lin else 2, loc="lower right")
+        # below its panel (and its x label), where it hides no curve; constrained layout
+        # makes the room
+        below = 0.3 if ax is ax_lin else 0.5                        # [in] below the axes
+        ax.legend(fontsize=9, ncol=ncol, loc="upper center", handlelength=1.5,
+                  columnspacing=1.0, bbox_to_anchor=(0.5, 0.0),
+                  bbox_transform=ax.transAxes + ScaledTranslation(0, -below,
+                                                                  fig.dpi_scale_trans))
     return fig
 
 
-def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(11.0, 3.6)):
+def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(7.0, 3.4)):
     """The paper's Fig. 5: each link's error ``e_p,i(t_k) = Phi(X_i, Y_i)`` (8a) over time.
 
     With ``zoom_after`` a second panel repeats the curves from that time on, where the start-up
@@ -208,11 +215,11 @@ def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(11.0
         span = max(float(np.abs(e[keep]).max()), 1e-12)
         axes[1].set_ylim(-1.1 * span, 1.1 * span)
         axes[1].set_title(f"zoom: t ≥ {zoom_after:g} s")
-    axes[-1].legend(fontsize=7, ncol=2, loc="lower right")
+    axes[-1].legend(fontsize=9, ncol=2, loc="lower right")
     return fig
 
 
-def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(11.0, 3.6),
+def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(7.0, 3.0),
                       trail: bool = True):
     """The paper's Fig. 6: the robot on the path at the samples nearest to ``times``.
 
@@ -257,12 +264,12 @@ def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsi
                     ha="center", va="bottom", fontsize=9)
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2] - 0.1, window[3] + 0.2)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=9, loc="lower right")
     return ax
 
 
 def closed_loop_summary(result, *, path=None, times=None, title: str | None = None,
-                        figsize=(11.0, 3.4)):
+                        figsize=(7.0, 3.4)):
     """One run at a glance: the robot at a few times on the path (left), link errors (right).
 
     Used by :func:`snaketutor.widgets.closed_loop_explorer`; reads a recorded result.
@@ -286,15 +293,15 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
     ax_e.set_xlabel("time t [s]")
     ax_e.set_ylabel(r"link errors $e_{p,i}$ " + _error_unit(result))
     ax_e.grid(True, alpha=0.3)
-    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}, active = {m['active_constraints']}, "
+    ax_e.set_title(f"mean |e| = {m['avg_link_error']:.4f}\nactive = {m['active_constraints']}, "
                    f"failed solves = {m.get('failures', 0)}", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
-def closed_loop_grid(results, titles=None, *, ncols: int = 3, times=None,
-                     panel_size=(4.2, 2.6)):
+def closed_loop_grid(results, titles=None, *, ncols: int = 2, times=None,
+                     panel_size=(3.5, 2.4)):
     """Static companion of the closed-loop explorer: one panel per precomputed run.
 
     Each panel shows the path, the head's trajectory and the robot at a few times, titled with
@@ -305,8 +312,11 @@ def closed_loop_grid(results, titles=None, *, ncols: int = 3, times=None,
     results : sequence of SimulationResult
     titles : sequence of str, optional
     ncols : int
+        Panels per row (two fill the book's 7 in column).
     times : sequence of float, optional
         [s] snapshot times; default 25 %, 60 % and 95 % of each run.
+    panel_size : (float, float)
+        [in] width and height of one panel.
 
     Returns
     -------
@@ -332,5 +342,5 @@ def closed_loop_grid(results, titles=None, *, ncols: int = 3, times=None,
         ax.set_title(f"{label}mean |e| = {res.metrics['avg_link_error']:.4f}", fontsize=9)
         ax.legend().remove()
         for txt in list(ax.texts):
-            txt.set_fontsize(7)
+            txt.set_fontsize(9)
     return fig

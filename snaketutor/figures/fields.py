@@ -182,14 +182,21 @@ def guidance_grid(cases=None, *, duration: float = 6.0, dt: float = 0.01, window
             dict(path=Sinusoid(), k=2.7, h=1, start=(-1.0, -1.0)),
             dict(path=Circle(2.0), k=2.7, h=-1, start=(0.2, 0.1)),
         ]
-    fig, axes = plt.subplots(2, len(cases), figsize=(3.3 * len(cases), 5.6),
-                             gridspec_kw={"height_ratios": [1.5, 1]}, squeeze=False)
+    # two cases side by side (the book's 7 in column), each its plane above its error
+    ncols = min(len(cases), 2)
+    rows = -(-len(cases) // ncols)
+    fig, axes = plt.subplots(2 * rows, ncols, figsize=(7.0, 5.2 * rows), squeeze=False,
+                             gridspec_kw={"height_ratios": [1.5, 1] * rows},
+                             layout="constrained")
     for j, case in enumerate(cases):
-        draw_guidance_case(axes[0, j], axes[1, j], case["path"], case["k"], case["h"],
+        r, c = 2 * (j // ncols), j % ncols
+        draw_guidance_case(axes[r, c], axes[r + 1, c], case["path"], case["k"], case["h"],
                            case["start"], duration=duration, dt=dt, window=window)
-        axes[0, j].tick_params(labelsize=8)
-    axes[1, 0].legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
+    for j in range(len(cases), rows * ncols):
+        r, c = 2 * (j // ncols), j % ncols
+        axes[r, c].set_visible(False)
+        axes[r + 1, c].set_visible(False)
+    axes[1, 0].legend(fontsize=9, loc="lower left")
     return fig
 
 

@@ -130,5 +130,5 @@ def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: 
     ax_ang.set_ylabel("angular input [deg/s]")
     ax_ang.set_title("link-angle rates and limit (11d)")
     for ax in axes:
-        ax.legend(fontsize=7, ncol=2, loc="best")
+        ax.legend(fontsize=9, ncol=2, loc="best")
     return axes

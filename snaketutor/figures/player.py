@@ -42,7 +42,7 @@ def _player_js() -> str:
 
 
 def closed_loop_animation(result, *, max_frames: int = 40, interval: int = 150, path=None,
-                          figsize=(7.0, 2.8), dpi: int = 60, trail: bool = True):
+                          figsize=(7.0, 2.8), dpi: int = 100, trail: bool = True):
     """An animation of a recorded run (matplotlib ``FuncAnimation``), at most ``max_frames``.
 
     The frames are samples spread evenly over the run, the first and the last included. Embed

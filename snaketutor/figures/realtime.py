@@ -61,7 +61,7 @@ def profile_figure(profiles, *, figsize=None):
         raise TypeError("profiles must be a non-empty list of SolveProfile objects "
                         "(from snaketutor.profiling.profile_solves())")
     n_parts = max(len(p.parts) for p in profiles)
-    figsize = figsize or (11.0, 1.0 + 0.42 * n_parts * len(profiles))
+    figsize = figsize or (7.0, 1.2 + 0.5 * n_parts * len(profiles))
     heights = [len(p.parts) for p in profiles]
     fig, axes = plt.subplots(len(profiles), 1, figsize=figsize, layout="constrained",
                              gridspec_kw={"height_ratios": heights}, squeeze=False)
@@ -71,22 +71,22 @@ def profile_figure(profiles, *, figsize=None):
         y = np.arange(len(labels))[::-1]
         ax.barh(y, ms, color=[PROFILE_COLORS.get(p.kinds[k], "tab:green") for k in labels])
         for yi, v in zip(y, ms, strict=True):
-            ax.text(v, yi, f" {v:.3f} ms ({100 * v / p.call_ms:.0f} %)", va="center", fontsize=8)
-        ax.set_yticks(y, labels, fontsize=8)
-        ax.set_xlim(0, 1.3 * ms.max())
+            ax.text(v, yi, f" {v:.3f} ms ({100 * v / p.call_ms:.0f} %)", va="center", fontsize=9)
+        ax.set_yticks(y, labels, fontsize=9)
+        ax.set_xlim(0, 1.6 * ms.max())
         ax.set_xlabel("mean time per warm solve [ms]")
         jit = ", compiled (JIT)" if p.jit else ", interpreted"
-        ax.set_title(f"{p.solver}{jit}: {p.call_ms:.2f} ms per solve call, "
+        ax.set_title(f"{p.solver}{jit}: {p.call_ms:.2f} ms per solve call,\n"
                      f"{p.iterations:.1f} iterations on average ({p.solves} warm solves)",
                      fontsize=10)
         ax.grid(True, axis="x", alpha=0.3)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in PROFILE_COLORS.values()]
-    fig.legend(handles, list(PROFILE_COLORS), loc="outside lower center", ncol=3, fontsize=8)
+    fig.legend(handles, list(PROFILE_COLORS), loc="outside lower center", ncol=2, fontsize=9)
     return fig
 
 
 def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label="live",
-                  figsize=(10.0, 4.6)):
+                  figsize=(7.0, 4.6)):
     """From the baseline to the default: the median solve time of each step (log scale).
 
     Parameters
@@ -117,7 +117,7 @@ def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label=
     for yi, r in zip(y, recorded, strict=True):  # the label right of the bar and of its p99 tick
         ax.text(1.05 * max(r["median_ms"], r["p99_ms"]), yi + (h / 2 if live else 0),
                 f" {r['median_ms']:.2f} ms, {r['speedup_vs_baseline']:.1f}x", va="center",
-                fontsize=8)
+                fontsize=9)
     if live:
         vals = [live_by[n]["median_ms"] if n in live_by else np.nan for n in names]
         ax.barh(y - h / 2, vals, height=h, color="tab:orange", label=live_label)
@@ -127,14 +127,14 @@ def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label=
     largest = max([med.max()] + [r["p99_ms"] for r in recorded])
     ax.set_xlim(0.5 * smallest, 4 * largest)
     ax.set_xlabel("median solve time per sample [ms] (log scale)")
-    ax.set_title("From the paper's formulation (top) to the default (ipm) and the real-time "
-                 "iteration", fontsize=10)
+    ax.set_title("From the paper's formulation (top) to the default (ipm)\n"
+                 "and the real-time iteration", fontsize=10)
     ax.grid(True, axis="x", which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=9, loc="lower right")
     return fig
 
 
-def hessian_structure_figure(hessian, band, kd: int, *, figsize=(11.0, 4.4)):
+def hessian_structure_figure(hessian, band, kd: int, *, figsize=(7.0, 3.6)):
     """The Hessian of the eliminated OCP: its nonzeros and its band storage.
 
     Parameters
@@ -169,20 +169,20 @@ def hessian_structure_figure(hessian, band, kd: int, *, figsize=(11.0, 4.4)):
     a1.plot(i, np.clip(i - kd, 0, n - 1), "--", color="tab:red", lw=0.8)
     a1.set_xlabel("column j (variable index)")
     a1.set_ylabel("row i (variable index)")
-    a1.set_title(f"nonzeros of the {n} x {n} Hessian (CasADi)", fontsize=10)
-    a1.legend(fontsize=8, loc="upper right")
+    a1.set_title(f"nonzeros of the {n} x {n}\nHessian (CasADi)", fontsize=10)
+    a1.legend(fontsize=9, loc="upper right")
     with np.errstate(divide="ignore"):
         img = np.log10(np.abs(B))
     im = a2.imshow(np.where(np.isfinite(img), img, np.nan), aspect="auto", cmap="viridis",
                    interpolation="nearest")
     a2.set_xlabel("column j")
     a2.set_ylabel("i - j (diagonal 0 at the top)")
-    a2.set_title(f"the same as LAPACK's band storage: {kd + 1} x {n} numbers", fontsize=10)
+    a2.set_title(f"the same as LAPACK's band storage:\n{kd + 1} x {n} numbers", fontsize=10)
     fig.colorbar(im, ax=a2, label="log10 |H_ij| (white: zero)")
     return fig
 
 
-def horizon_sweep_figure(sweep, paper=None, *, figsize=(8.5, 5.0)):
+def horizon_sweep_figure(sweep, paper=None, *, figsize=(7.0, 5.4)):
     """Solve time against the horizon for each back-end, with the paper's Table 1 column.
 
     Parameters
@@ -217,11 +217,11 @@ def horizon_sweep_figure(sweep, paper=None, *, figsize=(8.5, 5.0)):
     ax.set_ylabel("solve time per sample [ms] (ours: median)")
     ax.set_title(f"Solve time against the horizon, δ = {sweep.dt:g} s", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=9)
     return fig
 
 
-def sampling_figure(cases, *, figsize=(12.0, 3.8)):
+def sampling_figure(cases, *, figsize=(7.0, 6.0)):
     """The sampling study: the link error on the common grid, the solve time and the load.
 
     Parameters
@@ -237,8 +237,12 @@ def sampling_figure(cases, *, figsize=(12.0, 3.8)):
     if not cases or not all(isinstance(c, SamplingCase) for c in cases):
         raise TypeError("cases must be a non-empty list of SamplingCase objects "
                         "(from snaketutor.studies.sampling.sampling_study())")
-    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=figsize, layout="constrained",
-                                     gridspec_kw={"width_ratios": [2.2, 1, 1]})
+    # the link error over the whole width, the time and the load below it
+    fig = plt.figure(figsize=figsize, layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.2, 1])
+    a1 = fig.add_subplot(gs[0, :])
+    a2 = fig.add_subplot(gs[1, 0])
+    a3 = fig.add_subplot(gs[1, 1])
     names = [f"T = {c.horizon:g} s, δ = {c.dt:g} s" for c in cases]
     for c, name in zip(cases, names, strict=True):
         t, e = on_grid(c.result, c.grid)
@@ -248,20 +252,20 @@ def sampling_figure(cases, *, figsize=(12.0, 3.8)):
     a1.set_ylabel("mean |e_p| over the links [unit of Φ: m]")
     a1.set_title(f"link error, sampled every {cases[0].grid:g} s", fontsize=10)
     a1.grid(True, which="both", alpha=0.3)
-    a1.legend(fontsize=8)
+    a1.legend(fontsize=9)
     x = np.arange(len(cases))
     a2.bar(x, [c.median_ms for c in cases], color="tab:blue", label="median")
     a2.plot(x, [c.max_ms for c in cases], "_", color="k", ms=18, mew=2, label="largest")
-    a2.set_xticks(x, [f"T={c.horizon:g}\nδ={c.dt:g}" for c in cases], fontsize=8)
+    a2.set_xticks(x, [f"T={c.horizon:g}\nδ={c.dt:g}" for c in cases], fontsize=9)
     a2.set_ylabel("solve time [ms]")
     a2.set_title("time per solve", fontsize=10)
     a2.grid(True, axis="y", alpha=0.3)
-    a2.legend(fontsize=8)
+    a2.legend(fontsize=9)
     a3.bar(x, [100 * c.load for c in cases], color="tab:orange", label="median")
     a3.plot(x, [100 * c.load_max for c in cases], "_", color="k", ms=18, mew=2, label="largest")
-    a3.set_xticks(x, [f"T={c.horizon:g}\nδ={c.dt:g}" for c in cases], fontsize=8)
+    a3.set_xticks(x, [f"T={c.horizon:g}\nδ={c.dt:g}" for c in cases], fontsize=9)
     a3.set_ylabel("load: solve time / δ [%]")
     a3.set_title("computational load", fontsize=10)
     a3.grid(True, axis="y", alpha=0.3)
-    a3.legend(fontsize=8)
+    a3.legend(fontsize=9)
     return fig

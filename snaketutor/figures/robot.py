@@ -136,7 +136,7 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     return np.concatenate([[px, py], theta])
 
 
-def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(4.0, 2.6), legend=True):
+def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), legend=True):
     """One panel per configuration, on shared axes, CoM (cross) and head (star) marked.
 
     Parameters
@@ -147,6 +147,8 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(4.0, 2.6), l
         Half the length of one link [m].
     ncols : int
         Panels per row.
+    panel_size : (float, float)
+        [in] width and height of one panel (two panels fill the book's 7 in column).
 
     Returns
     -------
@@ -179,7 +181,7 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(4.0, 2.6), l
         ax0 = axes.flat[0]
         ax0.plot([], [], "kx", mew=2, label="centre of mass p")
         ax0.plot([], [], "*", color="gold", mec="k", ms=10, label="head")
-        ax0.legend(loc="upper left", fontsize=8)
+        ax0.legend(loc="upper left", fontsize=9)
     return fig
 
 
@@ -200,11 +202,12 @@ def kinematics_grid(n: int = 6, l: float = 0.2, amplitudes_deg=(10.0, 25.0),
             n, np.deg2rad(amp), np.deg2rad(phase_deg), np.deg2rad(step), np.deg2rad(heading_deg))
         for amp in amplitudes_deg for step in phase_steps_deg
     }
-    fig = robot_gallery(configurations, l, ncols=len(phase_steps_deg), panel_size=(3.3, 2.3))
+    fig = robot_gallery(configurations, l, ncols=len(phase_steps_deg),
+                        panel_size=(7.0 / len(phase_steps_deg), 2.2), legend=False)
     for ax in fig.axes:
         ax.title.set_fontsize(9)
-    fig.suptitle(f"Joint-angle waves, N = {n} links, l = {l:g} m, phase {phase_deg:g}°",
-                 fontsize=10)
+    fig.suptitle(f"Joint-angle waves, N = {n} links, l = {l:g} m, phase {phase_deg:g}° "
+                 "(cross: centre of mass p, star: head)", fontsize=10)
     return fig
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
 from ..studies.sensitivity import SensitivityStudy
 from ..studies.table1 import Table1Row
@@ -23,7 +24,7 @@ from ..studies.table1 import Table1Row
 __all__ = ["table1_figure", "sensitivity_figure"]
 
 
-def table1_figure(rows, *, figsize=(11.0, 3.6)):
+def table1_figure(rows, *, figsize=(7.0, 3.6)):
     """Table 1's trends with the horizon, ours beside the paper's (known current).
 
     Three panels against T_mpc: the average link error, the average solve time and the number of
@@ -52,21 +53,24 @@ def table1_figure(rows, *, figsize=(11.0, 3.6)):
     panels = (("average link error", "avg_link_error", "paper_error", True),
               ("average solve time [s]", "avg_solve_time", "paper_solve_time", True),
               ("active joint-angle constraints", "active_constraints", "paper_active", False))
-    for ax, (name, ours, paper, log) in zip(axes, panels, strict=True):
+    titles = ("link error", "solve time", "active constraints")
+    for ax, (name, ours, paper, log), title in zip(axes, panels, titles, strict=True):
         ax.plot(T, [r.metrics[ours] for r in known], "o-", label="ours")
         ax.plot(T, [getattr(r.case, paper) for r in known], "s--", label="paper")
         if log:
             ax.set_yscale("log")
         ax.set_xlabel(r"horizon $T_{mpc}$ [s]")
         ax.set_ylabel(name)
-        ax.set_title(name + " (current known)", fontsize=10)
+        ax.set_title(title, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+    axes[0].legend(fontsize=9)
     axes[0].set_ylabel("average link error (unit of Φ: m)")
+    fig.suptitle("Table 1 against the horizon, the current known: ours and the paper's",
+                 fontsize=10)
     return fig
 
 
-def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(10.0, 5.0)):
+def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(7.0, 5.0)):
     """The sensitivity study as bars: each run's average link error in two readings.
 
     Bars: Table 1's reading (mean |e|, t = 0 included) and the steady-state reading (mean |e|
@@ -96,11 +100,15 @@ def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(10.0, 5.
             label="mean |e|, transient left out")
     ax.axvline(paper_value, color="k", ls="--", lw=1.2,
                label=f"paper, known current: {paper_value:g}")
-    ax.set_yticks(y, labels, fontsize=8)
+    ax.set_yticks(y, labels, fontsize=9)
     ax.set_xscale("log")
+    # labels at 2 and 5 times the powers of ten only: all of them collide in the column
+    ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+    ax.xaxis.set_minor_formatter(LogFormatterSciNotation(labelOnlyBase=False,
+                                                         minor_thresholds=(np.inf, np.inf)))
     ax.set_xlabel("average link error (unit of Φ: m)")
-    ax.set_title("one choice changed at a time, the rest as in our Table 1 'Known current' run",
-                 fontsize=10)
+    ax.set_title("one choice changed at a time, the rest as in\n"
+                 "our Table 1 'Known current' run", fontsize=10)
     ax.grid(True, axis="x", which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=9, loc="lower right")
     return fig

@@ -1,0 +1,264 @@
+"""Every figure function of snaketutor.figures is readable at the size the book shows it.
+
+The book shows a figure as the inline backend saves it (``bbox_inches="tight"``, 0.1 in of
+padding, at the figure's dpi: 100 unless a function sets its own) and scales a wider image
+down to the 752 px column. A font of ``s`` pt is therefore read at
+``s * min(1, 752 / width_px) * dpi / 100`` pt (``width_px`` the saved image's width), and every
+text of a figure (titles, labels, tick labels, legends, annotations, colour bars) must be read
+at >= 9 pt. Subplot titles must not overlap one another (nor the figure's suptitle).
+
+The figures are drawn with small synthetic inputs (a 4 s closed loop of the closed-loop figure
+tests, made-up benchmark rows as in tests/test_studies_realtime.py); the functions that draw
+into a given axes (``draw_*``) are drawn into a figure of the column's width (7 in).
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.text import Text  # noqa: E402
+
+from snaketutor import figures  # noqa: E402
+from snaketutor.mpc import ShapeMPC  # noqa: E402
+from snaketutor.paths import Sinusoid  # noqa: E402
+from snaketutor.profiling import SolveProfile  # noqa: E402
+from snaketutor.simulation import simulate  # noqa: E402
+from snaketutor.studies.realtime import HorizonSweep, ladder  # noqa: E402
+from snaketutor.studies.sampling import SamplingCase  # noqa: E402
+from snaketutor.studies.sensitivity import SensitivityRow, SensitivityStudy  # noqa: E402
+from snaketutor.studies.table1 import PAPER_TABLE1, Table1Row  # noqa: E402
+
+COLUMN_PX = 752          # the book's content column at a 1280 px window
+MIN_PT = 9.0             # the smallest font a reader should have to read
+PAD_IN = 0.1             # savefig's pad_inches with bbox_inches="tight"
+L = 0.2                  # [m] half a link's length, the paper's
+
+
+@pytest.fixture(scope="module")
+def run():
+    return simulate(ShapeMPC(Sinusoid(), horizon=0.5), duration=4.0)
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+def _column_axes(nrows=1, ncols=1, height=4.0):
+    """Axes in a figure of the column's width, for the functions that draw into an axes."""
+    _, axes = plt.subplots(nrows, ncols, figsize=(7.0, height), layout="constrained")
+    return axes
+
+
+def _wave(n=6, amp=0.4, x=0.0):
+    return figures.wave_configuration(n, amp, np.pi / 2, np.pi / 3, 0.0, p=(x, np.sin(x)))
+
+
+def _plan(M=10, n=6):
+    """A made-up plan: the robot sliding along the sine, its joint wave advancing."""
+    t = 0.1 * np.arange(M + 1)
+    q = np.array([_wave(n, 0.4, -1.0 + 0.1 * j) for j in range(M + 1)])
+    u = np.diff(q, axis=0) / 0.1
+    return t, q, u
+
+
+def _bench_rows():
+    """Rows of a solver comparison with made-up numbers (as tests/conftest.py's bench_row)."""
+    return [{"variant": v, "jit": False, "cold_ms": 10.0, "median_ms": ms, "mean_ms": ms,
+             "p99_ms": 2 * ms, "max_ms": 3 * ms, "iterations": 3.0, "build_s": 0.2,
+             "loop_s": 0.05, "avg_link_error": 0.065, "fallbacks": 0, "failures": 0}
+            for v, ms in (("opti-mx", 24.0), ("ipopt", 6.0), ("ipm", 1.2), ("rti", 0.6))]
+
+
+def _profile(solver="ipm"):
+    parts = {"residuals and Jacobians": 0.20, "Hessian of the Lagrangian": 0.15,
+             "banded Cholesky (LAPACK)": 0.10, "line search": 0.05, "guess and plan": 0.08}
+    kinds = {"residuals and Jacobians": "function evaluation",
+             "Hessian of the Lagrangian": "function evaluation",
+             "banded Cholesky (LAPACK)": "solver and linear algebra",
+             "line search": "Python and numpy", "guess and plan": "Python and numpy"}
+    return SolveProfile(solver, True, 20, parts, kinds, 0.58, 0.5, 4.0)
+
+
+def _sampling_cases(run):
+    return [SamplingCase(0.5, 0.1, 5, 0.1, 0.01, 0.01, 1.0 * k, 1.0 * k, 1.5 * k, 2.0 * k, 0.2, 0,
+                         run) for k in (1, 2)]
+
+
+def _sensitivity_study():
+    m = {"avg_link_error": 0.05, "active_constraints": 1, "avg_solve_time": 0.01}
+    e = {"mean_abs_steady": 0.04, "mean_sq_steady": 0.002}
+    rows = [SensitivityRow(group, value, False, m, e)
+            for group, value in (("horizon", "1 s"), ("horizon", "2 s"), ("current", "known"),
+                                 ("current", "estimated"), ("weights", "paper's"))]
+    return SensitivityStudy(None, None, rows, {}, 0.0)
+
+
+def _table1_rows():
+    return [Table1Row(c, {"avg_link_error": 0.01 / (1 + c.horizon), "avg_solve_time": 0.001,
+                          "active_constraints": 3}) for c in PAPER_TABLE1]
+
+
+def _animation_figure(run):
+    anim = figures.closed_loop_animation(run, max_frames=3)
+    anim._func(int(anim.frame_indices[-1]))      # the last frame, with its title
+    return anim._fig
+
+
+def _draw_into(draw, **kw):
+    def figure(run):
+        ax = _column_axes(**kw)
+        draw(ax, run)
+        return np.ravel(ax)[0].figure
+    return figure
+
+
+def _signals(axes, run):
+    t, q, u = _plan()
+    figures.draw_plan_signals(axes, t, q, u, joint_limit=np.deg2rad(25),
+                              angular_rate_limit=np.deg2rad(40), linear_rate_limit=0.3)
+
+
+#: every figure function of snaketutor.figures, drawn with small inputs: name -> run -> Figure
+FIGURES = {
+    "robot_axes": lambda run: figures.robot_axes(title="a robot").figure,
+    "draw_robot": _draw_into(lambda ax, run: figures.draw_robot(figures.robot_axes(ax),
+                                                                 _wave(), L)),
+    "robot_gallery": lambda run: figures.robot_gallery(
+        {"straight": _wave(6, 0.0), "a gentle wave": _wave(6, 0.3), "a strong wave": _wave(6, 0.6),
+         "a coil": _wave(6, 0.9)}, L),
+    "kinematics_grid": lambda run: figures.kinematics_grid(),
+    "draw_link_velocities": _draw_into(lambda ax, run: figures.draw_link_velocities(
+        figures.robot_axes(ax), _wave(), 0.1 * np.ones(8), L, label="velocities (5)")),
+    "draw_offsets": _draw_into(lambda ax, run: figures.draw_offsets(figures.robot_axes(ax),
+                                                                     _wave(), L)),
+    "draw_corridor": _draw_into(lambda ax, run: (
+        figures.draw_corridor(ax, np.c_[np.linspace(0, 6, 50), np.sin(np.linspace(0, 6, 50))],
+                              0.3), ax.legend())),
+    "draw_rigid_body": _draw_into(lambda ax, run: (
+        figures.draw_rigid_body(figures.robot_axes(ax), (3.0, 0.0), 0.0, 2.4), ax.legend())),
+    "scheme_diagram": lambda run: figures.scheme_diagram().figure,
+    "path_axes": lambda run: figures.path_axes(title="a window").figure,
+    "draw_potential": _draw_into(lambda ax, run: figures.draw_potential(ax, Sinusoid())),
+    "draw_guidance_field": _draw_into(lambda ax, run: figures.draw_guidance_field(
+        ax, Sinusoid(), 2.7, -1, resolution=21)),
+    "draw_guidance_case": _draw_into(lambda axes, run: figures.draw_guidance_case(
+        axes[0], axes[1], Sinusoid(), 2.7, -1, (-1.0, -1.0), duration=2.0, dt=0.05),
+        ncols=2, height=3.5),
+    "guidance_grid": lambda run: figures.guidance_grid(duration=2.0, dt=0.05),
+    "draw_path": _draw_into(lambda ax, run: (figures.draw_path(ax, Sinusoid(), (-4, 4, -3, 3)),
+                                             ax.legend())),
+    "draw_link_ends": _draw_into(lambda ax, run: figures.draw_link_ends(
+        figures.robot_axes(ax), _wave(), L, label="link ends")),
+    "draw_prediction": _draw_into(lambda ax, run: (figures.draw_prediction(
+        ax, Sinusoid(), _plan()[1], L, k=2.7, h=-1, every=5), ax.legend())),
+    "draw_plan_signals": _draw_into(_signals, nrows=3, height=7.0),
+    "figure4_angles_velocities": lambda run: figures.figure4_angles_velocities(run),
+    "figure5_link_errors": lambda run: figures.figure5_link_errors(run, zoom_after=1.0),
+    "figure6_snapshots": lambda run: figures.figure6_snapshots(run, (1.0, 2.0, 3.0)).figure,
+    "closed_loop_summary": lambda run: figures.closed_loop_summary(run, title="one run"),
+    "closed_loop_grid": lambda run: figures.closed_loop_grid(
+        [run] * 5, ["paper's run", "circle R = 2 m", "longer horizon", "no current", "N = 10"]),
+    "closed_loop_animation": _animation_figure,
+    "table1_figure": lambda run: figures.table1_figure(_table1_rows()),
+    "sensitivity_figure": lambda run: figures.sensitivity_figure(_sensitivity_study()),
+    "profile_figure": lambda run: figures.profile_figure([_profile("ipm"), _profile("ipopt")]),
+    "ladder_figure": lambda run: figures.ladder_figure(ladder(_bench_rows()),
+                                                       ladder(_bench_rows()[1:3])),
+    "hessian_structure_figure": lambda run: figures.hessian_structure_figure(
+        np.eye(12) + np.eye(12, k=1) + np.eye(12, k=-1),
+        np.vstack([np.ones(12), np.r_[np.ones(11), 0.0]]), 1),
+    "horizon_sweep_figure": lambda run: figures.horizon_sweep_figure(
+        HorizonSweep([{"variant": v, "horizon": T, "median_ms": m * T}
+                      for v, m in (("ipm", 1.0), ("ipopt", 3.0)) for T in (0.5, 1.0, 2.0)],
+                     (0.5, 1.0, 2.0), ("ipm", "ipopt"), 0.1, 0.0),
+        {0.5: 0.05, 1.0: 0.12, 2.0: 0.3}),
+    "sampling_figure": lambda run: figures.sampling_figure(_sampling_cases(run)),
+}
+
+#: the functions of snaketutor.figures that draw no matplotlib figure of their own: the SVG
+#: player draws in the browser (its text styled by the page), closed_loop_animation_html is
+#: closed_loop_animation's frames (measured above), and two compute (a configuration, indices)
+NOT_MATPLOTLIB = {"closed_loop_player_html", "closed_loop_animation_html", "wave_configuration",
+                  "snapshot_indices"}
+
+
+def test_every_figure_function_is_measured():
+    functions = {name for name in figures.__all__ if callable(getattr(figures, name))}
+    assert functions - NOT_MATPLOTLIB == set(FIGURES), (
+        "figure functions without a font test here: "
+        f"{sorted(functions - NOT_MATPLOTLIB - set(FIGURES))}; "
+        f"tested but no longer in snaketutor.figures: {sorted(set(FIGURES) - functions)}")
+
+
+def displayed_scale(fig) -> tuple[float, float]:
+    """(scale, saved width in px): how much of its nominal size a font is read at."""
+    renderer = fig.canvas.get_renderer()
+    width_in = fig.get_tightbbox(renderer).width + 2 * PAD_IN
+    width_px = width_in * fig.dpi
+    return min(1.0, COLUMN_PX / width_px) * fig.dpi / 100.0, width_px
+
+
+def _texts(fig):
+    for text in fig.findobj(Text):
+        if text.get_visible() and text.get_text().strip() and text.figure is fig:
+            axes = text.axes
+            if axes is not None and not axes.get_visible():
+                continue
+            yield text
+
+
+def _titles(fig, renderer):
+    out = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for title in (ax.title, ax._left_title, ax._right_title):
+            if title.get_visible() and title.get_text().strip():
+                out.append(title)
+    if fig._suptitle is not None and fig._suptitle.get_text().strip():
+        out.append(fig._suptitle)
+    return [(t, t.get_window_extent(renderer)) for t in out]
+
+
+def small_fonts(fig) -> list[str]:
+    """The texts of ``fig`` read below MIN_PT at the displayed size, described in words."""
+    fig.canvas.draw()
+    scale, width_px = displayed_scale(fig)
+    seen, out = set(), []
+    for text in _texts(fig):
+        size = text.get_fontsize()
+        if size * scale < MIN_PT - 1e-9:
+            words = " ".join(text.get_text().split())[:40]
+            key = (words, size)
+            if key not in seen:
+                seen.add(key)
+                out.append(f"{words!r} at {size:g} pt is read at {size * scale:.1f} pt")
+    if out:
+        out.insert(0, f"saved {width_px:.0f} px wide at {fig.dpi:g} dpi, shown at "
+                      f"{100 * scale:.0f} % of its nominal size:")
+    return out
+
+
+def overlapping_titles(fig) -> list[str]:
+    fig.canvas.draw()
+    titles = _titles(fig, fig.canvas.get_renderer())
+    out = []
+    for i, (a, box_a) in enumerate(titles):
+        for b, box_b in titles[i + 1:]:
+            if box_a.overlaps(box_b):
+                out.append(f"{a.get_text()!r} overlaps {b.get_text()!r}")
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(FIGURES))
+def test_fonts_are_readable_at_the_displayed_size(name, run):
+    fig = FIGURES[name](run)
+    problems = small_fonts(fig) + overlapping_titles(fig)
+    assert not problems, f"{name}: " + "\n  ".join(problems)
