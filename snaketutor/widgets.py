@@ -41,7 +41,7 @@ JOINT_LIMIT_DEG = math.degrees(_PAPER.joint_limit)
 """[deg] joint-angle limit of the paper's simulation study ((11c), Section 4)."""
 
 
-def render_into(out, draw, **kwargs):
+def render_into(out, draw, *, alt=None, **kwargs):
     """Run ``draw(**kwargs)`` and put what it shows (figures, HTML, printed text) into ``out``.
 
     The outputs are captured in the kernel and written to the Output widget's state directly,
@@ -49,6 +49,18 @@ def render_into(out, draw, **kwargs):
     A headless executor (the book build, nbval) then routes no messages back to the kernel for
     the widget; nbclient can wait forever, now and then, when it does (seen here with both
     ipykernel 6 and 7). In JupyterLab the result is the same either way.
+
+    Parameters
+    ----------
+    out : ipywidgets.Output
+    draw : callable
+        Called as ``draw(**kwargs)``.
+    alt : str or callable, optional
+        The text alternative of the images ``draw`` shows (what the figure shows, in words), or
+        a function of the same ``kwargs`` that returns it; by default ``draw.alt_text`` when
+        ``draw`` has one. It is stored in each image output's metadata
+        (``{"image/png": {"alt": ...}}``), where the book's offline widget script reads it
+        and sets it as the ``alt`` of the rendered image.
 
     Returns
     -------
@@ -58,24 +70,32 @@ def render_into(out, draw, **kwargs):
 
     with capture_output() as captured:
         result = draw(**kwargs)
+    alt = getattr(draw, "alt_text", None) if alt is None else alt
+    text = alt(**kwargs) if callable(alt) else alt
     outputs = []
     if captured.stdout:
         outputs.append({"output_type": "stream", "name": "stdout", "text": captured.stdout})
     for rich in captured.outputs:
+        metadata = dict(rich.metadata or {})
+        if text:
+            for mime in rich.data:
+                if mime.startswith("image/"):
+                    metadata[mime] = {**metadata.get(mime, {}), "alt": str(text)}
         outputs.append({"output_type": "display_data", "data": rich.data,
-                        "metadata": rich.metadata})
+                        "metadata": metadata})
     plt.close("all")
     out.outputs = tuple(outputs)
     return result
 
 
-def live_output(draw, controls):
+def live_output(draw, controls, *, alt=None):
     """An Output widget showing ``draw(**values of controls)``, redrawn when a control changes
-    (what ``ipywidgets.interactive_output`` does, through :func:`render_into`)."""
+    (what ``ipywidgets.interactive_output`` does, through :func:`render_into`; ``alt`` as
+    there)."""
     out = widgets.Output()
 
     def update(_=None):
-        render_into(out, draw, **{name: w.value for name, w in controls.items()})
+        render_into(out, draw, alt=alt, **{name: w.value for name, w in controls.items()})
 
     for w in controls.values():
         w.observe(update, names="value")
@@ -107,6 +127,16 @@ def _draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, headi
             va="top", fontsize=9)
     plt.show()
     return q
+
+
+def _wave_robot_alt(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
+    return (f"The robot of {n_links} links of half-length {l:.2f} m drawn in the plane, its "
+            f"joint angles a wave of amplitude {amplitude_deg:g}°, phase {phase_deg:g}° and "
+            f"phase step {phase_step_deg:g}°, heading {heading_deg:g}°; the links are red, "
+            "their centres blue, the centre of mass a black cross and the head a gold star.")
+
+
+_draw_wave_robot.alt_text = _wave_robot_alt
 
 
 def kinematics_explorer(n_links: int = 6, l: float = 0.2):
@@ -198,6 +228,18 @@ def _guidance_figure(choice, expression, k, h, x0, y0, duration):
     fig.tight_layout()
     plt.show()
     return path
+
+
+def _guidance_alt(choice, expression, k, h, x0, y0, duration):
+    path = f"the typed path {expression} = 0" if GUIDANCE_PATHS[choice] is None else \
+        f"the path {choice}"
+    return (f"Left: the integral curve of the guidance field (9) for {path}, gain k = {k:.2f}, "
+            f"direction h = {h:+d}, from ({x0:g}, {y0:g}) m for {duration:g} s, drawn in red "
+            "over the field's streamlines and the path in black. Right: its error |Φ| over "
+            "time on a log scale, with the Lyapunov prediction dashed.")
+
+
+_guidance_figure.alt_text = _guidance_alt
 
 
 def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration: float = 6.0):
@@ -358,7 +400,9 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
             closed_loop_summary(result, title=title)
             plt.show()
 
-        render_into(out, summary)
+        render_into(out, summary, alt=f"The closed loop {title}: the robot on the path at four "
+                    "times (left) and each link's error over time (right), with the run's mean "
+                    "link error, active constraints and failed solves in the title.")
         box.result = result
 
     def run(_=None):

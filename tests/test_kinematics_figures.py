@@ -29,7 +29,12 @@ from snaketutor.figures import (  # noqa: E402
     wave_configuration,
 )
 from snaketutor.kinematics import link_positions, link_velocities, relative_angles  # noqa: E402
-from snaketutor.widgets import JOINT_LIMIT_DEG, _draw_wave_robot, kinematics_explorer  # noqa: E402
+from snaketutor.widgets import (  # noqa: E402
+    JOINT_LIMIT_DEG,
+    _draw_wave_robot,
+    kinematics_explorer,
+    render_into,
+)
 
 
 @pytest.fixture(autouse=True)
@@ -149,6 +154,34 @@ def test_kinematics_explorer_sliders_and_figure():
     np.testing.assert_allclose(np.rad2deg(relative_angles(q[2:])), 20.0)
     assert np.rad2deg(q[2:].mean()) == pytest.approx(30.0)
     assert JOINT_LIMIT_DEG == 25.0
+
+
+def test_explorer_figures_carry_their_alt_text(monkeypatch):
+    """render_into stores what the figure shows beside the image (the book's offline widget
+    script sets it as the image's alt); an explicit alt wins over the draw function's own."""
+    import contextlib
+    from types import SimpleNamespace
+
+    import IPython.utils.capture
+
+    @contextlib.contextmanager
+    def shown(*args, **kwargs):    # what a kernel captures of a drawn figure (no kernel here)
+        yield SimpleNamespace(stdout="", outputs=[SimpleNamespace(
+            data={"image/png": "iVBORw0KGgo=", "text/plain": "<Figure size 700x380>"},
+            metadata={"image/png": {"width": 700}})])
+
+    monkeypatch.setattr(IPython.utils.capture, "capture_output", shown)
+    kw = dict(n_links=7, l=0.3, amplitude_deg=10.0, phase_deg=0.0, phase_step_deg=60.0,
+              heading_deg=0.0)
+    out = widgets.Output()
+    render_into(out, _draw_wave_robot, **kw)
+    meta = out.outputs[0]["metadata"]["image/png"]
+    assert meta["width"] == 700 and meta["alt"].startswith(
+        "The robot of 7 links of half-length 0.30 m") and "gold star" in meta["alt"]
+    render_into(out, _draw_wave_robot, alt=lambda **k: f"{k['n_links']} links", **kw)
+    assert out.outputs[0]["metadata"]["image/png"]["alt"] == "7 links"
+    render_into(out, lambda: None)                    # no alt known: none stored
+    assert "alt" not in out.outputs[0]["metadata"]["image/png"]
 
 
 @pytest.mark.parametrize("kwargs, error, match", [

@@ -30,6 +30,13 @@ Loaded through ``sphinx: local_extensions`` in ``_config.yml``. It does three th
    classes are left out of a class's "Bases:" line, and "Bases: object" altogether.
 5. **No thebe.** Jupyter Book always loads sphinx-thebe, whose inline script is written twice
    into every page (a JavaScript error); without a live-code button it is unhooked.
+6. **Readable and accessible pages.** The book's stylesheet ``book/_static/snaketutor.css``
+   (served beside the vendored assets, added to every page) gives the links in the tinted boxes
+   and the widgets' primary button colours of at least 4.5:1 contrast, and lets wide math,
+   tables and code scroll in their own box on a phone. The citations of the bibliography
+   (docutils writes ``<div role="list" class="citation-list">`` around entries of role
+   ``doc-biblioentry``, which is not a list item: an ARIA error, "required children" of a
+   list) are written as list items (``role="listitem"``) on every page.
 """
 
 from __future__ import annotations
@@ -44,6 +51,9 @@ from sphinx.util import logging
 logger = logging.getLogger(__name__)
 
 VENDOR = Path(__file__).resolve().parent.parent / "_vendor"
+#: the book's own static files (its stylesheet); only the *.css files of it are served
+BOOK_STATIC = Path(__file__).resolve().parent.parent / "_static"
+STYLESHEET = "snaketutor.css"
 EXTERNAL_PREFIXES = ("http://", "https://", "//")
 
 
@@ -65,6 +75,8 @@ def _add_vendor_static_path(app, config) -> None:
         unpacked.parent.mkdir(parents=True, exist_ok=True)
         with gzip.open(packed, "rb") as src, open(unpacked, "wb") as dst:
             shutil.copyfileobj(src, dst)
+    for css in BOOK_STATIC.glob("*.css"):  # the book's stylesheet (not references.bib)
+        shutil.copy2(css, target / css.name)
     if str(target) not in config.html_static_path:
         config.html_static_path.append(str(target))
 
@@ -162,6 +174,22 @@ def _drop_bases_object(app, doctree) -> None:
                 content.remove(child)
 
 
+_CITATION_ENTRY = re.compile(r'(<div\b[^>]*\bclass="citation"[^>]*\brole=)"doc-biblioentry"')
+
+
+def _citations_as_list_items(app, pagename, templatename, context, doctree) -> None:
+    """The entries of a ``citation-list`` (``role="list"``) get ``role="listitem"``.
+
+    docutils' HTML writer gives each citation ``role="doc-biblioentry"``, a role that DPUB-ARIA
+    1.1 deprecates and that is not a list item, so the list's required children are missing
+    (axe-core: aria-required-children, critical). The page's body is rewritten here, on every
+    page (the bibliography and any page with a citation directive).
+    """
+    body = context.get("body")
+    if isinstance(body, str) and 'class="citation-list"' in body:
+        context["body"] = _CITATION_ENTRY.sub(r'\1"listitem"', body)
+
+
 def _without_thebe(app) -> None:
     """Unhook sphinx-thebe when no launch button asks for it (Jupyter Book loads it always).
 
@@ -192,4 +220,6 @@ def setup(app):
     # priority < 501: before sphinx-book-theme's add_header_buttons reads ipynb_source
     app.connect("html-page-context", _offer_executed_notebook, priority=400)
     app.connect("html-page-context", _check_offline, priority=900)
+    app.connect("html-page-context", _citations_as_list_items)
+    app.add_css_file(STYLESHEET)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
