@@ -13,6 +13,20 @@ Every page is then opened in Debian's ``chromium`` driven by Playwright, and mus
   (``.jupyter-widgets`` elements, sliders included), with the initial output;
 - every exercise solution dropdown and every hidden input opening when clicked.
 
+Every page is also measured as a reader reads it (``tests/book_metrics.py``, whose definitions
+these tests use) and must show, page by page:
+
+- at a 1280 px window, no display equation wider than its column;
+- no image without alt text (figures included: a figure cell's ``mystnb: image: alt:``);
+- no word about how the book was made ("issue", ...);
+- no serious or critical violation of axe-core's WCAG 2 A/AA audit (axe-core from the pinned
+  PyPI package axe-playwright-python, read from disk);
+- at a phone's 390 px, nothing cut off and nothing sticking out of the screen (what is wider
+  scrolls in its own box);
+
+and over the whole book: at most 5 % of the visible code cells (and of the printed outputs)
+scroll sideways, and at most 10 % of the visible code cells are checks (``assert``).
+
 A full-page screenshot of each page goes to ``artifacts/screenshots/`` (ignored by git).
 Without a browser (no ``chromium``: ``python3 tasks.py test`` installs it as root with apt-get)
 or without Playwright the browser tests are skipped, with the reason. The checks of the built
@@ -62,11 +76,19 @@ CHROMIUM_FLAGS = [
 WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
 
 
-def _tasks_module():
-    spec = importlib.util.spec_from_file_location("snaketutor_tasks", ROOT / "tasks.py")
+def _load(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _tasks_module():
+    return _load("snaketutor_tasks", ROOT / "tasks.py")
+
+
+#: the measurements of a rendered page (what overflows, scrolls, is clipped; the axe audit)
+metrics = _load("snaketutor_book_metrics", ROOT / "tests" / "book_metrics.py")
 
 
 def _toc_docnames() -> list[str]:
@@ -362,6 +384,133 @@ def _check_dropdowns(tab, problems: list[str]) -> None:
             problems.append(f"hidden input {i + 1}: did not open when clicked")
 
 
+# --------------------------------------------------------------------------------------------
+# in the browser, measured: readability and accessibility (tests/book_metrics.py)
+# --------------------------------------------------------------------------------------------
+
+#: the pages measured: every page but index.html (a redirect to the first chapter)
+MEASURED = [page for page in PAGES if page != "index.html"]
+MAX_SCROLLING = 0.05     # share of the visible code cells (and printed outputs) that scroll
+MAX_CHECKS = 0.10        # share of the visible code cells that are checks
+
+
+@pytest.fixture(scope="session")
+def measured(site, built_book, browser):
+    """``measured(page)``: the metrics of a page (tests/book_metrics.py), measured once."""
+    cache: dict[str, dict | None] = {}
+    context = browser.new_context(viewport=metrics.DESKTOP)
+    context.route("**/*", lambda r: r.continue_() if _is_local(r.request.url) else r.abort())
+    tab = context.new_page()
+
+    def measure(page: str):
+        if page not in cache:
+            if not (built_book / page).is_file():
+                cache[page] = None
+            else:
+                cache[page] = metrics.measure_page(tab, site + page, axe=True)
+        if cache[page] is None:
+            if page.removesuffix(".html") in GENERATED_PAGES:
+                pytest.skip(f"Sphinx generated no {page} for this book")
+            pytest.fail(f"{page} is in _toc.yml but was not built", pytrace=False)
+        return cache[page]
+
+    yield measure
+    context.close()
+
+
+def _fail_with(page: str, what: str, items: list[str]) -> None:
+    if items:
+        pytest.fail(f"{page}: {len(items)} {what}:\n  " + "\n  ".join(items), pytrace=False)
+
+
+@pytest.mark.parametrize("page", MEASURED)
+def test_display_math_fits_its_column(page, measured):
+    """(a) At 1280 px no display equation is wider than its column (less its number)."""
+    _fail_with(page, "display equation(s) wider than the column at a 1280 px window (split "
+               "them with aligned, one relation per line)", measured(page)["overflowing"])
+
+
+@pytest.mark.parametrize("page", MEASURED)
+def test_images_have_alt_text(page, measured):
+    """(b) Every image says what it shows (a figure cell's ``mystnb: image: alt:``)."""
+    _fail_with(page, "image(s) without alt text (none, or only the file name)",
+               measured(page)["images"])
+
+
+@pytest.mark.parametrize("page", MEASURED)
+def test_no_words_about_how_the_book_was_made(page, measured):
+    """(c) The book speaks of its subject only ("issue", "commissioned", ... never)."""
+    _fail_with(page, "sentence(s) about how the book was made", measured(page)["process_words"])
+
+
+@pytest.mark.parametrize("page", MEASURED)
+def test_no_serious_accessibility_violation(page, measured):
+    """(d) axe-core's WCAG 2 A/AA audit finds no serious or critical violation."""
+    found = [f"{v['impact']} {v['id']}: {v['help']}; {v['nodes']} element(s), e.g. "
+             + "; ".join(f"{t} ({s})" if s else t
+                         for t, s in zip(v["targets"], v["summary"], strict=False))
+             for v in measured(page)["axe"] if v["impact"] in metrics.SERIOUS]
+    _fail_with(page, "serious or critical accessibility violation(s) (axe-core, WCAG 2 A/AA)",
+               found)
+
+
+@pytest.mark.parametrize("page", MEASURED)
+def test_nothing_is_cut_off_on_a_phone(page, measured):
+    """(e) At 390 px what is wider than the screen scrolls in its own box: never clipped."""
+    m = measured(page)
+    _fail_with(page, f"element(s) cut off or sticking out of a {m['screen']} px wide screen "
+               f"(the page is {m['page_width']} px wide)", m["clipped"] + m["sticking_out"])
+
+
+def _book_share(measured, key: str, total: str) -> tuple[int, int, list[str]]:
+    count, of, lines = 0, 0, []
+    for page in MEASURED:
+        try:
+            m = measured(page)
+        except pytest.skip.Exception:
+            continue
+        items = m[key]
+        count, of = count + len(items), of + m[total]
+        if items:
+            lines.append(f"{page}: {len(items)} of {m[total]}")
+            lines += [f"    {item}" for item in items]
+    return count, of, lines
+
+
+def _share(count: int, of: int) -> float:
+    return count / of if of else 0.0
+
+
+def test_few_code_cells_scroll(measured):
+    """(f) At most 5 % of the visible code cells, and of the printed outputs, scroll at 1280 px
+    (the column holds about 77 characters of code)."""
+    cells, visible, cell_lines = _book_share(measured, "scrolling", "visible")
+    outputs, shown, output_lines = _book_share(measured, "outputs", "shown_outputs")
+    problems = []
+    if _share(cells, visible) > MAX_SCROLLING:
+        problems.append(f"{cells} of the book's {visible} visible code cells "
+                        f"({100 * _share(cells, visible):.0f} %) scroll sideways at 1280 px; at "
+                        f"most {100 * MAX_SCROLLING:.0f} % may (keep code lines to 76 "
+                        "characters):\n  " + "\n  ".join(cell_lines))
+    if _share(outputs, shown) > MAX_SCROLLING:
+        problems.append(f"{outputs} of the book's {shown} printed outputs "
+                        f"({100 * _share(outputs, shown):.0f} %) scroll sideways at 1280 px; at "
+                        f"most {100 * MAX_SCROLLING:.0f} % may (print lines of at most 76 "
+                        "characters):\n  " + "\n  ".join(output_lines))
+    assert not problems, "\n".join(problems)
+
+
+def test_few_visible_code_cells_are_checks(measured):
+    """(g) At most 10 % of the visible code cells are checks (an ``assert``): the checks stay,
+    in cells tagged remove-input or remove-cell."""
+    checks, visible, lines = _book_share(measured, "checks", "visible")
+    assert _share(checks, visible) <= MAX_CHECKS, (
+        f"{checks} of the book's {visible} visible code cells "
+        f"({100 * _share(checks, visible):.0f} %) are checks (assert); at most "
+        f"{100 * MAX_CHECKS:.0f} % may (tag the others remove-input or remove-cell):\n  "
+        + "\n  ".join(lines))
+
+
 def test_every_built_page_is_checked(built_book):
     built = {p.relative_to(built_book).as_posix() for p in built_book.rglob("*.html")
              if "_static" not in p.parts}
@@ -452,6 +601,20 @@ def test_nothing_is_loaded_from_the_network(built_book, parsed_pages):
             css_urls.append(f"{css.relative_to(built_book)}: {match.group(1)}")
     assert not loads + css_urls, (
         "assets loaded from the network:\n  " + "\n  ".join(loads + css_urls))
+
+
+def test_citation_lists_hold_list_items(built_book, parsed_pages):
+    """docutils' ``<div role="list" class="citation-list">`` holds entries of role
+    ``doc-biblioentry``, not list items (an ARIA error); book/_ext makes them list items."""
+    entry = re.compile(r'<div\b[^>]*\bclass="citation"[^>]*>')
+    wrong = []
+    for path in parsed_pages:
+        page = path.read_text(encoding="utf-8", errors="replace")
+        for tag in entry.findall(page):
+            if 'role="listitem"' not in tag:
+                wrong.append(f"{path.relative_to(built_book)}: {tag}")
+    assert not wrong, (f"{len(wrong)} citation(s) in a role=list without role=listitem:\n  "
+                       + "\n  ".join(wrong[:10]))
 
 
 def test_mathjax_and_widget_scripts_are_served_from_the_build(built_book):
