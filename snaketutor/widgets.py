@@ -113,7 +113,7 @@ def _draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, headi
     hx, hy = head_position(q, l)
     ax.plot([], [], "kx", mew=2, label="centre of mass p")
     ax.plot([], [], "*", color="gold", mec="k", ms=12, label="head link centre")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", fontsize=9)
     reach = n_links * l * 1.05
     ax.set_xlim(-reach, reach)
     ax.set_ylim(-0.7 * reach, 0.7 * reach)
@@ -208,7 +208,7 @@ def _guidance_figure(choice, expression, k, h, x0, y0, duration):
         display(HTML(f"<p style='color:#b00'><b>Cannot use this expression.</b> "
                      f"{html.escape(str(exc))}</p>"))
         return None
-    fig, (ax_plane, ax_error) = plt.subplots(1, 2, figsize=(10, 4),
+    fig, (ax_plane, ax_error) = plt.subplots(1, 2, figsize=(7.0, 3.6),
                                              gridspec_kw={"width_ratios": [1.4, 1]})
     try:
         with np.errstate(all="ignore"), warnings.catch_warnings():
@@ -221,8 +221,8 @@ def _guidance_figure(choice, expression, k, h, x0, y0, duration):
                      f"{html.escape(str(exc))} (A typed potential may be undefined in part of "
                      f"the plane, e.g. log or sqrt of a negative number.)</p>"))
         return None
-    ax_plane.legend(fontsize=8, loc="upper left")
-    ax_error.legend(fontsize=8, loc="lower left")
+    ax_plane.legend(fontsize=9, loc="upper left")
+    ax_error.legend(fontsize=9, loc="lower left")
     final = abs(float(path.phi(*xi[-1])))
     ax_error.set_title(f"|Φ| at t = {t[-1]:g} s: {final:.1e}", fontsize=9)
     fig.tight_layout()

@@ -9,7 +9,9 @@ at >= 9 pt. Subplot titles must not overlap one another (nor the figure's suptit
 
 The figures are drawn with small synthetic inputs (a 4 s closed loop of the closed-loop figure
 tests, made-up benchmark rows as in tests/test_studies_realtime.py); the functions that draw
-into a given axes (``draw_*``) are drawn into a figure of the column's width (7 in).
+into a given axes (``draw_*``) are drawn into a figure of the column's width (7 in). The
+explorers' figures (snaketutor.widgets), which the book shows in the widgets' state, are
+measured too.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 
-from snaketutor import figures  # noqa: E402
+from snaketutor import figures, widgets  # noqa: E402
 from snaketutor.mpc import ShapeMPC  # noqa: E402
 from snaketutor.paths import Sinusoid  # noqa: E402
 from snaketutor.profiling import SolveProfile  # noqa: E402
@@ -182,6 +184,25 @@ FIGURES = {
     "sampling_figure": lambda run: figures.sampling_figure(_sampling_cases(run)),
 }
 
+def _explorer(draw, **values):
+    """The figure an explorer of snaketutor.widgets draws (it calls plt.show(): Agg keeps it)."""
+    def figure(run):
+        draw(**values)
+        return plt.gcf()
+    return figure
+
+
+#: the explorers' own figures (snaketutor.widgets), shown in the book in the widgets' state
+EXPLORERS = {
+    "kinematics_explorer": _explorer(widgets._draw_wave_robot, n_links=6, l=0.2,
+                                     amplitude_deg=20.0, phase_deg=90.0, phase_step_deg=60.0,
+                                     heading_deg=0.0),
+    "guidance_explorer": _explorer(widgets._guidance_figure,
+                                   choice="sinusoid y = sin x (the paper's)", expression="",
+                                   k=2.7, h=-1, x0=-1.0, y0=-1.0, duration=2.0),
+}
+FIGURES.update(EXPLORERS)   # closed_loop_explorer draws closed_loop_summary (measured above)
+
 #: the functions of snaketutor.figures that draw no matplotlib figure of their own: the SVG
 #: player draws in the browser (its text styled by the page), closed_loop_animation_html is
 #: closed_loop_animation's frames (measured above), and two compute (a configuration, indices)
@@ -191,10 +212,11 @@ NOT_MATPLOTLIB = {"closed_loop_player_html", "closed_loop_animation_html", "wave
 
 def test_every_figure_function_is_measured():
     functions = {name for name in figures.__all__ if callable(getattr(figures, name))}
-    assert functions - NOT_MATPLOTLIB == set(FIGURES), (
+    assert functions - NOT_MATPLOTLIB == set(FIGURES) - set(EXPLORERS), (
         "figure functions without a font test here: "
         f"{sorted(functions - NOT_MATPLOTLIB - set(FIGURES))}; "
-        f"tested but no longer in snaketutor.figures: {sorted(set(FIGURES) - functions)}")
+        "tested but no longer in snaketutor.figures: "
+        f"{sorted(set(FIGURES) - set(EXPLORERS) - functions)}")
 
 
 def displayed_scale(fig) -> tuple[float, float]:
