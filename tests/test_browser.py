@@ -332,8 +332,10 @@ def _check_dropdowns(tab, problems: list[str]) -> None:
                             "was not set up)")
             continue
         solution.locator(":scope > .admonition-title").click()
+        # open = some part of the body shows (its first part may be an empty, output-less cell)
+        shown = solution.locator(":scope > :not(.admonition-title)").filter(visible=True)
         try:
-            body.wait_for(state="visible", timeout=5_000)
+            shown.first.wait_for(state="visible", timeout=5_000)
         except Exception:  # noqa: BLE001
             problems.append(f"{label}: the solution dropdown did not open when clicked")
     hidden = tab.locator("details.hide")

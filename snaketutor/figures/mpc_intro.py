@@ -202,7 +202,7 @@ def draw_sparsity(ax, pattern, *, title: str | None = None, color: str = "tab:bl
 
 def draw_limit_multipliers(ax_value, ax_lam, t, value, limit, lam_upper, lam_lower, *,
                            steps: bool = False, value_label: str = "value",
-                           lam_label: str = r"multiplier $\lambda$", active_tol: float = 1e-6,
+                           lam_label: str = "multiplier λ", active_tol: float = 1e-6,
                            fontsize: float = 9.0):
     """A planned signal against its limits ``|value| <= limit``, the two multipliers below it.
 
