@@ -100,6 +100,10 @@ def test_an_exported_notebook_runs_alone(name, exported, tmp_path):
 
 
 LEAVES_ITS_FOLDER = re.compile(r"""["'](\.\./[^"']*)["']""")
+# Pages that read a file of the repository on purpose, and what each does without it.
+READS_THE_REPOSITORY = {
+    "benchmark": ("../benchmarks/results.json", "No benchmark record found"),
+}
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[c.stem for c in CHAPTERS])
@@ -107,6 +111,14 @@ def test_no_chapter_reads_files_of_the_repository(chapter):
     nb = jupytext.read(chapter, fmt="md:myst")
     paths = [(i, m.group(1)) for i, cell in enumerate(nb.cells) if cell.cell_type == "code"
              for m in LEAVES_ITS_FOLDER.finditer(cell.source)]
+    if chapter.stem in READS_THE_REPOSITORY:
+        # the page reads its one file only, and says so in words when the file is absent
+        allowed, absent = READS_THE_REPOSITORY[chapter.stem]
+        assert {p for _, p in paths} == {allowed}, f"{chapter.name} reads {paths}"
+        code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+        assert ".is_file()" in code and absent in code, (
+            f"{chapter.name} does not say what it does when {allowed} is absent")
+        return
     assert not paths, (
         f"{chapter.name} reads {', '.join(p for _, p in paths)} (cells "
         f"{', '.join(str(i) for i, _ in paths)}): its exported notebook cannot run alone on a "

@@ -29,8 +29,17 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 from solutions import START, solution_count, without_solutions  # noqa: E402
 
-CHAPTERS = [p for p in sorted((ROOT / "book").glob("*.md"))
-            if "format_name: myst" in p.read_text(encoding="utf-8")[:600]]
+PAGES = [p for p in sorted((ROOT / "book").glob("*.md"))
+         if "format_name: myst" in p.read_text(encoding="utf-8")[:600]]
+# Executed pages without exercises, on purpose: every other one must have solutions.
+WITHOUT_EXERCISES = {"benchmark"}   # an appendix: the benchmark record's tables
+CHAPTERS = [p for p in PAGES if p.stem not in WITHOUT_EXERCISES]
+
+
+def test_the_pages_without_exercises_are_the_known_ones():
+    without = {p.stem for p in PAGES
+               if solution_count(jupytext.read(p, fmt="md:myst").cells) == 0}
+    assert without == WITHOUT_EXERCISES
 
 
 def _solutions(chapter: Path) -> list[dict]:

@@ -193,7 +193,7 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     ------
     ExerciseError
         Saying what is wrong: "you used the full link length 2 l", "you used K instead of K^T",
-        "you left out + e p", "the sign of the l K^T term is wrong", "cos and sin are
+        "you left out + 1 p", "the sign of the l K^T term is wrong", "cos and sin are
         swapped", ..., or where the first wrong entry is.
 
     References
@@ -215,7 +215,7 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     >>> check_link_positions(fk_no_p)
     Traceback (most recent call last):
     ...
-    snaketutor.exercises.ExerciseError: you left out + e p: (4) adds the centre of mass, ...
+    snaketutor.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass to every link, ...
     """
     _check_callable("fn", fn)
     n = check_int("n", n, minimum=2)
