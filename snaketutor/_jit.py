@@ -1,14 +1,29 @@
-"""Just-in-time compilation of CasADi functions with gcc, cached on disk.
+"""Just-in-time compilation of CasADi functions with gcc, cached on disk, safely.
 
 CasADi can compile the C code it generates for a Function (or for every function an NLP solver
 needs) and load the result (``jit=True`` with the ``shell`` compiler). Compiling the MPC's
 Hessian takes seconds to tens of seconds; this module makes the cost a one-off per machine:
 the compiler CasADi calls is :mod:`snaketutor._jitcc`, a wrapper around gcc that keys every
-object file on a hash of the generated source and the flags and reuses it when it has seen the
-same source before. Where no C compiler works, :func:`jit_options` warns once and returns no
-options, so callers fall back to CasADi's interpreter (slower, same numbers).
+object file on a hash of the generated source, the flags and the compiler's version, and reuses
+it when it has seen the same source before. Where no C compiler works, :func:`jit_options`
+warns once and returns no options, so callers fall back to CasADi's interpreter (slower, same
+numbers).
 
-The cache lives in ``$SNAKETUTOR_JIT_CACHE`` or ``~/.cache/snaketutor/jit``.
+A compiled object is code that will be loaded into the process, so the cache is guarded the way
+ssh guards its keys and Python its bytecode cache:
+
+- **Integrity.** Every object is stored with a record (``<key>.json``) of its key and the
+  SHA-256 of its bytes. An object whose record is missing, names another key or does not match
+  its bytes is never used: it is compiled again and replaced (with a :class:`JITCacheWarning`
+  when a record existed and did not match: the cache was tampered with or damaged).
+- **Trust.** A cache folder that belongs to another user, or that others may write (group- or
+  world-writable), is not used at all: a private temporary cache is used instead, with a
+  warning.
+- **Read-only caches** (an instructor's prepared image, a read-only volume) are used for
+  reading; nothing is written there, and the generated C files go to a private temporary folder.
+
+The cache lives in ``SolverOptions.jit_cache``, ``$SNAKETUTOR_JIT_CACHE`` or
+``~/.cache/snaketutor/jit``.
 """
 
 from __future__ import annotations
@@ -16,24 +31,34 @@ from __future__ import annotations
 import contextlib
 import functools
 import itertools
+import json
 import os
 import shlex
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
 import warnings
 from pathlib import Path
 
-__all__ = ["JITUnavailableWarning", "cache_dir", "compiler_available", "jit_options",
-           "generated_code_here"]
+__all__ = ["JITUnavailableWarning", "JITCacheWarning", "cache_dir", "compiler_available",
+           "jit_options", "generated_code_here", "resolve_cache", "clear_caches", "REPORT"]
 
 #: gcc flags of the compiled functions (-O1: most of -O2's speed at half its compile time here).
 FLAGS = ["-O1"]
 
+#: The file in the scratch folder where the compiler wrapper notes objects it refused.
+REPORT = "jitcc-report.jsonl"
+
 
 class JITUnavailableWarning(RuntimeWarning):
     """JIT compilation was requested but no working C compiler was found."""
+
+
+class JITCacheWarning(RuntimeWarning):
+    """The JIT cache was not used as it stands: a folder that is not safe to load code from, or
+    an object that did not match its record (compiled again and replaced)."""
 
 
 def cache_dir() -> Path:
@@ -63,28 +88,84 @@ def compiler_available() -> bool:
         return done.returncode == 0
 
 
+def untrusted_reason(folder: Path) -> str | None:
+    """Why ``folder`` is not safe to load compiled code from (None when it is): it belongs to
+    another user, or group or others may write to it."""
+    try:
+        st = folder.stat()
+    except OSError as exc:
+        return f"it cannot be read ({exc.strerror})"
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        return f"it belongs to another user (uid {st.st_uid})"
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        return f"other users may write to it (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _writable(folder: Path) -> bool:
+    """Whether files can be created in ``folder`` (tried, not inferred from its mode)."""
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe_")
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(probe)
+    return True
+
+
+@functools.cache
+def _private_folder(kind: str) -> Path:
+    """A private (mode 700) temporary folder of this process, one per ``kind``."""
+    return Path(tempfile.mkdtemp(prefix=f"snaketutor_jit_{kind}_"))
+
+
+@functools.cache
+def resolve_cache(folder: str | None = None) -> tuple[Path, bool]:
+    """The cache folder to use for ``folder`` (default :func:`cache_dir`) and whether it can be
+    written: created (mode 700) when missing; a folder that cannot be created or is not safe
+    (:func:`untrusted_reason`) is replaced by a private temporary one, the latter with a
+    :class:`JITCacheWarning`."""
+    path = cache_dir() if folder is None else Path(folder)
+    if not path.exists():
+        try:
+            path.mkdir(parents=True, mode=0o700)
+        except OSError:          # a read-only home: a private cache for this process
+            return _private_folder("cache"), True
+    reason = untrusted_reason(path)
+    if reason is not None:
+        warnings.warn(f"the JIT cache {path} is not used because {reason}: compiled code could "
+                      "be loaded from it that nobody checked; compiling into a private "
+                      "temporary cache instead", JITCacheWarning, stacklevel=4)
+        return _private_folder("cache"), True
+    return path, _writable(path)
+
+
 _warned = False
 _counter = itertools.count()
 
 
 @functools.cache
-def _workdir() -> str:
-    """One scratch folder per process for the generated C files; the folders of processes
-    that have ended are removed here (CasADi's own clean-up is off: it warns on exit)."""
-    root = cache_dir() / "scratch"
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-    except OSError:                  # a read-only home: compile in the temporary folder
-        root = Path(tempfile.mkdtemp(prefix="snaketutor_jit_"))
-    for old in root.iterdir():
+def _workdir(folder: str | None = None) -> str:
+    """One scratch folder per process for the generated C files: inside the cache when it can
+    be written (the folders of processes that have ended are removed here; CasADi's own
+    clean-up is off: it warns on exit), a private temporary folder otherwise."""
+    cache, writable = resolve_cache(folder)
+    root = cache / "scratch"
+    if writable:
         try:
-            pid = int(old.name.split("_")[0])
-            os.kill(pid, 0)      # raises if that process no longer exists
-        except (ValueError, ProcessLookupError):
-            shutil.rmtree(old, ignore_errors=True)
+            root.mkdir(exist_ok=True, mode=0o700)
+            for old in root.iterdir():
+                try:
+                    pid = int(old.name.split("_")[0])
+                    os.kill(pid, 0)      # raises if that process no longer exists
+                except (ValueError, ProcessLookupError):
+                    shutil.rmtree(old, ignore_errors=True)
+                except OSError:
+                    pass
+            return tempfile.mkdtemp(prefix=f"{os.getpid()}_", dir=root)
         except OSError:
             pass
-    return tempfile.mkdtemp(prefix=f"{os.getpid()}_", dir=root)
+    return str(_private_folder("scratch"))
 
 
 def jit_options(name: str, enabled: bool = True, cache: str | None = None) -> dict:
@@ -115,10 +196,12 @@ def jit_options(name: str, enabled: bool = True, cache: str | None = None) -> di
                           "results, slower)", JITUnavailableWarning, stacklevel=3)
             _warned = True
         return {}
-    workdir = _workdir()
-    wrapper = f"{shlex.quote(sys.executable)} -m snaketutor._jitcc"
-    if cache is not None:
-        wrapper += f" --cache {shlex.quote(str(cache))}"
+    folder, writable = resolve_cache(None if cache is None else str(cache))
+    workdir = _workdir(None if cache is None else str(cache))
+    wrapper = (f"{shlex.quote(sys.executable)} -m snaketutor._jitcc --cache "
+               f"{shlex.quote(str(folder))} --report {shlex.quote(os.path.join(workdir, REPORT))}")
+    if not writable:
+        wrapper += " --read-only"
     return {
         "jit": True,
         "compiler": "shell",
@@ -130,20 +213,47 @@ def jit_options(name: str, enabled: bool = True, cache: str | None = None) -> di
     }
 
 
+def clear_caches() -> None:
+    """Forget the folders chosen so far in this process (the environment may have changed)."""
+    resolve_cache.cache_clear()
+    _workdir.cache_clear()
+
+
+def _report_refused(options: dict) -> None:
+    """Warn about the cached objects the compiler wrapper refused while ``options`` compiled."""
+    workdir = options.get("jit_options", {}).get("directory")
+    if not workdir:
+        return
+    report = Path(workdir) / REPORT
+    if not report.exists():
+        return
+    lines = report.read_text(encoding="utf-8").splitlines()
+    report.unlink(missing_ok=True)
+    for line in lines:
+        note = json.loads(line)
+        warnings.warn(f"the cached compiled object {note['object']} did not match its record "
+                      f"({note['why']}); it was compiled again"
+                      + (" and replaced" if note.get("replaced") else ""),
+                      JITCacheWarning, stacklevel=4)
+
+
 @contextlib.contextmanager
 def generated_code_here(options: dict):
-    """Run the block in the scratch folder when ``options`` ask for JIT.
+    """Build JIT-compiled functions inside this block.
 
     CasADi's solvers (``nlpsol``) write the C file of a JIT compilation into the current
-    folder, whatever the compiler's ``directory`` says; building them inside this block keeps
-    the user's folder clean.
+    folder, whatever the compiler's ``directory`` says: inside the block the current folder is
+    the scratch folder, which keeps the user's folder clean. After the block, every cached
+    object that the compiler wrapper refused (a mismatch with its record) is reported as a
+    :class:`JITCacheWarning`.
     """
     if not options.get("jit"):
         yield
         return
     here = os.getcwd()
-    os.chdir(_workdir())
+    os.chdir(options["jit_options"]["directory"])
     try:
         yield
     finally:
         os.chdir(here)
+        _report_refused(options)

@@ -1,16 +1,24 @@
-"""A caching front end to gcc for CasADi's shell JIT compiler (see :mod:`snaketutor._jit`).
+"""A caching, verifying front end to gcc for CasADi's shell JIT compiler (see
+:mod:`snaketutor._jit`).
 
-CasADi calls ``<compiler> <flags> -fPIC -c SOURCE.c -o OBJECT.o``, the compiler being
-``python -m snaketutor._jitcc [--cache DIR]``. This wrapper hashes the
-source file's bytes together with the flags and the compiler's version; if the cache holds an
-object for that hash it is copied to OBJECT.o, otherwise gcc compiles it and the object is
-stored (written to a temporary name and renamed, so concurrent processes never see half a
-file). The cache folder is ``DIR`` or :func:`snaketutor._jit.cache_dir`.
+CasADi calls ``<compiler> <flags> -fPIC -c SOURCE.c -o OBJECT.o`` (and, to link,
+``<compiler> ... -shared OBJECT.o -o LIB.so``), the compiler being
+``python -m snaketutor._jitcc --cache DIR [--report FILE] [--read-only]``.
+
+For a compilation, the wrapper hashes the source file's bytes together with the flags and the
+compiler's version: the key. The cache holds ``<key>.o`` and its record ``<key>.json`` (the key
+and the SHA-256 of the object's bytes). A cached object is used only when its record exists,
+names this key and matches the object's bytes; otherwise the source is compiled afresh, and
+(unless the cache is read-only) the object and a new record replace what was there. A record
+that existed and did not match is noted in the report file, for the parent process to warn
+about. Stores are atomic (a temporary name, then a rename), so concurrent processes never see
+half a file. Anything else (linking) is handed to gcc unchanged.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -26,13 +34,65 @@ def _compiler_version(cc: str) -> bytes:
         return b""
 
 
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _options(argv: list[str]):
+    """Split our own options (``--cache``, ``--report``, ``--read-only``) off the compiler's."""
+    cache = report = None
+    read_only = False
+    rest = []
+    it = iter(argv)
+    for arg in it:
+        if arg == "--cache":
+            cache = Path(next(it))
+        elif arg == "--report":
+            report = Path(next(it))
+        elif arg == "--read-only":
+            read_only = True
+        else:
+            rest.append(arg)
+    return cache, report, read_only, rest
+
+
+def _verified(obj: Path, record: Path, key: str) -> tuple[bool, str]:
+    """Whether the cached object may be used, and if not, why (empty when no record exists)."""
+    if not record.exists():
+        return False, ""
+    try:
+        data = json.loads(record.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False, "its record cannot be read"
+    if data.get("key") != key:
+        return False, "its record belongs to another source"
+    if data.get("object_sha256") != _sha256(obj):
+        return False, "its bytes differ from those recorded when it was compiled"
+    return True, ""
+
+
+def _store(cache: Path, out: str, obj: Path, record: Path, key: str) -> bool:
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=cache, suffix=".part")
+        os.close(fd)
+        shutil.copyfile(out, tmp)
+        os.replace(tmp, obj)
+        fd, tmp = tempfile.mkstemp(dir=cache, suffix=".part")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump({"key": key, "object_sha256": _sha256(obj)}, fh)
+        os.replace(tmp, record)
+        return True
+    except OSError:
+        return False   # a cache that cannot be written costs speed, never correctness
+
+
 def main(argv: list[str]) -> int:
     from snaketutor._jit import cache_dir
 
     cc = shutil.which("gcc") or "gcc"
-    cache = None
-    if argv[:1] == ["--cache"] and len(argv) > 1:
-        cache, argv = Path(argv[1]), argv[2:]
+    cache, report, read_only, argv = _options(argv)
+    cache = cache_dir() if cache is None else cache
     try:
         out = argv[argv.index("-o") + 1]
         sources = [a for a in argv if a.endswith(".c")]
@@ -45,22 +105,22 @@ def main(argv: list[str]) -> int:
         digest = hashlib.sha256(fh.read())
     digest.update(" ".join(flags).encode())
     digest.update(_compiler_version(cc))
-    cache = cache_dir() if cache is None else cache
-    cached = cache / f"{digest.hexdigest()}.o"
-    if cached.exists():
-        shutil.copyfile(cached, out)
-        return 0
+    key = digest.hexdigest()
+    obj, record = cache / f"{key}.o", cache / f"{key}.json"
+    why = ""
+    if obj.exists():
+        ok, why = _verified(obj, record, key)
+        if ok:
+            shutil.copyfile(obj, out)
+            return 0
     code = subprocess.call([cc, *argv])
-    if code == 0:
-        try:
-            cache.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=cache, suffix=".part")
-            os.close(fd)
-            shutil.copyfile(out, tmp)
-            os.replace(tmp, cached)
-        except OSError:
-            pass   # a read-only cache costs speed, never correctness
-    return code
+    if code != 0:
+        return code
+    replaced = False if read_only else _store(cache, out, obj, record, key)
+    if why and report is not None:
+        with open(report, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"object": obj.name, "why": why, "replaced": replaced}) + "\n")
+    return 0
 
 
 if __name__ == "__main__":

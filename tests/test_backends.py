@@ -384,7 +384,7 @@ def test_jit_works_where_the_cache_cannot_be_written(tmp_path, monkeypatch):
     blocker = tmp_path / "not-a-folder"
     blocker.write_text("")
     monkeypatch.setenv("SNAKETUTOR_JIT_CACHE", str(blocker / "cache"))
-    jit_mod._workdir.cache_clear()
+    jit_mod.clear_caches()
     try:
         x = ca.SX.sym("x", 3)
         f = ca.Function("f", [x], [ca.sin(x) * x], jit_mod.jit_options("ro_test"))
@@ -392,4 +392,4 @@ def test_jit_works_where_the_cache_cannot_be_written(tmp_path, monkeypatch):
                                    np.sin([1.0, 2.0, 3.0]) * [1.0, 2.0, 3.0])
         assert blocker.read_text() == "" and list(tmp_path.iterdir()) == [blocker]
     finally:
-        jit_mod._workdir.cache_clear()
+        jit_mod.clear_caches()

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.linalg.blas import dsbmv
 from scipy.sparse import csr_matrix
 
-from .._jit import JITUnavailableWarning, jit_options
+from .._jit import JITUnavailableWarning, generated_code_here, jit_options
 from .base import LimitMultipliers, NLPMultipliers
 
 __all__ = ["BandedOCP", "check_linear_dynamics"]
@@ -207,7 +207,8 @@ class BandedOCP:
             if key in self._calls:
                 continue
             try:
-                fun = self._builders[key]()
+                with generated_code_here(self._opts):  # refused cached objects reported
+                    fun = self._builders[key]()
             except RuntimeError as err:
                 if not self._opts:
                     raise

@@ -23,7 +23,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .._jit import jit_options
+from .._jit import generated_code_here, jit_options
 from .banded import BandedOCP
 from .base import (
     EVALUATION,
@@ -92,8 +92,10 @@ class RTIBackend(Backend):
         grad = 2 * ca.mtimes(Jr.T, r)
         g = nlp.nlp["g"]
         A = ca.jacobian(g, w)
-        self.qp_data = ca.Function("rti_qp_data", [w, p], [H, grad, A, g, ca.sumsqr(r)],
-                                   jit_options("shape_mpc_rti", jit, o.jit_cache))
+        jit_opts = jit_options("shape_mpc_rti", jit, o.jit_cache)
+        with generated_code_here(jit_opts):
+            self.qp_data = ca.Function("rti_qp_data", [w, p], [H, grad, A, g, ca.sumsqr(r)],
+                                       jit_opts)
         ng = [nq] + [n - 1] * (M - 1) + [n - 1]      # stage 0: (11e); stages 1..M: (11c)
         if qp == "hpipm":
             self.qp = ca.conic("rti_qp", "hpipm", {"h": H.sparsity(), "a": A.sparsity()},
