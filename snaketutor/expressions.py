@@ -18,6 +18,7 @@ from __future__ import annotations
 import ast
 import math
 
+import numpy as np
 import sympy as sp
 
 __all__ = ["x", "y", "ALLOWED_FUNCTIONS", "parse_expression"]
@@ -67,6 +68,11 @@ _NOT_SMOOTH = {
 MAX_EXPRESSION_LENGTH = 500   # characters
 MAX_INT_LITERAL = 10**15      # largest integer literal
 MAX_NUMERIC_EXPONENT = 100    # largest |b| in a ** b when b is a number
+MAX_NODES = 60                # parts of the syntax tree (numbers, names, operations, calls)
+MAX_CALLS = 10                # function calls in all
+MAX_CALL_DEPTH = 3            # functions nested inside functions: sin(cos(exp(x))) is 3
+MAX_DEPTH = 24                # nesting of the syntax tree (parentheses, operators, calls)
+MAX_NUMBER = 1e300            # largest magnitude of any purely numeric part, e.g. 10**15 * 10**15
 
 _ALLOWED_TEXT = (
     "Allowed: numbers, the variables x and y, the constants pi and e, + - * / ** and "
@@ -147,10 +153,20 @@ def _numeric_value(node: ast.AST):
             return None
         try:
             value = getattr(math, node.func.id)(*args)
-        except (OverflowError, ValueError):
+        except OverflowError:
             return math.inf
+        except ValueError:   # at the edge of or outside the real domain: log(0), acos(2)
+            return _numpy_value(node.func.id, args)
         return float(value)
     return None  # pragma: no cover - every validated node type is handled above
+
+
+def _numpy_value(name: str, args) -> float:
+    """numpy's value of ``name(*args)`` where math raises: -inf for log(0), nan for acos(2)."""
+    f = getattr(np, {"asin": "arcsin", "acos": "arccos", "atan": "arctan",
+                     "atan2": "arctan2"}.get(name, name))
+    with np.errstate(all="ignore"):
+        return float(f(*args))
 
 
 def _check_tree(node: ast.AST) -> None:
@@ -232,6 +248,53 @@ def _check_tree(node: ast.AST) -> None:
     raise _refuse(_NODE_WORDS.get(type(node), f"the Python construct {type(node).__name__!r}"))
 
 
+def _check_size(tree: ast.AST, nodes: list) -> None:
+    """Refuse trees whose derivatives would be costly to build: too many nodes, functions nested
+    too deeply, or nested too deeply overall (the limits above)."""
+    n_nodes = sum(isinstance(node, ast.expr) for node in nodes)
+    if n_nodes > MAX_NODES:
+        raise ValueError(f"expression refused: it has {n_nodes} parts (numbers, names, "
+                         f"operators, calls); at most {MAX_NODES} are allowed, so that its "
+                         "derivatives stay quick to compute")
+    calls = sum(isinstance(node, ast.Call) for node in nodes)
+    if calls > MAX_CALLS:
+        raise ValueError(f"expression refused: it calls {calls} functions; at most {MAX_CALLS} "
+                         "are allowed, so that its derivatives stay quick to compute")
+    stack = [(tree, 0, 0)]
+    while stack:
+        node, depth, calls = stack.pop()
+        if depth > MAX_DEPTH:
+            raise ValueError(f"expression refused: it is nested more than {MAX_DEPTH} levels "
+                             "deep")
+        if isinstance(node, ast.Call):
+            calls += 1
+            if calls > MAX_CALL_DEPTH:
+                raise ValueError(f"expression refused: it nests functions more than "
+                                 f"{MAX_CALL_DEPTH} deep (as in sin(cos(exp(tan(x)))) and "
+                                 "deeper), which makes its second derivatives too large")
+        stack.extend((child, depth + 1, calls) for child in ast.iter_child_nodes(node))
+
+
+def _check_numbers(node: ast.AST) -> None:
+    """Refuse a purely numeric part whose magnitude exceeds MAX_NUMBER (it would overflow to
+    inf when evaluated)."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Call)):
+            value = _numeric_value(n)
+            if value is not None:
+                if math.isnan(value):
+                    raise ValueError("expression refused: a purely numeric part of it is not a "
+                                     "real number (such as acos(2) or log(-1))")
+                if not abs(value) <= MAX_NUMBER:
+                    raise ValueError("expression refused: a purely numeric part of it is not "
+                                     f"finite or larger than {MAX_NUMBER:g} in magnitude (such "
+                                     "as 1/0, log(0) or exp(10**15): inf when evaluated)")
+                continue
+        stack.extend(ast.iter_child_nodes(n))
+
+
 def _to_sympy(node: ast.AST) -> sp.Expr:
     """Build the sympy expression of a validated tree node by node (sympy never sees text)."""
     if isinstance(node, ast.Expression):
@@ -301,6 +364,12 @@ def parse_expression(text: str) -> sp.Expr:
     """
     if not isinstance(text, str):
         raise TypeError(f"text must be a string, got {type(text).__name__}")
+    if "#" in text:
+        raise ValueError("expression refused: it contains '#', a comment; a potential is one "
+                         "expression, e.g. y - sin(x)")
+    if any(c in text for c in "\n\r;"):
+        raise ValueError("expression refused: it has several lines or statements; a potential "
+                         "is one expression, e.g. y - sin(x)")
     if len(text) > MAX_EXPRESSION_LENGTH:
         raise ValueError(
             f"expression refused: it is {len(text)} characters long; at most "
@@ -329,7 +398,9 @@ def parse_expression(text: str) -> sp.Expr:
             raise _refuse(f"the name {node.id!r} (double-underscore names are internals)")
     if any(isinstance(node, ast.Attribute) for node in nodes):
         raise _refuse(_NODE_WORDS[ast.Attribute])
+    _check_size(tree, nodes)
     _check_tree(tree)
+    _check_numbers(tree)
     try:
         return _to_sympy(tree)
     except RecursionError:  # pragma: no cover - ast.parse refuses deeper nesting first

@@ -26,8 +26,12 @@ References
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
+import signal
+import threading
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -190,11 +194,21 @@ class Path:
         _check_potential(expr)
         self.expr = expr
         self.name = str(name) if name is not None else f"Φ = {sp.sstr(expr)}"
-        gx, gy = sp.diff(expr, x), sp.diff(expr, y)
+        try:
+            gx, gy = sp.diff(expr, x), sp.diff(expr, y)
+            hxx, hxy, hyy = sp.diff(gx, x), sp.diff(gx, y), sp.diff(gy, y)
+            ops = sum(sp.count_ops(e) for e in (expr, gx, gy, hxx, hxy, hyy))
+            if ops > MAX_DERIVATIVE_OPS:
+                raise ValueError(f"expression refused: its derivatives up to the second have "
+                                 f"{ops} operations; at most {MAX_DERIVATIVE_OPS} are allowed, "
+                                 "so that the guidance field and the MPC stay quick to build")
+            self._f = [_compile(e) for e in (expr, gx, gy, hxx, hxy, hyy)]
+        except (RecursionError, OverflowError, MemoryError, ZeroDivisionError) as exc:
+            raise ValueError(f"expression refused: its derivatives could not be built "
+                             f"({type(exc).__name__}); write a simpler potential") from None
         self.grad_expr = (gx, gy)
-        hxx, hxy, hyy = sp.diff(gx, x), sp.diff(gx, y), sp.diff(gy, y)
         self.hessian_expr = ((hxx, hxy), (hxy, hyy))
-        self._f = [_compile(e) for e in (expr, gx, gy, hxx, hxy, hyy)]
+        _check_finite_somewhere(self)
 
     # -- construction from text ---------------------------------------------------------
     @classmethod
@@ -238,8 +252,9 @@ class Path:
         ValueError: expression refused: it uses the name '__import__' (double-underscore names are
         internals), which is not allowed. ...
         """
-        expr = parse_expression(text)
-        return cls(expr, name=name if name is not None else f"Φ = {text.strip()}")
+        with _time_limit(MAX_BUILD_SECONDS, "building its derivatives"):
+            expr = parse_expression(text)
+            return cls(expr, name=name if name is not None else f"Φ = {text.strip()}")
 
     # -- evaluation -----------------------------------------------------------------------
     def _eval(self, which, xv, yv):
@@ -364,6 +379,64 @@ def _check_potential(expr: sp.Expr) -> None:
             f"expression refused: {sp.sstr(expr)} does not depend on x or y, so its zero "
             "set is empty or the whole plane: it defines no path"
         )
+
+
+MAX_DERIVATIVE_OPS = 800
+"""Operations in a potential and its first and second derivatives together, at most."""
+
+MAX_BUILD_SECONDS = 5.0
+"""[s] a typed potential that takes longer than this to parse and differentiate is refused (a
+bound behind the structural limits of :mod:`snaketutor.expressions`, which keep every allowed
+text well below it)."""
+
+#: The sample of the plane on which a potential must be finite and real somewhere.
+_SAMPLE = np.meshgrid(np.linspace(-10.0, 10.0, 21), np.linspace(-10.0, 10.0, 21))
+
+
+def _check_finite_somewhere(path: Path) -> None:
+    """Refuse a potential that is not a finite real number anywhere on a sample of the plane
+    (``y + acos(2)`` is nan everywhere, ``y - exp(10**15)`` is -inf)."""
+    f_np = path._f[0][0]
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            values = np.asarray(f_np(*_SAMPLE))
+        except (ValueError, TypeError, ArithmeticError):
+            values = np.array([np.nan])
+    if values.dtype.kind == "c" or not np.any(np.isfinite(values.real)):
+        raise ValueError(
+            f"expression refused: {sp.sstr(path.expr)} is not a finite real number anywhere on "
+            "the sample x, y in [-10, 10] (e.g. acos of a number larger than 1, or an exp that "
+            "overflows), so it defines no path")
+
+
+class _TimeUp(Exception):
+    pass
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float, doing: str):
+    """Raise a ValueError when the block runs longer than ``seconds`` (in the main thread of a
+    platform with ``signal.setitimer``; elsewhere the block runs unbounded)."""
+    usable = (hasattr(signal, "setitimer") and
+              threading.current_thread() is threading.main_thread())
+    if not usable:
+        yield
+        return
+
+    def alarm(signum, frame):
+        raise _TimeUp
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    except _TimeUp:
+        raise ValueError(f"expression refused: {doing} took longer than {seconds:g} s; write a "
+                         "simpler potential") from None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _number(value: float) -> sp.Expr:

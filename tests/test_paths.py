@@ -191,7 +191,9 @@ def test_from_expression_builds_the_expected_potential():
     assert sp.simplify(q.expr - want) == 0
     assert np.isclose(q.phi(0.3, -0.2), float(want.subs({x: 0.3, y: -0.2})))
     assert Path.from_expression("(" * 150 + "y - x" + ")" * 150).expr == y - x   # deep, legal
-    assert Path.from_expression("-" * 300 + "x + y").expr == x + y
+    assert Path.from_expression("-" * 20 + "x + y").expr == x + y
+    with pytest.raises(ValueError, match="at most 60 are allowed"):    # bounded tree size
+        Path.from_expression("-" * 300 + "x + y")
     r = Path.from_expression("-x + +y - tanh(x)*cosh(y)/sinh(2 + x**2) + exp(-x) * log(2+y**2) "
                              "+ tan(x/9) + asin(x/99) + acos(y/99) + atan(x)")
     assert r.expr.free_symbols == {x, y}
@@ -413,3 +415,47 @@ def test_distance_bad_input():
         distance_to_path("circle", 0.0, 0.0, window=(-1, 1, -1, 1))
     with pytest.raises(ValueError, match="resolution"):
         distance_to_path(Circle(1.0), 0.0, 0.0, window=(-2, 2, -2, 2), resolution=3)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("y - sin(x) # a comment", "comment"),
+    ("y - sin(x)\nimport os", "several lines"),
+    ("y - x; x", "several lines"),
+    ("sin(" * 99 + "x" + ")" * 99, "at most 60 are allowed"),
+    ("y - " + "exp(" * 4 + "x" + ")" * 4, "nests functions more than 3 deep"),
+    ("y - " + "+".join(f"sin({k})" for k in range(11)), "calls 11 functions"),
+    ("y - " + "*".join(["10**15"] * 30) + "*x", "at most 60 are allowed"),
+    ("y - 1e200 * 1e200 * x", "not finite or larger than 1e"),
+    ("y + acos(2)", "not a real number"),
+    ("y - exp(10**15)", "not finite or larger"),
+    ("y + acos(x**2 + 2)", "not a finite real number anywhere"),
+    ("sqrt(-1 - x**2 - y**2)", "not a finite real number anywhere"),
+    ("y - tan(exp(sin(x*y)))*tan(exp(cos(x*y)))*tan(exp(sin(x+y)))", "operations"),
+])
+def test_costly_or_meaningless_expressions_are_refused_in_words(text, match):
+    """Bounded cost: the tree's size and nesting, the numbers in it and the size of its
+    derivatives are limited; potentials that are nowhere finite and real are refused; every
+    failure is a ValueError in words (never a RecursionError, OverflowError or a hang)."""
+    assert len(text) <= 500
+    with pytest.raises(ValueError, match=match):
+        Path.from_expression(text)
+
+
+def test_a_path_is_built_within_its_time_bound(monkeypatch):
+    """The time bound behind the structural limits turns a slow build into a ValueError."""
+    import snaketutor.paths as paths_mod
+
+    monkeypatch.setattr(paths_mod, "MAX_BUILD_SECONDS", 1e-4)
+    with pytest.raises(ValueError, match="took longer than"):
+        Path.from_expression("y - sin(x)*cos(y) + exp(-x**2)*atan2(y, 1 + x**2)")
+
+
+def test_derivative_errors_become_value_errors(monkeypatch):
+    import snaketutor.paths as paths_mod
+
+    def deep(*args, **kwargs):
+        raise RecursionError("maximum recursion depth exceeded")
+
+    monkeypatch.setattr(paths_mod.sp, "diff", deep)
+    with pytest.raises(ValueError, match="derivatives could not be built"):
+        Path.from_expression("y - sin(x)")
