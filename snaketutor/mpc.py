@@ -539,7 +539,14 @@ class ShapeMPC:
         qs, us = self.shifted_guess(q, current) if previous is not None else cold
         request = SolveRequest(q, current, qs, us,
                                previous.multipliers if previous is not None else None, cold)
-        solution = self._backend.solve(request)
+        try:
+            solution = self._backend.solve(request)
+        except Exception as exc:      # a solver's own error: a failed solve, explained
+            self._previous = None
+            raise MPCSolveError(
+                f"ShapeMPC.solve failed: the back-end {self.solver_name!r} raised "
+                f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else '(no message)'}"
+                " (the original error is this one's __cause__)") from exc
         plan = self._make_plan(solution, current)
         if not plan.success:
             self._previous = None

@@ -146,24 +146,62 @@ class SimulationResult:
     def n_links(self) -> int:
         return self.q.shape[1] - 2
 
+    #: The version of the file layout :meth:`save` writes (files without one are version 0,
+    #: the same layout).
+    FORMAT = 1
+
     def save(self, filename) -> FilePath:
         """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn."""
         filename = FilePath(filename)
         if filename.suffix != ".npz":
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
-        meta = {"failures": self.failures, "metrics": self.metrics, "info": self.info}
+        meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
+                "info": self.info}
         np.savez_compressed(filename, **{k: getattr(self, k) for k in self._ARRAYS},
-                            meta=np.array(json.dumps(meta)))
+                            meta=np.array(json.dumps(_json_safe(meta))))
         return filename
 
     @classmethod
     def load(cls, filename) -> SimulationResult:
-        """Load a result written by :meth:`save`."""
-        with np.load(filename, allow_pickle=False) as data:
+        """Load a result written by :meth:`save`, checking every field.
+
+        Raises
+        ------
+        FileNotFoundError
+            When there is no such file.
+        ValueError
+            When the file is not a saved result, is of another format version, or a field has
+            the wrong type, shape or values; the message names the field.
+        """
+        try:
+            data = np.load(filename, allow_pickle=False)
+        except FileNotFoundError:
+            raise
+        except (OSError, EOFError, ValueError) as exc:
+            raise ValueError(f"{filename}: not a readable .npz file "
+                             f"({str(exc).splitlines()[0][:80]})") from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError(f"{filename}: not a readable .npz file (a single array)")
+        with data:
+            missing = [k for k in (*cls._ARRAYS, "meta") if k not in data.files]
+            if missing:
+                raise ValueError(f"{filename}: not a saved SimulationResult (no "
+                                 f"{', '.join(missing)})")
             arrays = {k: data[k] for k in cls._ARRAYS}
-            meta = json.loads(str(data["meta"]))
-        failures = [tuple(f) for f in meta["failures"]]
-        return cls(**arrays, failures=failures, metrics=meta["metrics"], info=meta["info"])
+            meta_text = str(data["meta"])
+        try:
+            meta = json.loads(meta_text)
+        except ValueError:
+            raise ValueError(f"{filename}: its meta field is not JSON") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{filename}: its meta field must be a JSON object")
+        version = meta.get("format", 0)
+        if version not in (0, cls.FORMAT):
+            raise ValueError(f"{filename}: written in format {version!r}, which this version of "
+                             f"snaketutor does not read (it reads formats 0 and {cls.FORMAT}: "
+                             "save it again with a matching version)")
+        fields = _checked_fields(str(filename), arrays, meta)
+        return cls(**fields)
 
     def to_json(self) -> str:
         """The whole result as strict JSON (arrays as nested lists; nan, e.g. the solve time
@@ -171,6 +209,52 @@ class SimulationResult:
         out = {k: getattr(self, k).tolist() for k in self._ARRAYS}
         out.update(failures=self.failures, metrics=self.metrics, info=self.info)
         return json.dumps(_json_safe(out), allow_nan=False)
+
+
+def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
+    """The fields of a loaded result, each checked: types, shapes that agree, finite values."""
+    def bad(field, why):
+        return ValueError(f"{source}: field {field!r} {why}")
+
+    out = {}
+    for name, arr in arrays.items():
+        if arr.dtype.kind not in "fiu":
+            raise bad(name, f"must be numbers, got dtype {arr.dtype}")
+        out[name] = arr.astype(int) if name == "iterations" else arr.astype(float)
+    t, q = out["t"], out["q"]
+    if t.ndim != 1 or t.size < 1:
+        raise bad("t", f"must be a 1-D array of sample times, got shape {t.shape}")
+    n_s = t.size - 1
+    if q.ndim != 2 or q.shape[0] != n_s + 1 or q.shape[1] < 4:
+        raise bad("q", f"must have shape ({n_s + 1}, N+2) with N >= 2, got {q.shape}")
+    n = q.shape[1] - 2
+    shapes = {"u": (n_s, n + 2), "link_errors": (n_s + 1, n), "joint_angles": (n_s + 1, n - 1),
+              "estimates": (n_s, 2), "solve_times": (n_s,), "iterations": (n_s,)}
+    for name, shape in shapes.items():
+        if out[name].shape != shape:
+            raise bad(name, f"must have shape {shape} (from t and q), got {out[name].shape}")
+    for name in ("t", "q", "u", "link_errors", "joint_angles", "estimates"):
+        if not np.all(np.isfinite(out[name])):
+            raise bad(name, "must contain only finite numbers (no nan or inf)")
+    times = out["solve_times"]
+    if np.any(np.isinf(times)) or np.any(times[np.isfinite(times)] < 0):
+        raise bad("solve_times", "must be >= 0 [s], or nan for a failed solve")
+    if np.any(out["iterations"] < -1):
+        raise bad("iterations", "must be >= 0, or -1 for a failed solve")
+    if n_s and not np.all(np.diff(t) > 0):
+        raise bad("t", "must increase")
+    failures = meta.get("failures")
+    if not isinstance(failures, list) or not all(
+            isinstance(f, list) and len(f) == 2 and isinstance(f[0], int)
+            and not isinstance(f[0], bool) and 0 <= f[0] < n_s and isinstance(f[1], str)
+            for f in failures):
+        raise bad("failures", f"must be a list of [sample, explanation] pairs with samples "
+                              f"0..{n_s - 1}, got {str(failures)[:80]}")
+    for name in ("metrics", "info"):
+        if not isinstance(meta.get(name), dict):
+            raise bad(name, f"must be a JSON object, got {type(meta.get(name)).__name__}")
+    return dict(out, failures=[tuple(f) for f in failures], metrics=meta["metrics"],
+                info=meta["info"])
 
 
 def _json_safe(value):

@@ -308,3 +308,83 @@ def test_simulate_is_exported_lazily():
     assert snaketutor.simulate is simulate
     with pytest.raises(AttributeError, match="no attribute"):
         snaketutor.not_a_name  # noqa: B018
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    r = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.5)
+    path = tmp_path_factory.mktemp("saved") / "run.npz"
+    r.save(path)
+    return r, path
+
+
+def _resave(path, out, **changes):
+    """A copy of the saved file at ``out`` with some of its entries replaced."""
+    with np.load(path, allow_pickle=False) as data:
+        entries = {k: data[k] for k in data.files}
+    meta = json.loads(str(entries["meta"]))
+    for key, value in changes.items():
+        if key.startswith("meta_"):
+            meta[key[5:]] = value
+        elif value is None:
+            del entries[key]
+        else:
+            entries[key] = value
+    entries["meta"] = np.array(json.dumps(meta))
+    np.savez(out, **entries)
+    return out
+
+
+@pytest.mark.parametrize("changes, match", [
+    (dict(q=np.zeros((3, 8))), "field 'q' must have shape"),
+    (dict(u=np.zeros((5, 7))), "field 'u' must have shape \\(5, 8\\)"),
+    (dict(link_errors=np.full((6, 6), np.nan)), "field 'link_errors' must contain only finite"),
+    (dict(estimates=np.array([["a", "b"]] * 5)), "field 'estimates' must be numbers"),
+    (dict(solve_times=np.full(5, np.inf)), "field 'solve_times' must be >= 0"),
+    (dict(t=None), "not a saved SimulationResult \\(no t\\)"),
+    (dict(meta_failures="oops"), "field 'failures' must be a list"),
+    (dict(meta_failures=[[99, "late"]]), "field 'failures' must be a list"),
+    (dict(meta_metrics=[1, 2]), "field 'metrics' must be a JSON object"),
+    (dict(meta_format=7), "written in format 7"),
+])
+def test_load_checks_every_field(saved, tmp_path, changes, match):
+    _, path = saved
+    with pytest.raises(ValueError, match=match):
+        SimulationResult.load(_resave(path, tmp_path / "bad.npz", **changes))
+
+
+def test_load_reads_what_save_wrote_and_refuses_what_is_not_a_result(saved, tmp_path):
+    r, path = saved
+    back = SimulationResult.load(path)
+    for k in SimulationResult._ARRAYS:
+        np.testing.assert_array_equal(getattr(back, k), getattr(r, k))
+    assert back.info == r.info and back.failures == r.failures
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match="not a readable .npz file"):
+        SimulationResult.load(junk)
+    with pytest.raises(FileNotFoundError):
+        SimulationResult.load(tmp_path / "missing.npz")
+
+
+def test_a_solver_error_is_a_recorded_failed_solve(monkeypatch):
+    """A back-end raising something other than MPCSolveError (a bug, a library error) is an
+    explained failed solve, its cause kept, and the loop goes on."""
+    mpc = ShapeMPC(Sinusoid(), horizon=0.3)
+    real = mpc.backend.solve
+    calls = [0]
+
+    def broken(request):
+        calls[0] += 1
+        if calls[0] == 3:
+            raise RuntimeError("library internal error")
+        return real(request)
+
+    monkeypatch.setattr(mpc.backend, "solve", broken)
+    with pytest.warns(RuntimeWarning, match="raised RuntimeError: library internal error"):
+        result = simulate(mpc, duration=0.5)
+    assert [k for k, _ in result.failures] == [2] and len(result.t) == 6
+    with pytest.raises(MPCSolveError) as info:
+        monkeypatch.setattr(mpc.backend, "solve", lambda request: 1 / 0)
+        mpc.solve(paper_initial_state(), current=(0.0, 0.0))
+    assert isinstance(info.value.__cause__, ZeroDivisionError)
