@@ -8,6 +8,7 @@ from deep inside numpy or a CasADi traceback.
 from __future__ import annotations
 
 import numbers
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -30,8 +31,15 @@ def check_int(name: str, value, minimum: int | None = None) -> int:
     return value
 
 
-def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
-    """Return ``value`` as a finite ``float``; optionally require it to be > 0 or >= 0."""
+MAX_MAGNITUDE = 1e9
+"""The largest magnitude any number given to the package may have (lengths [m], times [s],
+weights, gains, coordinates): larger ones are refused rather than overflowing to inf inside."""
+
+
+def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False,
+               maximum: float = MAX_MAGNITUDE) -> float:
+    """Return ``value`` as a finite ``float``; optionally require it to be > 0 or >= 0; its
+    magnitude must be at most ``maximum``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
     value = float(value)
@@ -41,25 +49,52 @@ def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = 
         raise ValueError(f"{name} must be > 0, got {value}")
     if nonnegative and value < 0:
         raise ValueError(f"{name} must be >= 0, got {value}")
+    if abs(value) > maximum:
+        raise ValueError(f"{name} must be at most {maximum:g} in magnitude, got {value:g}")
     return value
 
 
-def as_finite_array(name: str, value, *, last_dim: int | None = None) -> np.ndarray:
-    """Convert ``value`` to a float array, refusing non-numeric and non-finite entries.
+def as_finite_array(name: str, value, *, last_dim: int | None = None,
+                    maximum: float = MAX_MAGNITUDE) -> np.ndarray:
+    """Convert ``value`` to a float array, refusing non-numeric, complex, ragged and non-finite
+    entries and entries larger than ``maximum`` in magnitude.
 
     With ``last_dim`` the array must have at least one axis whose last length is ``last_dim``.
     """
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}")
     try:
-        arr = np.asarray(value, dtype=float)
+        if np.iscomplexobj(value):
+            raise np.exceptions.ComplexWarning
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", np.exceptions.ComplexWarning)
+            arr = np.asarray(value, dtype=float)
+    except np.exceptions.ComplexWarning:
+        raise TypeError(f"{name} must be real numbers, got complex values") from None
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of real numbers, got {value!r}") from exc
+        ragged = "inhomogeneous" in str(exc)
+        raise TypeError(f"{name} must be an array of real numbers"
+                        + (" (its rows have different lengths)" if ragged else "")
+                        + f", got {str(value)[:60]}") from None
     if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
         raise ValueError(
             f"{name} must have length {last_dim} along its last axis, got shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must contain only finite values (no nan or inf)")
+    if arr.size and np.abs(arr).max() > maximum:
+        raise ValueError(f"{name} must contain values of at most {maximum:g} in magnitude, got "
+                         f"{np.abs(arr).max():g}")
     return arr
+
+
+def check_broadcast(names: tuple[str, str], a: np.ndarray, b: np.ndarray) -> tuple:
+    """The broadcast shape of two arrays, or a ValueError naming both and their shapes."""
+    try:
+        return np.broadcast_shapes(np.shape(a), np.shape(b))
+    except ValueError:
+        raise ValueError(f"{names[0]} and {names[1]} must have the same shape or shapes that "
+                         f"broadcast, got {np.shape(a)} and {np.shape(b)}") from None
 
 
 def symbolic_length(name: str, value, expected: int | None = None) -> int:

@@ -36,6 +36,7 @@ __all__ = [
     "lyapunov_function",
     "lyapunov_rate",
     "integral_curve",
+    "DivergedError",
     "check_gain",
     "check_direction",
 ]
@@ -185,6 +186,10 @@ def lyapunov_rate(path, x, y, k):
     return -k * (gx * gx + gy * gy) * phi * phi   # (10b)
 
 
+class DivergedError(ValueError, FloatingPointError):
+    """An integral curve of the guidance field left every reasonable bound (too long a step)."""
+
+
 def integral_curve(path, xi0, k, h, duration, dt):
     """Integrate ``xi' = chi(xi)`` ((9)) with RK4 from ``xi0``.
 
@@ -238,17 +243,20 @@ def integral_curve(path, xi0, k, h, duration, dt):
 
     xi = np.empty((n + 1, *xi0.shape))
     xi[0] = xi0
+    bound = 1e6 * (1.0 + float(np.abs(xi0).max()))   # [m] far beyond any convergent curve
     with np.errstate(over="ignore", invalid="ignore"):
         for i in range(n):
             try:
                 nxt = rk4_step(field, xi[i], None, step)
-                finite = bool(np.all(np.isfinite(nxt)))
-            except ValueError:  # a stage point overflowed: guidance_vector refuses inf
+                finite = bool(np.all(np.abs(nxt) <= bound))
+            except ValueError:  # a stage point overflowed: guidance_vector refuses it
                 finite = False
             if not finite:
-                raise FloatingPointError(
-                    f"the integral curve left the finite numbers at t = {(i + 1) * step:.3g} s "
-                    f"(step {step:.3g} s too long for this k and start): reduce dt"
+                raise DivergedError(
+                    f"the integral curve diverged at t = {(i + 1) * step:.3g} s (it left "
+                    f"|xi| <= {bound:g} m): the step {step:.3g} s is too long for k = {k:g} "
+                    "from this start (RK4 is stable for about k |grad Phi|^2 dt < 2.8); "
+                    "reduce dt"
                 )
             xi[i + 1] = nxt
     return np.linspace(0.0, duration, n + 1), xi

@@ -37,7 +37,13 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ._validation import SYMBOLIC_TYPES, check_real
+from ._validation import (
+    MAX_MAGNITUDE,
+    SYMBOLIC_TYPES,
+    as_finite_array,
+    check_broadcast,
+    check_real,
+)
 from .expressions import ALLOWED_FUNCTIONS, parse_expression, x, y
 
 __all__ = [
@@ -83,6 +89,8 @@ def _compile(expr: sp.Expr):
 def _check_point_scalar(name: str, value: float) -> None:
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise ValueError(f"{name} must be at most {MAX_MAGNITUDE:g} in magnitude, got {value:g}")
 
 
 def _as_numeric(name: str, value):
@@ -101,15 +109,14 @@ def _as_numeric(name: str, value):
             f"got {type(value).__name__}"
         )
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+        return as_finite_array(name, value)
+    except TypeError as exc:
+        if "complex" in str(exc):
+            raise
         raise TypeError(
             f"{name} must be a real number, a numpy array or a CasADi SX/MX expression, "
             f"got {type(value).__name__}"
         ) from None
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must contain only finite values (no nan or inf)")
-    return arr
 
 
 def _symbolic_pair(xv, yv):
@@ -269,6 +276,8 @@ class Path:
             return out
         xa, ya = _as_numeric("x", xv), _as_numeric("y", yv)
         scalar = type(xa) is float and type(ya) is float
+        if not scalar:
+            check_broadcast(("x", "y"), xa, ya)
         out = []
         for i in which:
             f_np, _, _ = self._f[i]
