@@ -23,7 +23,9 @@ import contextlib
 import dataclasses
 import json
 import math
+import os
 import sys
+import tempfile
 import warnings
 from pathlib import Path as FilePath
 
@@ -223,6 +225,15 @@ def _simulate(args, parser, stdout, stderr) -> int:
     sim_parser = parser.subcommands["simulate"]
     if args.out is not None and FilePath(args.out).suffix not in (".npz", ".json"):
         sim_parser.error(f"argument --out: {args.out!r} must end in .npz or .json")
+    for flag, target, folder in (("--out", args.out, False), ("--plot", args.plot, True)):
+        if target is not None:
+            why = _unwritable(FilePath(target), folder)
+            if why:
+                sim_parser.error(f"argument {flag}: {target!r} cannot be written ({why}); "
+                                 "checked before the run")
+    for flag, value in (("--joint-limit", args.joint_limit),):
+        if not 0 < value < 180:
+            sim_parser.error(f"argument {flag}: must be between 0 and 180 degrees, got {value:g}")
     try:
         path = path_from_spec(args.path)
     except (ValueError, TypeError) as exc:
@@ -240,6 +251,12 @@ def _simulate(args, parser, stdout, stderr) -> int:
         sim_parser.error(str(exc))
     for w in caught:
         print(f"warning: {str(w.message).splitlines()[0]}", file=stderr)
+    n_solves = len(result.solve_times)
+    if n_solves and len(result.failures) == n_solves:
+        first = result.failures[0][1].splitlines()[0]
+        print(f"error: every one of the {n_solves} solves failed, so the run says nothing "
+              f"about the controller; the first failure: {first}", file=stderr)
+        return 1
     if args.json:
         print(json.dumps(result.metrics, indent=2), file=stdout)
     else:
@@ -259,6 +276,29 @@ def _simulate(args, parser, stdout, stderr) -> int:
         for name in _plot(result, FilePath(args.plot)):
             print(f"wrote {name}", file=stdout)
     return 0
+
+
+def _unwritable(target: FilePath, folder: bool) -> str:
+    """Why ``target`` (a file, or with ``folder`` a folder to write files into) cannot be
+    written; empty when it can. Nothing is left behind by the check."""
+    place = target if folder else target.parent
+    existing = place
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is not a folder"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} is not writable"
+    if not folder and target.exists() and not os.access(target, os.W_OK):
+        return f"{target} exists and is not writable"
+    if folder and target.exists() and not target.is_dir():
+        return f"{target} exists and is not a folder"
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as exc:
+        return f"{existing}: {exc.strerror}"
+    return ""
 
 
 def _plot(result, folder: FilePath) -> list[FilePath]:

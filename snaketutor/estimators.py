@@ -72,7 +72,7 @@ class StochasticCurrent(_ExactState):
 
     def __init__(self, current, seed: int = 0, std: float = STOCHASTIC_STD):
         self.current = check_current("current", current)
-        self.seed = check_int("seed", seed)
+        self.seed = check_int("seed", seed, minimum=0)
         self.std = check_real("std", std, nonnegative=True)
         self.reset(None)
 

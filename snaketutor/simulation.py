@@ -312,7 +312,7 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     duration = check_real("duration", duration, positive=True)
     K = whole_multiple("duration", duration, s.dt)
     true_current = check_current("current", current)
-    seed = check_int("seed", seed)
+    seed = check_int("seed", seed, minimum=0)
     if isinstance(estimate, str):
         estimator, estimate_name = make_estimator(estimate, true_current, seed), estimate
     elif isinstance(estimate, Estimator):

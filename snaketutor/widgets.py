@@ -16,7 +16,7 @@ import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._validation import check_int, check_real
+from ._validation import as_finite_array, check_int, check_real
 from .figures import (
     PATH_WINDOW,
     closed_loop_summary,
@@ -200,6 +200,14 @@ def _guidance_figure(choice, expression, k, h, x0, y0, duration):
     return path
 
 
+def check_start(start) -> np.ndarray:
+    """A start point (x0, y0) [m], or a ValueError naming ``start``."""
+    xy = as_finite_array("start", start)
+    if xy.shape != (2,):
+        raise ValueError(f"start must be a point (x0, y0) [m], got shape {xy.shape}")
+    return xy
+
+
 def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration: float = 6.0):
     """Path (ready-made or typed), gain k, direction h, start -> integral curve of (9), ``|Φ(t)|``.
 
@@ -228,7 +236,7 @@ def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration:
     if not 0.1 <= k <= 10.0:
         raise ValueError(f"k must be between 0.1 and 10 in the explorer, got {k}")
     h = int(check_direction(h))
-    x0, y0 = (check_real("start", float(v)) for v in np.asarray(start, dtype=float).reshape(2))
+    x0, y0 = (float(v) for v in check_start(start))
     if not (-4 <= x0 <= 4 and -4 <= y0 <= 4):
         raise ValueError(f"start must lie in [-4, 4] x [-4, 4] in the explorer, got {(x0, y0)}")
     duration = check_real("duration", duration, positive=True)

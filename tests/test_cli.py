@@ -178,3 +178,30 @@ def test_solver_flag_selects_the_back_end(tmp_path):
         np.testing.assert_allclose(np.asarray(data["q"]), reference.q, atol=1e-6)
     code, _, err = run(["simulate", *FAST, "--jit", "maybe"])
     assert code == 2 and "--jit" in err
+
+
+def test_unwritable_outputs_are_refused_before_the_run(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for flag, target in (("--out", str(blocker / "run.npz")), ("--plot", str(blocker / "figs")),
+                         ("--plot", str(blocker))):
+        code, out, err = run(["simulate", *FAST, flag, target])
+        assert code == 2 and "cannot be written" in err and "checked before the run" in err
+        assert "average link error" not in out                  # nothing was run
+    assert blocker.read_text() == ""
+
+
+def test_a_run_in_which_every_solve_failed_exits_non_zero():
+    code, out, err = run(["simulate", *FAST, "--max-iter", "1", "--solver", "ipopt"])
+    assert code == 1
+    assert "every one of the 10 solves failed" in err and "iteration limit" in err
+
+
+def test_the_joint_limit_flag_speaks_degrees():
+    code, _, err = run(["simulate", *FAST, "--joint-limit", "200"])
+    assert code == 2 and "between 0 and 180 degrees, got 200" in err
+
+
+def test_a_negative_seed_is_refused_by_name():
+    code, _, err = run(["simulate", *FAST, "--seed", "-1"])
+    assert code == 2 and "seed must be an integer >= 0" in err

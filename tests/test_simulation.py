@@ -388,3 +388,14 @@ def test_a_solver_error_is_a_recorded_failed_solve(monkeypatch):
         monkeypatch.setattr(mpc.backend, "solve", lambda request: 1 / 0)
         mpc.solve(paper_initial_state(), current=(0.0, 0.0))
     assert isinstance(info.value.__cause__, ZeroDivisionError)
+
+
+def test_bad_seeds_and_starts_are_named():
+    from snaketutor.widgets import check_start
+
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.2, seed=-1)
+    with pytest.raises(ValueError, match="start must be a point"):
+        check_start((1.0, 2.0, 3.0))
+    with pytest.raises(TypeError, match="start must be an array of real numbers"):
+        check_start(["a", "b"])

@@ -197,7 +197,7 @@ def check_guidance_vector(fn, path: Path, k: float = 2.7, h: int = -1, *, sample
     h = check_direction(h)
     samples = check_int("samples", samples, minimum=1)
     call, takes_gains = _field_caller(fn, path)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     on = _points_on_path(path, rng, samples)
     off = _points_off_path(path, rng, samples)
     cases = [(k, h)] + ([(k, -h), (0.5 * k, h)] if takes_gains else [])
@@ -342,7 +342,7 @@ def check_lyapunov_rate(fn, path: Path, k: float = 2.7, *, samples: int = 8,
     if arity not in (2, 3, None):
         raise TypeError(f"fn must take (x, y) or (x, y, k), but it takes {arity} "
                         "positional arguments")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     on = _points_on_path(path, rng, max(2, samples // 2))
     off = _points_off_path(path, rng, samples)
     for kk in ([k, 2 * k] if takes_k else [k]):

@@ -221,7 +221,7 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     n = check_int("n", n, minimum=2)
     l = check_real("l", l, positive=True)
     samples = check_int("samples", samples, minimum=1)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     sizes = [n] + ([3] if n != 3 else [2])
     count = 0
     for m in sizes:

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from .._validation import check_int
 from ..model import kinematic_model, rk4_step
 from ._common import (
     CheckPassed,
@@ -127,7 +128,7 @@ def check_rk4_step(fn, *, seed: int = 0) -> CheckPassed:
     snaketutor.exercises.ExerciseError: you took an explicit Euler step q + dt f(q, u), not RK4: ...
     """
     _check_callable("fn", fn)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     problems = _rk_problems(rng)
     steps = (0.1, 0.05)
     for name, f, q, u in problems:

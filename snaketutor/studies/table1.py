@@ -178,7 +178,7 @@ def table1(progress=None, *, cases=None, duration: float = PAPER_DURATION, seed:
     check_progress(progress)
     chosen = _select_cases(cases)
     duration = check_real("duration", duration, positive=True)
-    seed = check_int("seed", seed)
+    seed = check_int("seed", seed, minimum=0)
     if not isinstance(keep_results, bool):
         raise TypeError(f"keep_results must be True or False, got {keep_results!r}")
     check_settings(settings)
