@@ -154,7 +154,7 @@ def n_links_of(q, n_links: int | None = None, name: str = "q") -> int:
     if is_symbolic(q):
         length = symbolic_length(name, q)
     else:
-        shape = np.shape(q)
+        shape = np.shape(as_finite_array(name, q))   # a ragged or non-numeric q is named
         if len(shape) == 0:
             raise ValueError(f"{name} must be a vector (p_x, p_y, theta_1..theta_N), got a scalar")
         length = shape[-1]
