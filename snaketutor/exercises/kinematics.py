@@ -215,13 +215,13 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     >>> check_link_positions(fk_no_p)
     Traceback (most recent call last):
     ...
-    snaketutor.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass to every link, ...
+    snaketutor.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass ...
     """
     _check_callable("fn", fn)
     n = check_int("n", n, minimum=2)
     l = check_real("l", l, positive=True)
     samples = check_int("samples", samples, minimum=1)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     sizes = [n] + ([3] if n != 3 else [2])
     count = 0
     for m in sizes:
