@@ -109,6 +109,7 @@ def _table1_rows():
 
 def _animation_figure(run):
     anim = figures.closed_loop_animation(run, max_frames=3)
+    anim.to_jshtml()                             # rendered, as the chapters do
     anim._func(int(anim.frame_indices[-1]))      # the last frame, with its title
     return anim._fig
 
