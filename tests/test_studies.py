@@ -21,8 +21,26 @@ from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Circle, Line, Path, Sinusoid, path_from_spec
 from snaketutor.simulation import paper_initial_state, simulate
 from snaketutor.studies.bounds import average_error_lower_bound, link_speed_bounds
-from snaketutor.studies.readings import ERROR_DEFINITIONS, error_definitions, window
-from snaketutor.studies.sensitivity import SENSITIVITY_VARIANTS, Variant, sensitivity
+from snaketutor.studies.readings import (
+    ERROR_DEFINITIONS,
+    RATIO_ROWS,
+    READING_GRID,
+    Reading,
+    error_definitions,
+    link_distances,
+    reading_grid,
+    reading_values,
+    score_readings,
+    window,
+)
+from snaketutor.studies.sensitivity import (
+    PENALTY_VARIANTS,
+    SENSITIVITY_VARIANTS,
+    Variant,
+    current_penalty,
+    penalty_ratio,
+    sensitivity,
+)
 from snaketutor.studies.table1 import CASE_KEYS, PAPER_TABLE1, Table1Row, table1
 from snaketutor.tables import (
     format_table1,
@@ -159,6 +177,118 @@ def test_error_definitions_by_hand(run3):
         error_definitions(run3, transient=10.0)
 
 
+def test_reading_grid_is_every_distinct_cell():
+    keys = [r.key for r in READING_GRID]
+    assert len(keys) == len(set(keys)) == 68 == 4 * (7 + 7 + 3)
+    assert {r.start for r in READING_GRID} == {0.0, 3.0, 5.0, 8.0}
+    assert Reading("phi", "square", "links_first", 5.0) in READING_GRID
+    assert Reading("phi", "signed", "links_first") not in READING_GRID     # = pointwise
+    assert Reading("head", "abs", "samples_first") not in READING_GRID
+    assert len(reading_grid([0.0])) == 17
+    with pytest.raises(ValueError, match="order"):
+        Reading("phi", "abs", "rows_first")
+    with pytest.raises(ValueError, match="signal"):
+        Reading("psi", "abs", "pointwise")
+    with pytest.raises(ValueError, match="starts"):
+        reading_grid([])
+
+
+def test_readings_by_hand(run3):
+    e, t = run3.link_errors, run3.t
+    late = e[10:]                                                    # t >= 1 s
+    value = lambda *a: Reading(*a).value(e, t)                       # noqa: E731
+    assert value("phi", "square", "links_first", 1.0) == pytest.approx(
+        np.mean(late.mean(axis=1) ** 2))
+    assert value("phi", "abs", "samples_first", 1.0) == pytest.approx(
+        np.mean(np.abs(late.mean(axis=0))))
+    assert value("head", "square", "pointwise", 1.0) == pytest.approx(np.mean(late[:, -1] ** 2))
+    signed = value("phi", "signed", "pointwise", 1.0)
+    for order in ("links_first", "samples_first"):     # the means commute when signed
+        assert value("phi", "signed", order, 1.0) == pytest.approx(signed, abs=1e-15)
+    # Jensen: the square of a mean never exceeds the mean of the squares
+    assert value("phi", "square", "links_first", 0.0) <= value("phi", "square", "pointwise", 0)
+    assert value("phi", "abs", "samples_first", 0) <= value("phi", "abs", "pointwise", 0)
+    with pytest.raises(ValueError, match="leaves no sample"):
+        value("phi", "abs", "pointwise", 10.0)
+    with pytest.raises(ValueError, match="shape"):
+        Reading("phi", "abs", "pointwise").value(e, t[:-1])
+
+
+def test_the_old_definitions_are_cells_of_the_grid(run3):
+    d = error_definitions(run3, transient=1.0)
+    dist = link_distances(run3)
+    grid = reading_values(run3, reading_grid([0.0, 1.0]), distances=dist)
+    assert d["mean_abs"] == pytest.approx(grid["phi abs pointwise 0s"], rel=1e-14)
+    assert d["mean_abs_steady"] == pytest.approx(grid["phi abs pointwise 1s"], rel=1e-14)
+    assert d["mean_sq_steady"] == pytest.approx(grid["phi square pointwise 1s"], rel=1e-14)
+    assert d["head_mean_abs"] == pytest.approx(grid["head abs pointwise 0s"], rel=1e-14)
+    assert d["mean_distance"] == pytest.approx(grid["distance abs pointwise 0s"], rel=1e-12)
+    # the distance carries Phi's sign and, for y - sin x, is never larger than |Phi|
+    assert np.all(np.sign(dist) == np.sign(run3.link_errors))
+    assert np.all(np.abs(dist) <= np.abs(run3.link_errors) + 1e-9)
+    with pytest.raises(ValueError, match="distances"):
+        reading_values(run3, distances=dist[1:])
+    with pytest.raises(ValueError, match="Reading"):
+        reading_values(run3, ["phi abs"])
+
+
+def test_score_is_scale_free_and_sorted():
+    paper = {c.key: c.paper_error for c in PAPER_TABLE1}
+    rng = np.random.default_rng(0)
+    exact, noisy = Reading("phi", "abs", "pointwise"), Reading("phi", "square", "pointwise")
+    zero = Reading("phi", "signed", "pointwise")
+    values = {k: {exact.key: 20.0 * p, noisy.key: p * rng.uniform(0.5, 2.0), zero.key: 0.0}
+              for k, p in paper.items()}
+    scores = score_readings(values, readings=[noisy, zero, exact])
+    assert [s.reading for s in scores] == [exact, noisy, zero]
+    best = scores[0]
+    assert best.spread == pytest.approx(0.0, abs=1e-12) and best.worst == pytest.approx(1.0)
+    assert best.scale == pytest.approx(20.0)
+    for name, (a, b) in RATIO_ROWS.items():
+        assert best.ratios[name] == pytest.approx(paper[a] / paper[b])
+        assert best.paper_ratios[name] == pytest.approx(paper[a] / paper[b])
+    assert scores[1].spread > 0.05 and scores[1].worst >= math.exp(scores[1].spread) * 0.99
+    assert scores[2].spread == math.inf
+    del values["unknown"]
+    with pytest.raises(ValueError, match="unknown"):
+        score_readings(values, readings=[exact])
+
+
+def test_penalty_ratio():
+    assert penalty_ratio(0.00299, 0.01928 - 0.00299) == pytest.approx(0.01928 / 0.00299)
+    np.testing.assert_allclose(penalty_ratio([0.01, 0.02], 0.02), [3.0, 2.0])
+    with pytest.raises(ValueError, match="known_error"):
+        penalty_ratio(0.0, 0.01)
+    with pytest.raises(ValueError, match="offset"):
+        penalty_ratio(0.01, -0.01)
+
+
+def test_current_penalty_runs_or_reuses_each_pair():
+    variants = [Variant("fit", "ours", {}), Variant("fit", "w_N = 0.1", {"w_N": 0.1}, True)]
+    known = simulate(ShapeMPC(Sinusoid(), horizon=0.5), duration=1.0)
+    calls = []
+    rows = current_penalty(lambda d, t: calls.append((d, t)), variants=variants,
+                           duration=1.0, horizon=0.5, reuse=[known])
+    assert rows[0].known is known and rows[0].reused == (True, False)
+    assert rows[1].reused == (False, False) and rows[1].stated
+    assert calls[-1] == (30, 30)                          # three runs of 10 samples
+    unknown = simulate(ShapeMPC(Sinusoid(), horizon=0.5, w_N=0.1), duration=1.0,
+                       estimate="unknown")
+    np.testing.assert_array_equal(rows[1].unknown.q, unknown.q)
+    r = rows[1]
+    assert r.ratio == pytest.approx(r.unknown_error / r.known_error)
+    assert r.offset == pytest.approx(r.unknown_error - r.known_error)
+    assert penalty_ratio(r.known_error, max(r.offset, 0.0)) == pytest.approx(max(r.ratio, 1))
+    # a run of another duration is not reused
+    assert current_penalty(variants=variants[:1], duration=0.5, horizon=0.5,
+                           reuse=[known])[0].reused == (False, False)
+    with pytest.raises(TypeError, match="Variant"):
+        current_penalty(variants=[1])
+    with pytest.raises(TypeError, match="SimulationResult"):
+        current_penalty(reuse=["run"])
+    assert PENALTY_VARIANTS[0].settings == {}
+
+
 # ---------------------------------------------------------------------------- sensitivity
 
 
@@ -188,6 +318,8 @@ def test_default_variants_change_one_unstated_choice_each():
     assert groups == {"l", "N", "R", "diagnostic"}
     for v in SENSITIVITY_VARIANTS:
         assert len(v.settings) == 1
+        if "only" in v.label:             # (13c)'s I_4 read with N = 6: four rates weighted
+            assert sum(w > 0 for w in v.settings["R"][2:]) == 4
         ShapeMPC(Sinusoid(), horizon=0.2, **v.settings)     # every variant is a valid setting
     assert all(v.stated for v in SENSITIVITY_VARIANTS if v.group == "diagnostic")
 
