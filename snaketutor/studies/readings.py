@@ -189,7 +189,7 @@ READING_FORMS: dict[str, str] = {
     "abs": "absolute value",
     "square": "square",
 }
-"""The form taken of the signal: signed, |.|, or (.)^2."""
+"""The form taken of the signal: signed, ``|.|``, or ``(.)^2``."""
 
 READING_ORDERS: dict[str, str] = {
     "pointwise": "the form of every e_p,i(t_n), then the mean over links and samples",
@@ -430,7 +430,7 @@ def score_readings(values: Mapping, paper: Mapping | None = None,
 
     Nothing is fitted: each reading is applied to our runs as they are, and the score says how
     far ours is from being the paper's column times a constant (which takes the unit and the
-    overall level out, so that a squared reading, in m^2, compares as fairly as a mean |e|).
+    overall level out, so that a squared reading, in m^2, compares as fairly as a mean ``|e|``).
 
     Parameters
     ----------

@@ -257,7 +257,7 @@ class PenaltyRow:
 
     @property
     def known_error(self) -> float:
-        """Table 1's reading (mean |e|) of the known-current run [m]: how tightly it fits."""
+        """Table 1's reading (mean ``|e|``) of the known-current run [m]: how tightly it fits."""
         return self.known.metrics["avg_link_error"]
 
     @property
