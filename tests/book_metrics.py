@@ -32,20 +32,18 @@ Definitions (what a reader sees without clicking anything):
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import re
 import shutil
-import threading
-from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+from bookpages import CHROMIUM_FLAGS, serve  # noqa: E402
 
 DESKTOP = {"width": 1280, "height": 900}
 PHONE = {"width": 390, "height": 844}
 
-CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--no-first-run",
-                  "--disable-quic"]
 
 #: Words about how the book was made, which no page may use (case-insensitive, whole words).
 #: A bare "session" is left out: a syllabus has teaching sessions; sessions of work are caught
@@ -296,19 +294,6 @@ def measure_page(page, url: str, *, axe: bool = False, phone: bool = True) -> di
         m.update(page.evaluate(CLIPPED))
         page.set_viewport_size(DESKTOP)
     return m
-
-
-class _Quiet(SimpleHTTPRequestHandler):
-    def log_message(self, *args):
-        pass
-
-
-def serve(folder: Path):
-    """Serve ``folder`` on a free port of 127.0.0.1; returns (base url, server)."""
-    server = ThreadingHTTPServer(("127.0.0.1", 0),
-                                 functools.partial(_Quiet, directory=str(folder)))
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    return f"http://127.0.0.1:{server.server_address[1]}/", server
 
 
 #: what the report prints of a page, in this order

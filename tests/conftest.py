@@ -107,3 +107,26 @@ def chromium_executable() -> str:
         pytest.skip("Debian's chromium is not installed: `python3 tasks.py test` installs it "
                     "(apt-get install chromium) when run as root with apt-get")
     return executable
+
+
+@pytest.fixture(scope="session")
+def browser(chromium_executable):
+    """Headless Debian chromium, driven by Playwright (a fresh temporary profile for the
+    session); a browser that does not start is a skip with its reason."""
+    from playwright.sync_api import sync_playwright
+
+    if str(ROOT / "tools") not in sys.path:
+        sys.path.insert(0, str(ROOT / "tools"))
+    from bookpages import CHROMIUM_FLAGS
+
+    manager = sync_playwright().start()
+    try:
+        # Playwright gives every launch a fresh temporary --user-data-dir and adds --headless.
+        chromium = manager.chromium.launch(executable_path=chromium_executable, headless=True,
+                                           args=CHROMIUM_FLAGS)
+    except Exception as exc:
+        manager.stop()
+        pytest.skip(f"chromium at {chromium_executable} did not start under Playwright: {exc}")
+    yield chromium
+    chromium.close()
+    manager.stop()

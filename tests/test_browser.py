@@ -40,34 +40,19 @@ working on these tests; without it the book is built, as in CI.
 
 from __future__ import annotations
 
-import functools
 import html.parser
 import importlib.util
 import json
 import re
-import shutil
-import threading
-from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+import sys
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
-import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 SCREENSHOTS = ROOT / "artifacts" / "screenshots"
 
-# The flags of headless runs on this kind of machine (see book_metrics.py too): without the
-# background-networking ones Chromium tries (and fails) to reach Google's hosts at start.
-CHROMIUM_FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-]
 
 WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
 
@@ -81,74 +66,25 @@ def _load(name: str, path: Path):
 
 #: the measurements of a rendered page (what overflows, scrolls, is clipped; the axe audit)
 metrics = _load("snaketutor_book_metrics", ROOT / "tests" / "book_metrics.py")
-
-
-def _toc_docnames() -> list[str]:
-    """The pages of _toc.yml, in reading order (``book/intro``, ...)."""
-    def walk(node):
-        if isinstance(node, dict):
-            for key in ("root", "file"):
-                if isinstance(node.get(key), str):
-                    yield node[key].removesuffix(".md")
-            for value in node.values():
-                if isinstance(value, (dict, list)):
-                    yield from walk(value)
-        elif isinstance(node, list):
-            for item in node:
-                yield from walk(item)
-
-    return list(walk(yaml.safe_load((ROOT / "_toc.yml").read_text(encoding="utf-8"))))
-
+sys.path.insert(0, str(ROOT / "tools"))
+from bookpages import serve, toc_documents  # noqa: E402
 
 # Pages Sphinx and its extensions generate besides the chapters.
 GENERATED_PAGES = ["index", "genindex", "search", "py-modindex", "prf-prf"]
-PAGES = [f"{name}.html" for name in _toc_docnames() + GENERATED_PAGES]
+PAGES = [f"{name}.html" for name in toc_documents() + GENERATED_PAGES]
 
 
 # --------------------------------------------------------------------------------------------
 # the build and the server
 # --------------------------------------------------------------------------------------------
 
-class _QuietHandler(SimpleHTTPRequestHandler):
-    def log_message(self, *args):  # keep the test output clean
-        pass
-
-
 @pytest.fixture(scope="session")
 def site(built_book):
     """The built book served on http://127.0.0.1:<free port>/ (a threaded http.server)."""
-    handler = functools.partial(_QuietHandler, directory=str(built_book))
-    server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{server.server_address[1]}/"
+    url, server = serve(built_book)
+    yield url
     server.shutdown()
     server.server_close()
-
-
-@pytest.fixture(scope="session")
-def browser():
-    """Headless Debian chromium, driven by Playwright (a fresh temporary profile)."""
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("Playwright is not installed (it is pinned in requirements.txt)")
-    executable = shutil.which("chromium")
-    if executable is None:
-        pytest.skip("Debian's chromium is not installed: `python3 tasks.py test` installs it "
-                    "(apt-get install chromium) when run as root with apt-get; "
-                    "the browser tests need it")
-    manager = sync_playwright().start()
-    try:
-        # Playwright gives every launch a fresh temporary --user-data-dir and adds --headless.
-        chromium = manager.chromium.launch(executable_path=executable, headless=True,
-                                           args=CHROMIUM_FLAGS)
-    except Exception as exc:  # a browser that does not start is a skip with its reason
-        manager.stop()
-        pytest.skip(f"chromium at {executable} did not start under Playwright: {exc}")
-    yield chromium
-    chromium.close()
-    manager.stop()
 
 
 # --------------------------------------------------------------------------------------------
@@ -592,7 +528,7 @@ def test_mathjax_and_widget_scripts_are_served_from_the_build(built_book):
 
 
 def _notebook_chapters() -> list[str]:
-    return [doc for doc in _toc_docnames()
+    return [doc for doc in toc_documents()
             if "format_name: myst" in (ROOT / f"{doc}.md").read_text(encoding="utf-8")[:600]]
 
 

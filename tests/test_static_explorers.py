@@ -348,30 +348,6 @@ def test_snapshot_labels_of_robots_close_together_go_on_separate_rows(runs):
 # in the browser
 # --------------------------------------------------------------------------------------------
 
-CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--no-first-run",
-                  "--disable-quic"]
-
-
-@pytest.fixture(scope="module")
-def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("Playwright is not installed (it is pinned in requirements.txt)")
-    executable = shutil.which("chromium")
-    if executable is None:
-        pytest.skip("chromium is not installed")
-    manager = sync_playwright().start()
-    try:
-        chromium = manager.chromium.launch(executable_path=executable, headless=True,
-                                           args=CHROMIUM_FLAGS)
-    except Exception as exc:  # a browser that does not start is a skip with its reason
-        manager.stop()
-        pytest.skip(f"chromium did not start under Playwright: {exc}")
-    yield chromium
-    chromium.close()
-    manager.stop()
 
 
 def _open(browser, tmp_path, markup, width):

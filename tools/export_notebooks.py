@@ -35,12 +35,12 @@ from pathlib import Path
 
 import jupytext
 import nbformat
-import yaml
 from nbclient import NotebookClient
 from nbformat.sign import NotebookNotary
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
+from bookpages import toc_documents  # noqa: E402
 from solutions import without_solutions  # noqa: E402
 
 WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
@@ -51,20 +51,8 @@ UNTRUSTED_TEXT = ("An interactive explorer (a widget). It shows once the noteboo
 
 def toc_chapters() -> list[Path]:
     """The notebook chapters of _toc.yml, in reading order."""
-    def walk(node):
-        if isinstance(node, dict):
-            for key in ("root", "file"):
-                if isinstance(node.get(key), str):
-                    yield ROOT / (node[key].removesuffix(".md") + ".md")
-            for value in node.values():
-                if isinstance(value, (dict, list)):
-                    yield from walk(value)
-        elif isinstance(node, list):
-            for item in node:
-                yield from walk(item)
-
-    toc = yaml.safe_load((ROOT / "_toc.yml").read_text(encoding="utf-8"))
-    return [p for p in walk(toc)
+    paths = [ROOT / f"{doc}.md" for doc in toc_documents(ROOT / "_toc.yml")]
+    return [p for p in paths
             if p.is_file() and "format_name: myst" in p.read_text(encoding="utf-8")[:600]]
 
 

@@ -27,28 +27,22 @@ reading order, each with its sections (Chromium's outline of the page's headings
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import re
 import shutil
 import sys
 import tempfile
-import threading
 import time
 from datetime import date
 from html import escape
-from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bookpages import CHROMIUM_FLAGS, serve, toc_documents  # noqa: E402
 
-# Debian's chromium headless under Playwright, without reaching any host at start (as the
-# browser test runs it).
-CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--no-first-run",
-                  "--disable-quic"]
+ROOT = Path(__file__).resolve().parent.parent
 
 SCALE = 0.8              # the screen layout at 80 %: about 77 characters of code per line
 MARGIN_MM = {"top": 14, "bottom": 16, "left": 14, "right": 14}
@@ -56,35 +50,6 @@ MARGIN_MM = {"top": 14, "bottom": 16, "left": 14, "right": 14}
 # page is laid out in before it is measured and printed.
 VIEWPORT = {"width": round((210 - MARGIN_MM["left"] - MARGIN_MM["right"]) / 25.4 * 96 / SCALE),
             "height": 1100}
-
-
-def toc_pages(toc_file: Path) -> list[str]:
-    """The documents of _toc.yml in reading order (``book/intro``, ``book/notation``, ...)."""
-    def walk(node):
-        if isinstance(node, dict):
-            for key in ("root", "file"):
-                if isinstance(node.get(key), str):
-                    yield node[key].removesuffix(".md")
-            for value in node.values():
-                if isinstance(value, (dict, list)):
-                    yield from walk(value)
-        elif isinstance(node, list):
-            for item in node:
-                yield from walk(item)
-
-    return list(walk(yaml.safe_load(toc_file.read_text(encoding="utf-8"))))
-
-
-class _QuietHandler(SimpleHTTPRequestHandler):
-    def log_message(self, *args):
-        pass
-
-
-def _serve(folder: Path):
-    handler = functools.partial(_QuietHandler, directory=str(folder))
-    server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    return server, f"http://127.0.0.1:{server.server_address[1]}/"
 
 
 PAGE_CSS = """
@@ -215,7 +180,7 @@ def print_book(html: Path, out: Path, edition: str, only: list[str] | None = Non
     from pypdf import PdfReader, PdfWriter
 
     config = yaml.safe_load((ROOT / "_config.yml").read_text(encoding="utf-8"))
-    pages = toc_pages(ROOT / "_toc.yml")
+    pages = toc_documents(ROOT / "_toc.yml")
     if only:  # a trial print of some pages
         pages = [p for p in pages if p in only or p.rsplit("/", 1)[-1] in only]
     missing = [p for p in pages if not (html / f"{p}.html").is_file()]
@@ -225,7 +190,7 @@ def print_book(html: Path, out: Path, edition: str, only: list[str] | None = Non
     if executable is None:
         sys.exit("print_pdf: Debian's chromium is missing (python3 tasks.py pdf installs it "
                  "as root with apt-get)")
-    server, site = _serve(html)
+    site, server = serve(html)
     work = Path(tempfile.mkdtemp(prefix="snaketutor-pdf-"))
     chapters, summary = [], {"pages": {}}
     started = time.perf_counter()
