@@ -8,8 +8,16 @@ ocean current, each an estimator here:
   at every sample, held over the horizon;
 - :class:`UnknownCurrent` (``"unknown"``): ``V_c_hat = 0``.
 
+These three hand the MPC the measurement as it is: the exact configuration in the paper's
+simulation, the noisy one when the plant's sensors are noisy. A fourth is a real estimator:
+
+- :class:`~snaketutor.kalman.KalmanCurrent` (``"kalman"``): a Kalman filter on the centre of
+  mass and the current, fed the measured positions and the applied inputs (model (3)).
+
 :data:`ESTIMATORS` maps those names to the classes (one registry line per estimator); each is
-built as ``cls(current, seed=...)`` from the scenario's true current.
+built as ``cls(current, seed=...)`` from the scenario's true current (a pair, or a function of
+time: :mod:`snaketutor.currents`), plus ``measurement_noise=sigma`` for a class whose
+constructor takes it (:func:`make_estimator`).
 
 References
 ----------
@@ -18,13 +26,24 @@ Section 4 and Table 1 of the paper.
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
-from ._validation import check_current, check_int, check_real
+from ._validation import check_int, check_real
+from .currents import check_current_profile, evaluate_current
+from .kalman import KalmanCurrent
 from .scenario import STOCHASTIC_STD
 
-__all__ = ["KnownCurrent", "StochasticCurrent", "UnknownCurrent", "ESTIMATORS",
-           "make_estimator"]
+__all__ = ["KnownCurrent", "StochasticCurrent", "UnknownCurrent", "KalmanCurrent",
+           "ESTIMATORS", "make_estimator"]
+
+
+def _current_at(current, t: float) -> np.ndarray:
+    """The true current at ``t``: a copy of a constant pair, or a profile's value."""
+    if callable(current):
+        return evaluate_current(current, t)
+    return current.copy()
 
 
 class _ExactState:
@@ -42,17 +61,17 @@ class KnownCurrent(_ExactState):
 
     Parameters
     ----------
-    current : (float, float)
-        The true current V_c [m/s].
+    current : (float, float) or callable
+        The true current V_c [m/s], or a function of time ``current(t)``.
     seed : int
         Unused (no randomness); accepted so that every estimator is built alike.
     """
 
     def __init__(self, current, seed: int = 0):
-        self.current = check_current("current", current)
+        self.current = check_current_profile("current", current)
 
     def estimate(self, t: float, measurement):
-        return measurement, self.current.copy()
+        return measurement, _current_at(self.current, t)
 
 
 class StochasticCurrent(_ExactState):
@@ -62,8 +81,8 @@ class StochasticCurrent(_ExactState):
 
     Parameters
     ----------
-    current : (float, float)
-        The true current V_c [m/s].
+    current : (float, float) or callable
+        The true current V_c [m/s], or a function of time ``current(t)``.
     seed : int
         The seed of ``numpy.random.default_rng``.
     std : float
@@ -71,7 +90,7 @@ class StochasticCurrent(_ExactState):
     """
 
     def __init__(self, current, seed: int = 0, std: float = STOCHASTIC_STD):
-        self.current = check_current("current", current)
+        self.current = check_current_profile("current", current)
         self.seed = check_int("seed", seed, minimum=0)
         self.std = check_real("std", std, nonnegative=True)
         self.reset(None)
@@ -80,7 +99,7 @@ class StochasticCurrent(_ExactState):
         self._rng = np.random.default_rng(self.seed)
 
     def estimate(self, t: float, measurement):
-        return measurement, self._rng.normal(self.current, self.std)
+        return measurement, self._rng.normal(_current_at(self.current, t), self.std)
 
 
 class UnknownCurrent(_ExactState):
@@ -95,7 +114,7 @@ class UnknownCurrent(_ExactState):
     """
 
     def __init__(self, current=(0.0, 0.0), seed: int = 0):
-        check_current("current", current)
+        check_current_profile("current", current)
 
     def estimate(self, t: float, measurement):
         return measurement, np.zeros(2)
@@ -105,13 +124,20 @@ ESTIMATORS = {
     "known": KnownCurrent,
     "stochastic": StochasticCurrent,
     "unknown": UnknownCurrent,
+    "kalman": KalmanCurrent,
 }
-"""The current estimates by name (Section 4): ``name -> class``, each built as
-``cls(current, seed=seed)``."""
+"""The current estimates by name (Section 4, and the filter): ``name -> class``, each built
+as ``cls(current, seed=seed)`` (plus ``measurement_noise=sigma`` when it takes one)."""
 
 
-def make_estimator(name: str, current, seed: int = 0):
-    """The estimator ``name`` (one of :data:`ESTIMATORS`) for the true ``current``."""
+def make_estimator(name: str, current, seed: int = 0, measurement_noise: float = 0.0):
+    """The estimator ``name`` (one of :data:`ESTIMATORS`) for the true ``current``; a class
+    whose constructor has a ``measurement_noise`` parameter (the filter) is told the sensor's
+    sigma [m]."""
     if not isinstance(name, str) or name not in ESTIMATORS:
         raise ValueError(f"estimate must be one of {tuple(ESTIMATORS)}, got {name!r}")
-    return ESTIMATORS[name](current, seed=seed)
+    cls = ESTIMATORS[name]
+    noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
+    if "measurement_noise" in inspect.signature(cls).parameters:
+        return cls(current, seed=seed, measurement_noise=noise)
+    return cls(current, seed=seed)

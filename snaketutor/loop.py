@@ -128,6 +128,9 @@ class Sample:
         [s] wall time of the controller's ``solve`` call (its own overhead included).
     wall_time : float
         [s] wall time of the whole step (estimate, solve, plant).
+    covariance : ndarray or None
+        The estimator's covariance right after its estimate, when it has one (an estimator
+        with a ``covariance`` attribute, e.g. a filter); None otherwise.
     """
 
     k: int
@@ -142,6 +145,7 @@ class Sample:
     q_next: np.ndarray
     call_time: float
     wall_time: float
+    covariance: np.ndarray | None = None
 
     @property
     def solve_time(self) -> float:
@@ -234,6 +238,7 @@ class ClosedLoop:
         q = self.plant.state.copy()
         y = self.plant.measure()
         q_hat, v_hat = self.estimator.estimate(t, y)
+        covariance = getattr(self.estimator, "covariance", None)
         call = time.perf_counter()
         try:
             plan = self.controller.solve(q_hat, current=v_hat)
@@ -251,7 +256,8 @@ class ClosedLoop:
         self.estimator.applied(u)
         self.k += 1
         return Sample(k, t, q, y, q_hat, v_hat, plan, failure, u, q_next, call,
-                      time.perf_counter() - start)
+                      time.perf_counter() - start,
+                      None if covariance is None else np.array(covariance, dtype=float))
 
     def run(self, steps: int, *, observers: Sequence[Callable[[Sample], None]] = (),
             progress=None) -> list[Sample]:

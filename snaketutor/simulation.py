@@ -25,11 +25,11 @@ import numpy as np
 
 from ._validation import (
     check_configuration,
-    check_current,
     check_int,
     check_real,
     whole_multiple,
 )
+from .currents import check_current_profile
 from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
 from .loop import ClosedLoop, Estimator, input_after_failure
@@ -114,7 +114,7 @@ class SimulationResult:
     joint_angles : ndarray, shape (K+1, N-1)
         phi = D theta [rad].
     estimates : ndarray, shape (K, 2)
-        The current estimate used by each solve [m/s].
+        The current estimate used by each solve [m/s] (also :attr:`current_estimates`).
     solve_times : ndarray, shape (K,)
         Wall time of each solve [s]; nan where it failed.
     iterations : ndarray, shape (K,)
@@ -125,6 +125,20 @@ class SimulationResult:
         :func:`closed_loop_metrics` of the run.
     info : dict
         The settings of the run (JSON-serialisable).
+    measurements : ndarray, shape (K, 2)
+        The measured centre of mass at each solve [m] (the true one without sensor noise).
+    position_estimates : ndarray, shape (K, 2)
+        The centre of mass handed to the MPC at each solve [m] (a filter's estimate, or the
+        measurement).
+    true_currents : ndarray, shape (K, 2)
+        The true current at each solve's time [m/s].
+    covariances : ndarray, shape (K, 4, 4)
+        The estimator's covariance of ``(p_x, p_y, V_cx, V_cy)`` at each solve (a filter's);
+        nan for estimators without one.
+
+    The last four were added in format 2; left out (None) they are filled as a format-0/1
+    file is: the exact centre of mass ``q[:-1, :2]`` for the measurements and the position
+    estimates, ``info["current"]`` for the true current, nan for the covariances.
     """
 
     t: np.ndarray
@@ -138,17 +152,45 @@ class SimulationResult:
     failures: list = field(default_factory=list)
     metrics: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    measurements: np.ndarray | None = None
+    position_estimates: np.ndarray | None = None
+    true_currents: np.ndarray | None = None
+    covariances: np.ndarray | None = None
 
     _ARRAYS = ("t", "q", "u", "link_errors", "joint_angles", "estimates", "solve_times",
                "iterations")
+    _ARRAYS_2 = ("measurements", "position_estimates", "true_currents", "covariances")
+
+    def __post_init__(self):
+        n_s = len(self.u)
+        p = np.asarray(self.q, dtype=float)[:n_s, :2]
+        if self.measurements is None:
+            self.measurements = p.copy()
+        if self.position_estimates is None:
+            self.position_estimates = p.copy()
+        if self.true_currents is None:
+            current = self.info.get("current") if isinstance(self.info, dict) else None
+            if isinstance(current, list) and len(current) == 2:
+                self.true_currents = np.tile(np.asarray(current, dtype=float), (n_s, 1))
+            else:
+                self.true_currents = np.full((n_s, 2), np.nan)
+        if self.covariances is None:
+            self.covariances = np.full((n_s, 4, 4), np.nan)
+
+    @property
+    def current_estimates(self) -> np.ndarray:
+        """The current estimate handed to the MPC at each solve [m/s], shape (K, 2) (the
+        same array as :attr:`estimates`)."""
+        return self.estimates
 
     @property
     def n_links(self) -> int:
         return self.q.shape[1] - 2
 
     #: The version of the file layout :meth:`save` writes (files without one are version 0,
-    #: the same layout).
-    FORMAT = 1
+    #: the same layout as 1; version 2 added the measurements, the position estimates, the
+    #: true currents and the covariances).
+    FORMAT = 2
 
     def save(self, filename) -> FilePath:
         """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn."""
@@ -157,7 +199,8 @@ class SimulationResult:
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
         meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
                 "info": self.info}
-        np.savez_compressed(filename, **{k: getattr(self, k) for k in self._ARRAYS},
+        np.savez_compressed(filename,
+                            **{k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)},
                             meta=np.array(json.dumps(_json_safe(meta))))
         return filename
 
@@ -172,6 +215,12 @@ class SimulationResult:
         ValueError
             When the file is not a saved result, is of another format version, or a field has
             the wrong type, shape or values; the message names the field.
+
+        Notes
+        -----
+        Formats 0 and 1 have no measurements, position estimates, true currents or
+        covariances: they are filled as :class:`SimulationResult` documents (the exact
+        centre of mass, ``info["current"]``, nan).
         """
         try:
             data = np.load(filename, allow_pickle=False)
@@ -188,6 +237,7 @@ class SimulationResult:
                 raise ValueError(f"{filename}: not a saved SimulationResult (no "
                                  f"{', '.join(missing)})")
             arrays = {k: data[k] for k in cls._ARRAYS}
+            extra = {k: data[k] for k in cls._ARRAYS_2 if k in data.files}
             meta_text = str(data["meta"])
         try:
             meta = json.loads(meta_text)
@@ -196,17 +246,25 @@ class SimulationResult:
         if not isinstance(meta, dict):
             raise ValueError(f"{filename}: its meta field must be a JSON object")
         version = meta.get("format", 0)
-        if version not in (0, cls.FORMAT):
+        if version not in (0, 1, cls.FORMAT):
             raise ValueError(f"{filename}: written in format {version!r}, which this version of "
-                             f"snaketutor does not read (it reads formats 0 and {cls.FORMAT}: "
-                             "save it again with a matching version)")
+                             f"snaketutor does not read (it reads formats 0, 1 and "
+                             f"{cls.FORMAT}: save it again with a matching version)")
+        if version == cls.FORMAT:
+            missing = [k for k in cls._ARRAYS_2 if k not in extra]
+            if missing:
+                raise ValueError(f"{filename}: a format-{cls.FORMAT} result needs the fields "
+                                 f"{', '.join(missing)}")
+        else:
+            extra = {}
         fields = _checked_fields(str(filename), arrays, meta)
+        fields.update(_checked_fields_2(str(filename), extra, fields))
         return cls(**fields)
 
     def to_json(self) -> str:
         """The whole result as strict JSON (arrays as nested lists; nan, e.g. the solve time
         of a failed solve, as null)."""
-        out = {k: getattr(self, k).tolist() for k in self._ARRAYS}
+        out = {k: getattr(self, k).tolist() for k in (*self._ARRAYS, *self._ARRAYS_2)}
         out.update(failures=self.failures, metrics=self.metrics, info=self.info)
         return json.dumps(_json_safe(out), allow_nan=False)
 
@@ -257,6 +315,38 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
                 info=meta["info"])
 
 
+def _checked_fields_2(source: str, arrays: dict, fields: dict) -> dict:
+    """The format-2 fields of a loaded result, checked against the others (empty for an older
+    file: the result fills them)."""
+    n_s = fields["u"].shape[0]
+    shapes = {"measurements": (n_s, 2), "position_estimates": (n_s, 2),
+              "true_currents": (n_s, 2), "covariances": (n_s, 4, 4)}
+    out = {}
+    for name, arr in arrays.items():
+        if arr.dtype.kind not in "fiu":
+            raise ValueError(f"{source}: field {name!r} must be numbers, got dtype {arr.dtype}")
+        arr = arr.astype(float)
+        if arr.shape != shapes[name]:
+            raise ValueError(f"{source}: field {name!r} must have shape {shapes[name]} (from "
+                             f"t and q), got {arr.shape}")
+        if name != "covariances" and not np.all(np.isfinite(arr)):
+            raise ValueError(f"{source}: field {name!r} must contain only finite numbers "
+                             "(no nan or inf)")
+        out[name] = arr
+    if "covariances" in out:
+        P = out["covariances"]
+        known = np.all(np.isfinite(P), axis=(1, 2))
+        if np.any(np.isinf(P)) or np.any(~known & ~np.all(np.isnan(P), axis=(1, 2))):
+            raise ValueError(f"{source}: field 'covariances' must hold, at each solve, a "
+                             "finite matrix or only nan (no estimator covariance)")
+        Pk = P[known]
+        if Pk.size and (not np.allclose(Pk, np.swapaxes(Pk, 1, 2), atol=1e-12)
+                        or np.any(np.diagonal(Pk, axis1=1, axis2=2) < 0)):
+            raise ValueError(f"{source}: field 'covariances' must be symmetric with a "
+                             "nonnegative diagonal")
+    return out
+
+
 def _json_safe(value):
     """``value`` with every non-finite float replaced by None (JSON has no nan/inf)."""
     if isinstance(value, float):
@@ -269,7 +359,8 @@ def _json_safe(value):
 
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
-             estimate="known", seed: int = 0, progress=None) -> SimulationResult:
+             estimate="known", seed: int = 0, progress=None, *,
+             measurement_noise: float = 0.0) -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4.
 
     Parameters
@@ -281,16 +372,26 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     duration : float
         [s], a whole multiple of the MPC's delta (default 15 s: our reading of the paper,
         whose snapshots run to t = 13 s).
-    current : (float, float)
-        The TRUE current V_c [m/s] that the plant integrates.
-    estimate : {"known", "stochastic", "unknown"} or Estimator
+    current : (float, float) or callable
+        The TRUE current V_c [m/s] that the plant integrates: a constant pair, or a function
+        of time ``current(t) -> (V_cx, V_cy)`` (e.g. :class:`snaketutor.currents.StepCurrent`).
+    estimate : {"known", "stochastic", "unknown", "kalman"} or Estimator
         The MPC's estimate: V_c itself; a fresh draw from N(V_c, 0.04^2 I_2) at every sample
-        from a generator seeded by ``seed``; or zero (:mod:`snaketutor.estimators`). Or any
-        object with the :class:`snaketutor.loop.Estimator` methods.
+        from a generator seeded by ``seed``; zero; or a Kalman filter on the measured
+        positions and the applied inputs (:class:`snaketutor.kalman.KalmanCurrent`, assuming
+        the sensor's ``measurement_noise``) -- :mod:`snaketutor.estimators`. Or any object
+        with the :class:`snaketutor.loop.Estimator` methods (e.g. a ``KalmanCurrent`` tuned
+        by hand).
     seed : int
-        Seed of the stochastic estimate (the same seed gives identical results).
+        Seed of the stochastic estimate and of the measurement noise, two independent streams
+        (the same seed gives identical results).
     progress : callable, optional
         Called as ``progress(k, K)`` after every sample (e.g. to drive a progress bar).
+    measurement_noise : float
+        sigma [m] >= 0, default 0: the controller measures the centre of mass with Gaussian
+        noise of this standard deviation in each coordinate, the joint angles exactly
+        (:class:`snaketutor.plants.KinematicPlant`). The "known", "stochastic" and "unknown"
+        estimates hand the MPC the raw measurement.
 
     Returns
     -------
@@ -311,16 +412,19 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
     duration = check_real("duration", duration, positive=True)
     K = whole_multiple("duration", duration, s.dt)
-    true_current = check_current("current", current)
+    true_current = check_current_profile("current", current)
     seed = check_int("seed", seed, minimum=0)
+    noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
     if isinstance(estimate, str):
-        estimator, estimate_name = make_estimator(estimate, true_current, seed), estimate
+        estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
+        estimate_name = estimate
     elif isinstance(estimate, Estimator):
         estimator, estimate_name = estimate, type(estimate).__name__
     else:
         raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
                          f"{estimate!r}")
-    loop = ClosedLoop(mpc, KinematicPlant(n, s.dt, true_current), estimator, q)
+    plant = KinematicPlant(n, s.dt, true_current, measurement_noise=noise, seed=seed)
+    loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):
         if sample.failure is not None:
@@ -337,6 +441,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     solve_times = np.array([smp.solve_time for smp in samples])
     iterations = np.array([smp.iterations for smp in samples], dtype=int)
     failures = [(smp.k, str(smp.failure)) for smp in samples if smp.failure is not None]
+    measured = np.array([smp.measurement[:2] for smp in samples])
+    positions = np.array([smp.q_estimate[:2] for smp in samples], dtype=float)
+    currents = np.array([plant.true_current(smp.t) for smp in samples])
+    covariances = np.array([np.full((4, 4), np.nan) if smp.covariance is None
+                            or np.shape(smp.covariance) != (4, 4) else smp.covariance
+                            for smp in samples])
     link_errors = mpc.link_errors(qs)
     joint_angles = relative_angles(qs[:, 2:])
     metrics = closed_loop_metrics(link_errors, joint_angles, us, solve_times,
@@ -345,11 +455,20 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     metrics["failures"] = len(failures)
     info = {
         "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
-        "current": true_current.tolist(), "estimate": estimate_name, "seed": seed,
-        "solver": mpc.solver_name,
+        "current": (repr(true_current) if callable(true_current)
+                    else true_current.tolist()),
+        "estimate": estimate_name, "seed": seed, "solver": mpc.solver_name,
     }
+    if noise > 0:
+        info["measurement_noise"] = noise
+    if callable(true_current) and hasattr(true_current, "describe"):
+        info["current_profile"] = str(true_current.describe())
+    if not isinstance(estimate, str):
+        info["estimator"] = repr(estimate)[:200]
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,
                             solve_times=solve_times, iterations=iterations, failures=failures,
-                            metrics=metrics, info=info)
+                            metrics=metrics, info=info, measurements=measured,
+                            position_estimates=positions, true_currents=currents,
+                            covariances=covariances)

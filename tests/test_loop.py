@@ -198,7 +198,7 @@ def test_the_kinematic_plant_integrates_the_true_current():
 
 def test_the_papers_estimators():
     y = np.arange(8.0)
-    assert set(ESTIMATORS) == {"known", "stochastic", "unknown"}
+    assert set(ESTIMATORS) == {"known", "stochastic", "unknown", "kalman"}
     q, v = KnownCurrent(CURRENT).estimate(0.0, y)
     assert q is y and np.array_equal(v, CURRENT)
     assert np.array_equal(UnknownCurrent(CURRENT).estimate(0.0, y)[1], [0.0, 0.0])

@@ -156,7 +156,8 @@ def test_save_load_round_trip(short_run, tmp_path):
 
 def test_to_json_is_strict_json_with_every_field(short_run):
     data = json.loads(short_run.to_json())
-    assert set(data) == set(SimulationResult._ARRAYS) | {"failures", "metrics", "info"}
+    assert set(data) == (set(SimulationResult._ARRAYS) | set(SimulationResult._ARRAYS_2)
+                         | {"failures", "metrics", "info"})
     np.testing.assert_array_equal(np.array(data["q"]), short_run.q)
     assert data["metrics"]["avg_link_error"] == short_run.metrics["avg_link_error"]
     assert data["info"]["settings"]["horizon"] == 0.5
