@@ -16,9 +16,12 @@ Modules, in the order data flows through them (nothing lower imports anything hi
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
 - :mod:`snaketutor.scenario`       -- the paper's scenario (path, current, start, duration)
+- :mod:`snaketutor.currents`       -- currents that change in time (a step, a rotating
+  current, a tide, a random walk)
 - :mod:`snaketutor.loop`           -- the closed loop, once: controller, plant, estimator
-- :mod:`snaketutor.plants`, :mod:`snaketutor.estimators` -- the kinematic plant (3); the
-  paper's current estimates
+- :mod:`snaketutor.kalman`         -- the Kalman filter of the current from noisy positions
+- :mod:`snaketutor.plants`, :mod:`snaketutor.estimators` -- the kinematic plant (3) with its
+  sensors; the paper's current estimates and the filter
 - :mod:`snaketutor.simulation`     -- the closed loop of Section 4 run and recorded, Table 1's
   metrics
 - :mod:`snaketutor.studies`        -- Table 1, readings of its error, the sensitivity study,

@@ -13,6 +13,8 @@ Examples
 
     python -m snaketutor simulate --horizon 1 --duration 10 --out run.npz --plot figures/
     python -m snaketutor simulate --path "y - 0.5*sin(1.5*x)" --estimate unknown
+    python -m snaketutor simulate --estimate kalman --measurement-noise 0.01 \
+        --current-step 6:0.25,-0.2
     python -m snaketutor table1 --csv table1.csv
 """
 
@@ -113,10 +115,28 @@ def build_parser() -> argparse.ArgumentParser:
                           "'y - 0.5*sin(1.5*x)'")
     g.add_argument("--current", nargs=2, type=_float, default=list(PAPER_CURRENT),
                    metavar=("VCX", "VCY"), help="the true ocean current V_c [m/s]")
+    changing = g.add_mutually_exclusive_group()
+    changing.add_argument("--current-step", default=None, metavar="T:VX,VY",
+                          help="the current steps from --current to (VX, VY) [m/s] at t = T "
+                               "[s], e.g. 6:0.25,-0.2")
+    changing.add_argument("--current-rotate", type=_float, default=None, metavar="DEG_S",
+                          help="the current keeps the speed of --current and turns at "
+                               "DEG_S [deg/s]")
+    changing.add_argument("--current-tide", type=_floats, default=None, metavar="AX,AY,PERIOD",
+                          help="the current is --current + (AX, AY) sin(2 pi t / PERIOD), "
+                               "PERIOD in s")
     g.add_argument("--estimate", choices=ESTIMATES, default="known",
                    help="the MPC's current estimate: V_c itself, a fresh draw from "
-                        "N(V_c, 0.04^2 I) at every step, or zero")
-    g.add_argument("--seed", type=int, default=0, help="seed of the stochastic estimate")
+                        "N(V_c, 0.04^2 I) at every step, zero, or a Kalman filter on the "
+                        "measured positions and the applied inputs")
+    g.add_argument("--measurement-noise", type=_float, default=0.0, metavar="SIGMA",
+                   help="standard deviation [m] of the noise on the measured centre of mass "
+                        "(the joint angles are measured exactly)")
+    g.add_argument("--process-std", type=_float, default=None, metavar="SIGMA_A",
+                   help="with --estimate kalman: the filter's process noise [m/s^2], how fast "
+                        "it believes the current may change (default 0.2)")
+    g.add_argument("--seed", type=int, default=0,
+                   help="seed of the stochastic estimate and of the measurement noise")
     g.add_argument("--duration", type=_float, default=PAPER_DURATION,
                    help="simulated time [s], a multiple of --dt (15 s is our reading)")
     g.add_argument("--q0", type=_floats, default=None, metavar="PX,PY,TH1,...",
@@ -243,10 +263,12 @@ def _simulate(args, parser, stdout, stderr) -> int:
         mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args))
         q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
         progress = None if args.quiet else TextProgress("simulate", stream=stderr)
+        current, estimate = _current_and_estimate(args, sim_parser)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
-            result = simulate(mpc, q0, args.duration, tuple(args.current),
-                              estimate=args.estimate, seed=args.seed, progress=progress)
+            result = simulate(mpc, q0, args.duration, current, estimate=estimate,
+                              seed=args.seed, progress=progress,
+                              measurement_noise=args.measurement_noise)
     except (ValueError, TypeError) as exc:
         sim_parser.error(str(exc))
     for w in caught:
@@ -260,10 +282,19 @@ def _simulate(args, parser, stdout, stderr) -> int:
     if args.json:
         print(json.dumps(result.metrics, indent=2), file=stdout)
     else:
+        described = (current.describe() if callable(current)
+                     else f"{tuple(args.current)} m/s")
+        noise = (f", position noise {args.measurement_noise:g} m"
+                 if args.measurement_noise else "")
         print(f"path {path.name}: Phi = {path.expr}; T = {mpc.settings.horizon:g} s, "
-              f"{args.estimate} current {tuple(args.current)} m/s, {args.duration:g} s",
-              file=stdout)
+              f"{args.estimate} estimate of the current {described}{noise}, "
+              f"{args.duration:g} s", file=stdout)
         _print_metrics(result.metrics, stdout)
+        if args.estimate == "kalman":
+            late = result.t[:-1] >= result.t[-1] / 2
+            err = np.abs(result.current_estimates - result.true_currents)[late]
+            print(f"current estimate's error over the second half [m/s]: mean "
+                  f"{err.mean():.4f}, largest {err.max():.4f}", file=stdout)
     if args.out is not None:
         out = FilePath(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -276,6 +307,43 @@ def _simulate(args, parser, stdout, stderr) -> int:
         for name in _plot(result, FilePath(args.plot)):
             print(f"wrote {name}", file=stdout)
     return 0
+
+
+def _current_and_estimate(args, sim_parser):
+    """The true current (a pair or a profile of :mod:`snaketutor.currents`) and the estimate
+    (a name, or a tuned :class:`snaketutor.kalman.KalmanCurrent`) from the flags."""
+    from .currents import RotatingCurrent, TidalCurrent, parse_current_step
+    from .kalman import KalmanCurrent
+
+    base = tuple(args.current)
+    current = base
+    if args.current_step is not None:
+        try:
+            current = parse_current_step(args.current_step, before=base)
+        except ValueError as exc:
+            sim_parser.error(f"argument --current-step: {exc}")
+    elif args.current_rotate is not None:
+        current = RotatingCurrent(speed=math.hypot(*base), rate=math.radians(args.current_rotate),
+                                  angle0=math.atan2(base[1], base[0]))
+    elif args.current_tide is not None:
+        if len(args.current_tide) != 3:
+            sim_parser.error("argument --current-tide: expected AX,AY,PERIOD (three numbers), "
+                             f"got {len(args.current_tide)}")
+        ax, ay, period = args.current_tide
+        if period <= 0:
+            sim_parser.error(f"argument --current-tide: PERIOD must be > 0, got {period:g}")
+        current = TidalCurrent(mean=base, amplitude=(ax, ay), period=period)
+    if args.measurement_noise < 0:
+        sim_parser.error(f"argument --measurement-noise: must be >= 0 [m], got "
+                         f"{args.measurement_noise:g}")
+    if args.process_std is None:
+        return current, args.estimate
+    if args.estimate != "kalman":
+        sim_parser.error("argument --process-std: only with --estimate kalman")
+    if args.process_std < 0:
+        sim_parser.error(f"argument --process-std: must be >= 0, got {args.process_std:g}")
+    return current, KalmanCurrent(process_std=args.process_std,
+                                  measurement_noise=args.measurement_noise)
 
 
 def _unwritable(target: FilePath, folder: bool) -> str:

@@ -237,9 +237,9 @@ def current_samples(current, t) -> np.ndarray:
     return np.array([evaluate_current(current, float(ti)) for ti in t])
 
 
-def parse_current_step(text: str) -> StepCurrent:
-    """``"T:VX,VY"`` (the command line's ``--current-step``) as a :class:`StepCurrent` from the
-    paper's current to ``(VX, VY)`` at ``t = T`` s.
+def parse_current_step(text: str, before=PAPER_CURRENT) -> StepCurrent:
+    """``"T:VX,VY"`` (the command line's ``--current-step``) as a :class:`StepCurrent` from
+    ``before`` (default the paper's current) to ``(VX, VY)`` at ``t = T`` s.
 
     >>> parse_current_step("6:0.25,-0.2")
     StepCurrent(t_step=6.0, after=(0.25, -0.2), before=(-0.2, 0.1))
@@ -251,4 +251,4 @@ def parse_current_step(text: str) -> StepCurrent:
     except ValueError:
         raise ValueError(f"current-step must be T:VX,VY (e.g. 6:0.25,-0.2), got {text!r}") \
             from None
-    return StepCurrent(t_step, (vx, vy))
+    return StepCurrent(t_step, (vx, vy), before)

@@ -17,7 +17,7 @@ constant over each interval with standard deviation ``process_std`` [m/s^2], so 
 deviation ``measurement_std`` [m].
 
 :class:`KalmanCurrent` is an estimator of the closed loop (:mod:`snaketutor.loop`), built on
-filterpy's :class:`~filterpy.kalman.KalmanFilter`; it hands the MPC the filtered position, the
+filterpy's ``filterpy.kalman.KalmanFilter``; it hands the MPC the filtered position, the
 measured angles and the estimated current. Beside it: the steady-state gains in closed form
 (:func:`scalar_steady_gain`, :func:`alpha_beta_gains`) and the filter's consistency check,
 the normalised estimation error squared (:func:`nees`, :func:`nees_bounds`).
@@ -193,6 +193,9 @@ class KalmanCurrent:
     >>> v_hat
     array([0., 0.])
     """
+
+    name = "kalman"
+    """The filter's name in :data:`snaketutor.estimators.ESTIMATORS`."""
 
     def __init__(self, current=None, seed: int = 0, *, measurement_std: float | None = None,
                  process_std: float = DEFAULT_PROCESS_STD, initial_current=(0.0, 0.0),

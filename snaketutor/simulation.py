@@ -419,7 +419,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
     elif isinstance(estimate, Estimator):
-        estimator, estimate_name = estimate, type(estimate).__name__
+        estimator = estimate
+        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     else:
         raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
                          f"{estimate!r}")

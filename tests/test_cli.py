@@ -205,3 +205,40 @@ def test_the_joint_limit_flag_speaks_degrees():
 def test_a_negative_seed_is_refused_by_name():
     code, _, err = run(["simulate", *FAST, "--seed", "-1"])
     assert code == 2 and "seed must be an integer >= 0" in err
+
+
+def test_simulate_with_the_filter_a_step_and_noise(tmp_path):
+    argv = ["simulate", "--horizon", "0.3", "--duration", "2", "--quiet",
+            "--estimate", "kalman", "--measurement-noise", "0.01",
+            "--current-step", "1:0.25,-0.2", "--out", str(tmp_path / "k.npz")]
+    code, out, err = run(argv)
+    assert code == 0, err
+    assert "a step from (-0.2, 0.1) to (0.25, -0.2) m/s at t = 1 s" in out
+    assert "position noise 0.01 m" in out and "current estimate's error" in out
+    from snaketutor.currents import StepCurrent
+    direct = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=2.0,
+                      current=StepCurrent(1.0, (0.25, -0.2)), estimate="kalman",
+                      measurement_noise=0.01)
+    loaded = SimulationResult.load(tmp_path / "k.npz")
+    np.testing.assert_array_equal(loaded.q, direct.q)
+    np.testing.assert_array_equal(loaded.current_estimates, direct.current_estimates)
+    code, out, err = run(["simulate", *FAST, "--estimate", "kalman", "--process-std", "1",
+                          "--current-rotate", "6", "--json"])
+    assert code == 0, err
+    assert json.loads(out)["failures"] == 0
+    code, out, err = run(["simulate", *FAST, "--current-tide", "0.1,0,5"])
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--measurement-noise", "-0.01"], "--measurement-noise: must be >= 0"),
+    (["--current-step", "6"], "--current-step: current-step must be T:VX,VY"),
+    (["--current-tide", "0.1,5"], "--current-tide: expected AX,AY,PERIOD"),
+    (["--process-std", "1"], "--process-std: only with --estimate kalman"),
+    (["--estimate", "kalmann"], "invalid choice: 'kalmann'"),
+    (["--current-step", "6:1,1", "--current-rotate", "3"], "not allowed with argument"),
+])
+def test_bad_estimation_flags_exit_with_code_2(argv, message):
+    code, out, err = run(["simulate", *FAST, *argv])
+    assert code == 2
+    assert message in err
