@@ -5,7 +5,9 @@
 - :mod:`snaketutor.studies.sensitivity`: the unstated choices varied one at a time;
 - :mod:`snaketutor.studies.bounds`: bounds that hold for every controller;
 - :mod:`snaketutor.studies.realtime`: the back-ends compared, the solve time against the horizon;
-- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling.
+- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling;
+- :mod:`snaketutor.studies.estimation`: the current estimated in the loop by a Kalman filter,
+  beside Table 1's three estimates.
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
 :mod:`snaketutor.figures`.
