@@ -38,7 +38,8 @@ from .simulation import ESTIMATES, SimulationResult, simulate
 
 __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output", "kinematics_explorer",
            "guidance_explorer", "GUIDANCE_PATHS", "closed_loop_explorer", "CLOSED_LOOP_PATHS",
-           "closed_loop_static_runs"]
+           "closed_loop_static_runs", "ESTIMATION_PROFILES", "estimation_explorer",
+           "estimation_static_runs"]
 
 _PAPER = MPCSettings()   # the paper's values (13) and Section 4, defined in MPCSettings
 
@@ -590,6 +591,112 @@ def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
                         found = simulate(mpc, paper_initial_state(mpc.n_links), duration,
                                          true_current, estimate=estimate)
                 runs.append(found)
+                if progress is not None:
+                    progress(len(runs), total)
+    return runs
+
+
+#: the currents of the estimation explorer: list label -> key of
+#: :data:`snaketutor.studies.estimation.PROFILES`
+ESTIMATION_PROFILES = {"constant (the paper's)": "constant", "step at t = 6 s": "step",
+                       "rotating": "rotating"}
+
+
+def _estimation_figure(noise_cm, process_std, profile, estimate, seed, *, mpc=None):
+    from .figures import current_estimate_figure
+    from .kalman import KalmanCurrent
+    from .studies.estimation import PROFILES, estimate_error
+
+    sigma = noise_cm / 100.0
+    est = (KalmanCurrent(process_std=process_std, measurement_noise=sigma)
+           if estimate == "kalman" else estimate)
+    mpc = ShapeMPC(Sinusoid()) if mpc is None else mpc
+    r = simulate(mpc, current=PROFILES[ESTIMATION_PROFILES[profile]], estimate=est,
+                 seed=int(seed), measurement_noise=sigma)
+    fig = current_estimate_figure([r], [f"{estimate} estimate"], figsize=(7.0, 4.2), after=8.0)
+    fig.suptitle(f"average link error {r.metrics['avg_link_error']:.4f} m; estimate's RMS "
+                 f"error from t = 8 s {100 * estimate_error(r, 8.0):.1f} cm/s", fontsize=10)
+    plt.show()
+    return r
+
+
+def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
+    """Position noise, the filter's process noise, the current and the estimate -> a fresh
+    closed loop (about half a second), redrawn when a control is released
+    (``continuous_update=False``): the current estimate against the truth
+    (:func:`snaketutor.figures.current_estimate_figure`), with the average link error and the
+    estimate's error after the transient in the title. The static companion for the rendered
+    book is :func:`snaketutor.figures.estimation_static_explorer` (runs of
+    :func:`estimation_static_runs`).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        ``box.controls`` are the controls.
+    """
+    noise_cm = check_real("noise_cm", noise_cm, nonnegative=True)
+    process_std = check_real("process_std", process_std, positive=True)
+    style = {"description_width": _LABEL}
+    common = dict(continuous_update=False, style=style, layout=_fill())
+    mpc = ShapeMPC(Sinusoid())
+    c = {
+        "noise_cm": widgets.FloatSlider(value=noise_cm, min=0.0, max=5.0, step=0.5,
+                                        description="noise σ [cm]", **common),
+        "process_std": widgets.FloatLogSlider(value=process_std, base=10, min=-2, max=1,
+                                              step=0.1, description="process σ_a [m/s²]",
+                                              readout_format=".3g", **common),
+        "profile": widgets.Dropdown(options=list(ESTIMATION_PROFILES),
+                                    value="step at t = 6 s", description="current",
+                                    style=style, layout=_fill()),
+        "estimate": widgets.Dropdown(options=list(ESTIMATES), value="kalman",
+                                     description="estimate", style=style, layout=_fill()),
+        "seed": widgets.BoundedIntText(value=0, min=0, max=2**31 - 1, description="seed",
+                                       style=style, layout=_fill()),
+    }
+
+    def draw(**values):
+        _estimation_figure(**values, mpc=mpc)
+
+    out = live_output(draw, c, alt="The two components of the current estimate (coloured) "
+                      "against the true current (black) over 15 s, with the run's average "
+                      "link error and the estimate's error after t = 8 s in the title.")
+    box = widgets.VBox([_wrap([_column([c["noise_cm"], c["process_std"]]),
+                               _column([c["profile"], c["estimate"], c["seed"]])]), out])
+    box.controls = c
+    return box
+
+
+def estimation_static_runs(noises=(0.0, 0.01, 0.03), process_stds=(0.05, 0.2, 1.0),
+                           profiles=("constant", "step", "rotating"), *, progress=None) -> dict:
+    """The Kalman filter's closed loops for the explorer of the static page
+    (:func:`snaketutor.figures.estimation_static_explorer`): one 15 s run of the paper's
+    scenario for every noise sigma [m], process noise sigma_a [m/s^2] and current profile
+    (:data:`snaketutor.studies.estimation.PROFILES`), seed 0. The default grid is 27 runs.
+
+    Returns
+    -------
+    dict
+        ``(noise, process_std, profile) -> SimulationResult``.
+    """
+    from .kalman import KalmanCurrent
+    from .studies.estimation import PROFILES
+
+    for p in profiles:
+        if p not in PROFILES:
+            raise ValueError(f"profiles must be among {list(PROFILES)}, got {p!r}")
+    mpc = ShapeMPC(Sinusoid())
+    total = len(noises) * len(process_stds) * len(profiles)
+    runs = {}
+    for n in noises:
+        n = check_real("noises", n, nonnegative=True)
+        for s in process_stds:
+            s = check_real("process_stds", s, nonnegative=True)
+            for p in profiles:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)   # failures: recorded
+                    runs[(n, s, p)] = simulate(
+                        mpc, current=PROFILES[p], measurement_noise=n,
+                        estimate=KalmanCurrent(process_std=s, measurement_noise=n))
                 if progress is not None:
                     progress(len(runs), total)
     return runs

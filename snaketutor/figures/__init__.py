@@ -12,6 +12,8 @@
 - :mod:`snaketutor.figures.static_explorer` -- explorers for the static page: precomputed
   cases switched by sliders in plain JavaScript (SVG)
 - :mod:`snaketutor.figures.studies`     -- Table 1 and the sensitivity study
+- :mod:`snaketutor.figures.estimation`  -- the current estimated in the loop: the drift the
+  inputs do not explain, estimates against the truth, NEES, the Monte Carlo, its explorer
 - :mod:`snaketutor.figures.realtime`    -- solve-time profiles, the ladder, the horizon sweep
 - :mod:`snaketutor.figures.mpc_intro`   -- the receding horizon, a transcription's sparsity,
   the multipliers of the limits, what the snake's MPC trades off
@@ -24,6 +26,7 @@ metres; axes are labelled with units.
 from . import (
     closed_loop,
     diagrams,
+    estimation,
     fields,
     mpc_intro,
     plans,
@@ -36,7 +39,7 @@ from . import (
 )
 
 _MODULES = (robot, diagrams, sketches, fields, plans, mpc_intro, closed_loop, player,
-            static_explorer, studies, realtime)
+            static_explorer, studies, estimation, realtime)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 

@@ -1,0 +1,297 @@
+"""Figures of the current estimated in the loop (the chapter *Estimating the current in the
+loop*), drawn from recorded results; nothing here solves or filters.
+
+- :func:`drift_figure`: what the inputs do not explain -- the measured displacement minus the
+  commanded one, whose slope is the current (the intuition behind the filter);
+- :func:`current_estimate_figure`: the current estimates of several runs against the truth;
+- :func:`step_response_figure`: the filter's estimate after a step, for several tunings;
+- :func:`nees_figure`: the normalised estimation error squared against its chi-square band;
+- :func:`monte_carlo_figure`: the average link error of every seed, per estimate;
+- :func:`current_estimate_svg`, :func:`estimation_static_explorer`: the kernel-free explorer.
+
+References
+----------
+(3) and Section 4 of the paper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .static_explorer import (
+    _TICK_PX,
+    Control,
+    StaticView,
+    _legend_row,
+    _Panel,
+    _svg_open,
+    static_explorer,
+)
+
+__all__ = ["drift_figure", "current_estimate_figure", "step_response_figure", "nees_figure",
+           "monte_carlo_figure", "current_estimate_svg", "estimation_static_explorer"]
+
+_COMPONENTS = ("V_cx", "V_cy")
+
+
+def _check(result):
+    for name in ("current_estimates", "true_currents", "measurements", "u", "t"):
+        if not hasattr(result, name):
+            raise TypeError(f"result must be a SimulationResult, got {type(result).__name__}")
+    return result
+
+
+def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
+    """The displacement that the inputs do not explain, ``d_n = z_n - z_0 - delta sum u_p``,
+    per component (dots: measured; lines: the integral of the true current), and the filter's
+    estimate of its slope, the current.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run with its measurements (e.g. ``estimate="kalman"``, ``measurement_noise=0.01``).
+    figsize : (float, float)
+    fontsize : float
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    r = _check(result)
+    dt = float(r.t[1] - r.t[0])
+    t = r.t[:-1]
+    commanded = np.vstack([np.zeros(2), dt * np.cumsum(r.u[:-1, :2], axis=0)])
+    d = r.measurements - r.measurements[0] - commanded
+    drift = np.vstack([np.zeros(2), dt * np.cumsum(r.true_currents[:-1], axis=0)])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    colors = ("tab:blue", "tab:orange")
+    for i, c in enumerate(colors):
+        ax.plot(t, d[:, i], ".", ms=3, color=c, label=f"measured, {'xy'[i]}")
+        ax.plot(t, drift[:, i], "-", color="k" if i == 0 else "0.4", lw=1.2,
+                label=f"∫V_c{'xy'[i]} dt")
+        bx.plot(t, r.true_currents[:, i], "-", color="k" if i == 0 else "0.4", lw=1.5,
+                label=f"true {_COMPONENTS[i]}")
+        bx.plot(t, r.current_estimates[:, i], "-", color=c, lw=1.3,
+                label=f"estimated {_COMPONENTS[i]}")
+    ax.set_xlabel("time t [s]", fontsize=fontsize)
+    ax.set_ylabel("unexplained displacement [m]", fontsize=fontsize)
+    ax.set_title("what the inputs do not explain", fontsize=fontsize)
+    bx.set_xlabel("time t [s]", fontsize=fontsize)
+    bx.set_ylabel("current [m/s]", fontsize=fontsize)
+    bx.set_title("its slope, estimated", fontsize=fontsize)
+    for a in (ax, bx):
+        a.grid(True, alpha=0.3)
+        a.tick_params(labelsize=max(fontsize - 1, 9))
+        a.legend(fontsize=9)
+    return fig
+
+
+def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
+                            figsize=(7.0, 4.6), fontsize: float = 10, after=None):
+    """Each run's current estimate, component by component, against the true current (black).
+
+    Parameters
+    ----------
+    results : sequence of SimulationResult
+        Runs of the same current (the first run's truth is drawn).
+    labels : sequence of str
+        One per run.
+    after : float, optional
+        [s] a dotted line where the estimate error is measured from.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    results = [_check(r) for r in results]
+    labels = [str(v) for v in labels]
+    if not results or len(labels) != len(results):
+        raise ValueError(f"one label per result: {len(results)} results, {len(labels)} labels")
+    fig, axes = plt.subplots(2, 1, figsize=figsize, layout="constrained", sharex=True)
+    styles = ("-", "-", "--", ":")
+    for i, ax in enumerate(axes):
+        r0 = results[0]
+        ax.plot(r0.t[:-1], r0.true_currents[:, i], color="k", lw=2.2, label="true")
+        for j, (r, lab) in enumerate(zip(results, labels, strict=True)):
+            ax.plot(r.t[:-1], r.current_estimates[:, i], styles[j % len(styles)], lw=1.2,
+                    color=f"C{j}", label=lab)
+        if after is not None:
+            ax.axvline(after, color="0.5", ls=":", lw=1)
+        ax.set_ylabel(f"{_COMPONENTS[i]} [m/s]", fontsize=fontsize)
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=max(fontsize - 1, 9))
+    axes[-1].set_xlabel("time t [s]", fontsize=fontsize)
+    axes[0].legend(fontsize=9, ncol=min(len(results) + 1, 3))
+    return fig
+
+
+def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
+                         stds: Mapping[str, np.ndarray] | None = None, component: int = 0,
+                         figsize=(7.0, 3.4), fontsize: float = 10):
+    """The filter's estimate of one component of the current after a step, one line per
+    tuning (``estimates``: label -> array (K, 2)), with its +-2 sigma band when ``stds`` are
+    given, against the true current (black).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = np.asarray(t, dtype=float)
+    truth = np.asarray(truth, dtype=float)
+    if component not in (0, 1):
+        raise ValueError(f"component must be 0 (x) or 1 (y), got {component!r}")
+    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    ax.plot(t, truth[:, component], color="k", lw=2.2, label="true")
+    for j, (lab, est) in enumerate(estimates.items()):
+        est = np.asarray(est, dtype=float)
+        ax.plot(t, est[:, component], lw=1.3, color=f"C{j}", label=lab)
+        if stds is not None and lab in stds:
+            s = np.asarray(stds[lab])[:, component]
+            ax.fill_between(t, est[:, component] - 2 * s, est[:, component] + 2 * s,
+                            color=f"C{j}", alpha=0.15, lw=0)
+    ax.set_xlabel("time t [s]", fontsize=fontsize)
+    ax.set_ylabel(f"{_COMPONENTS[component]} [m/s]", fontsize=fontsize)
+    ax.grid(True, alpha=0.3)
+    ax.tick_params(labelsize=max(fontsize - 1, 9))
+    ax.legend(fontsize=9)
+    return fig
+
+
+def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(7.0, 3.2),
+                fontsize: float = 10, dim: int = 4):
+    """The NEES averaged over runs at each sample (one line per case), the state's dimension
+    (dashed) and the 95 % band of a consistent filter (grey), on a log axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = np.asarray(t, dtype=float)
+    lo, hi = (float(v) for v in bounds)
+    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    ax.axhspan(lo, hi, color="0.85", label="95 % band")
+    ax.axhline(dim, color="k", ls="--", lw=1, label=f"n = {dim}")
+    for j, (lab, eps) in enumerate(nees_by_label.items()):
+        ax.plot(t, np.asarray(eps, dtype=float), lw=1.2, color=f"C{j}", label=lab)
+    ax.set_yscale("log")
+    ax.set_xlabel("time t [s]", fontsize=fontsize)
+    ax.set_ylabel("mean NEES over the runs", fontsize=fontsize)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.tick_params(labelsize=max(fontsize - 1, 9))
+    ax.legend(fontsize=9, ncol=2)
+    return fig
+
+
+def monte_carlo_figure(errors: Mapping[str, np.ndarray], *, figsize=(7.0, 3.0),
+                       fontsize: float = 10):
+    """The average link error of every seed (dots) and their mean (bar), per estimate.
+
+    Parameters
+    ----------
+    errors : mapping
+        ``estimate label -> array (seeds,)`` of average link errors [m].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    rng = np.random.default_rng(0)
+    for j, e in enumerate(errors.values()):
+        e = np.asarray(e, dtype=float)
+        ax.plot(j + rng.uniform(-0.15, 0.15, e.size), e, "o", ms=4, color=f"C{j}", alpha=0.7)
+        ax.plot([j - 0.3, j + 0.3], [e.mean()] * 2, "k-", lw=2)
+    ax.set_xticks(range(len(errors)), list(errors), fontsize=fontsize)
+    ax.set_ylabel("average link error [m]", fontsize=fontsize)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.tick_params(axis="y", labelsize=max(fontsize - 1, 9))
+    return fig
+
+
+def current_estimate_svg(result, *, ylim=(-0.45, 0.45), width_px: int = 680,
+                         height_px: int = 230) -> str:
+    """A recorded run's current estimate (colour) against the true current (black), both
+    components, as a small SVG for :func:`estimation_static_explorer`."""
+    r = _check(result)
+    t = r.t[:-1]
+    left, right, top = 52, 10, 8
+    plot_w, plot_h = width_px - left - right, height_px - top - (2 * _TICK_PX + 16 + 24)
+    panel = _Panel((float(r.t[0]), float(r.t[-1]), ylim[0], ylim[1]), left, top, plot_w,
+                   plot_h)
+    out = [_svg_open(width_px, height_px, panel), "<defs>", panel.clip("c"), "</defs>",
+           panel.axes("time t [s]", "current [m/s]"), "<g clip-path='url(#c)'>"]
+    colors = ("#1f77b4", "#ff7f0e")
+    for i in range(2):
+        out.append(f"<polyline points='{panel.points(t, r.true_currents[:, i])}' fill='none' "
+                   f"stroke='{'#222' if i == 0 else '#777'}' stroke-width='2.4'/>")
+        out.append(f"<polyline class='estimate' points='"
+                   f"{panel.points(t, r.current_estimates[:, i])}' fill='none' "
+                   f"stroke='{colors[i]}' stroke-width='1.5'/>")
+    out.append("</g>")
+    out.append(_legend_row(
+        [(f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{colors[0]}' stroke-width='3'/>",
+          "estimated V_cx"),
+         (f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{colors[1]}' stroke-width='3'/>",
+          "estimated V_cy"),
+         ("<line x1='-7' y1='0' x2='7' y2='0' stroke='#222' stroke-width='3'/>", "true")],
+        left + 8, height_px - 12))
+    out.append("</svg>")
+    return "".join(out)
+
+
+def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[float],
+                               process_stds: Sequence[float], profiles: Sequence[str], *,
+                               profile_labels: Mapping[str, str] | None = None,
+                               uid: str | None = None) -> str:
+    """Static companion of :func:`snaketutor.widgets.estimation_explorer`: the Kalman
+    filter's closed loops precomputed for every (noise, process noise, current profile).
+
+    Parameters
+    ----------
+    runs : mapping
+        ``(noise, process_std, profile) -> SimulationResult``.
+    noises, process_stds, profiles : sequences
+        The controls' values (every combination must be in ``runs``).
+    profile_labels : mapping, optional
+        How each profile is named in the list.
+    uid : str, optional
+
+    Returns
+    -------
+    str
+        HTML (:func:`snaketutor.figures.static_explorer`).
+    """
+    labels = dict(profile_labels or {})
+    controls = [
+        Control("noise", "position noise σ", tuple(float(v) for v in noises),
+                value_labels=tuple(f"{100 * v:g} cm" for v in noises), kind="slider"),
+        Control("process", "process noise σ_a", tuple(float(v) for v in process_stds),
+                unit=" m/s²", kind="slider"),
+        Control("profile", "current", tuple(profiles),
+                value_labels=tuple(labels.get(p, p) for p in profiles), kind="select"),
+    ]
+    for key in ((n, s, p) for n in noises for s in process_stds for p in profiles):
+        if key not in runs:
+            raise ValueError(f"runs has no run for (noise, process_std, profile) = {key}")
+
+    def render(noise, process, profile):
+        r = runs[(noise, process, profile)]
+        keep = r.t[:-1] >= 8.0 - 1e-9
+        err = np.sqrt(np.mean(np.sum((r.current_estimates[keep]
+                                      - r.true_currents[keep]) ** 2, axis=1)))
+        svg = current_estimate_svg(r)
+        name = labels.get(profile, profile)
+        alt = (f"The Kalman filter's estimate of the two components of the current (coloured) "
+               f"against the true current (black and grey) over 15 s, for the {name} current "
+               f"with {100 * noise:g} cm of position noise and process noise {process:g} "
+               f"m/s²; from t = 8 s its RMS error is {100 * err:.1f} cm/s.")
+        note = (f"average link error {r.metrics['avg_link_error']:.4f} m; current "
+                f"estimate's RMS error from t = 8 s: {100 * err:.1f} cm/s")
+        return StaticView(svg, alt, note)
+
+    return static_explorer(None, controls, render,
+                           title="The filter's estimate: noise, tuning and current", uid=uid)
+
