@@ -45,7 +45,7 @@ from ._validation import as_finite_array, check_current, check_int, check_real
 
 __all__ = ["KalmanCurrent", "DEFAULT_PROCESS_STD", "MIN_MEASUREMENT_STD",
            "DEFAULT_INITIAL_CURRENT_STD", "transition_matrices", "scalar_steady_gain",
-           "alpha_beta_gains", "nees", "nees_bounds"]
+           "alpha_beta_gains", "steady_noise_std", "nees", "nees_bounds"]
 
 DEFAULT_PROCESS_STD = 0.2
 """[m/s^2] the filter's default sigma_a: how fast it believes the current may change."""
@@ -120,6 +120,32 @@ def alpha_beta_gains(dt: float, process_std: float, measurement_std: float):
     alpha = -(lam ** 2 + 8 * lam - (lam + 4) * root) / 8
     beta = (lam ** 2 + 4 * lam - lam * root) / 4
     return alpha, beta / dt
+
+
+def steady_noise_std(dt: float, process_std: float, measurement_std: float) -> float:
+    """[m/s] the standard deviation, in each component, of the steady-state filter's current
+    estimate when the current is constant and the positions carry white noise of
+    ``measurement_std``: the filter is then the linear system
+    ``e_{k+1} = A e_k - K v_{k+1}``, ``A = (I - K H) F``, with the gain of
+    :func:`alpha_beta_gains`, and the error's covariance solves the Lyapunov equation
+    ``S = A S A^T + K r K^T``.
+
+    It is smaller than the filter's own ``sqrt(P_vv)``, which also counts the changes of the
+    current the filter is prepared for.
+
+    Examples
+    --------
+    >>> round(steady_noise_std(0.1, 0.2, 0.01), 4)
+    0.0177
+    """
+    from scipy.linalg import solve_discrete_lyapunov
+
+    alpha, beta_dt = alpha_beta_gains(dt, process_std, measurement_std)
+    F = np.array([[1.0, dt], [0.0, 1.0]])
+    K = np.array([[alpha], [beta_dt]])
+    A = (np.eye(2) - K @ np.array([[1.0, 0.0]])) @ F
+    S = solve_discrete_lyapunov(A, measurement_std ** 2 * (K @ K.T))
+    return float(math.sqrt(S[1, 1]))
 
 
 def nees(errors, covariances) -> np.ndarray:

@@ -328,3 +328,66 @@ def test_older_formats_are_filled_and_new_fields_checked(mpc, tmp_path):
     bad[0, 0, 1], bad[1, 0, 0] = 0.0, 1.0
     with pytest.raises(ValueError, match="finite matrix or only nan"):
         SimulationResult.load(_rewrite(path, tmp_path / "e.npz", covariances=bad))
+
+
+# --- the exercises' checks --------------------------------------------------------------
+
+def test_scalar_gain_check_names_the_slips():
+    from snaketutor.exercises import ExerciseError, check_scalar_gain
+
+    assert check_scalar_gain(scalar_steady_gain).startswith("Correct")
+
+    def predicted(q, r):
+        return 0.5 * (q + math.sqrt(q * q + 4 * q * r))
+
+    cases = [
+        (predicted, "the predicted variance"),
+        (lambda q, r: r / (predicted(q, r) + r), "1 - K"),
+        (lambda q, r: predicted(q, r) / r, "divided by r"),
+        (lambda q, r: 0.0, "no q in it"),
+        (lambda q, r: q / (q + r), "solve P = P r / \\(P \\+ r\\) \\+ q"),
+        (lambda q, r: 2.0, "between 0 and 1"),
+        (lambda q, r: 1 / 0, "raised ZeroDivisionError"),
+    ]
+    for wrong, message in cases:
+        with pytest.raises(ExerciseError, match=message):
+            check_scalar_gain(wrong)
+
+
+def test_tuning_check():
+    from snaketutor.exercises import ExerciseError, check_filter_tuning
+
+    assert check_filter_tuning(0.5).startswith("Tuned")
+    with pytest.raises(ExerciseError, match="too slow"):
+        check_filter_tuning(0.2)
+    with pytest.raises(ExerciseError, match="too noisy"):
+        check_filter_tuning(2.0)
+    with pytest.raises(ExerciseError, match="process_std must be a number > 0"):
+        check_filter_tuning(-1.0)
+
+
+def test_steady_noise_std_matches_a_long_run():
+    from snaketutor.kalman import steady_noise_std
+    from snaketutor.studies.estimation import filter_step_response
+
+    t, est, truth, _ = filter_step_response(0.5, 0.01, t_step=1e3, duration=200.0, seed=2)
+    spread = (est[200:] - truth[200:]).std(axis=0)
+    assert np.allclose(spread, steady_noise_std(0.1, 0.5, 0.01), rtol=0.1)
+
+
+def test_estimation_study_and_gap_closure(mpc):
+    from snaketutor.studies.estimation import estimation_runs, gap_closure, monte_carlo
+
+    rows = estimation_runs(["constant"], [0.0], ["unknown", "kalman"], duration=3.0,
+                           after=2.0, mpc=mpc)
+    assert [r.estimate for r in rows] == ["unknown", "kalman"]
+    assert rows[1].metrics["estimate_rms"] < 1e-3 < rows[0].metrics["estimate_rms"]
+    mc = monte_carlo("step", 0.01, ["kalman"], seeds=range(3), duration=1.0, after=0.5,
+                     mpc=mpc)
+    assert mc["kalman"]["avg_link_error"].shape == (3,)
+    assert len(set(mc["kalman"]["avg_link_error"])) == 3      # the seeds differ
+    assert gap_closure(0.1, 0.06, 0.065) == pytest.approx(0.875)
+    with pytest.raises(ValueError, match="unknown-current error must exceed"):
+        gap_closure(0.05, 0.06, 0.055)
+    with pytest.raises(ValueError, match="profile must be one of"):
+        estimation_runs(["storm"])

@@ -195,6 +195,18 @@ FIGURES = {
         np.array([0.5, 0.0, 0.0, 0.2]), np.array([0.0, 0.0, 0.4, 0.0]), steps=True)),
     "draw_shape_tradeoff": _draw_into(lambda ax, run: figures.draw_shape_tradeoff(
         ax, Sinusoid(), *_snake_plan(), L, k=2.7, h=-1), height=4.0),
+    "drift_figure": lambda run: figures.drift_figure(run),
+    "current_estimate_figure": lambda run: figures.current_estimate_figure(
+        [run, run], ["known", "another"], after=2.0),
+    "step_response_figure": lambda run: figures.step_response_figure(
+        run.t[:-1], {"σ_a = 0.2": run.current_estimates, "σ_a = 1": run.current_estimates},
+        run.true_currents, stds={"σ_a = 0.2": 0.01 + 0 * run.current_estimates}),
+    "nees_figure": lambda run: figures.nees_figure(
+        run.t[:-1], {"constant": 2 + np.sin(run.t[:-1]), "random walk": 4 + 0 * run.t[:-1]},
+        (2.4, 5.9)),
+    "monte_carlo_figure": lambda run: figures.monte_carlo_figure(
+        {"known": np.full(20, 0.067), "stochastic": np.full(20, 0.068),
+         "unknown": np.full(20, 0.098), "kalman": np.linspace(0.068, 0.07, 20)}),
 }
 
 
@@ -236,6 +248,9 @@ EXPLORERS = {
     "guidance_explorer": _explorer(widgets._guidance_figure,
                                    choice="sinusoid y = sin x (the paper's)", expression="",
                                    k=2.7, h=-1, x0=-1.0, y0=-1.0, duration=2.0),
+    "estimation_explorer": _explorer(widgets._estimation_figure, noise_cm=1.0,
+                                     process_std=0.2, profile="step at t = 6 s",
+                                     estimate="kalman", seed=0),
 }
 FIGURES.update(EXPLORERS)   # closed_loop_explorer draws closed_loop_summary (measured above)
 
@@ -249,7 +264,8 @@ NOT_MATPLOTLIB = {"closed_loop_player_html", "closed_loop_animation_html", "wave
                   "Control", "StaticView", "static_explorer", "robot_svg", "guidance_plane_svg",
                   "guidance_error_svg", "closed_loop_plane_svg", "closed_loop_errors_svg",
                   "kinematics_static_explorer", "guidance_static_explorer",
-                  "closed_loop_static_explorer"}
+                  "closed_loop_static_explorer", "current_estimate_svg",
+                  "estimation_static_explorer"}
 
 
 def test_every_figure_function_is_measured():

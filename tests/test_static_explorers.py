@@ -477,3 +477,26 @@ def test_alt_texts_are_escaped_in_the_page():
                       "a 'quoted' <tag> & more")
     markup = static_explorer([{"a": 1}], [Control("a", "a", (1,))], lambda a: view)
     assert "alt='" + html.escape("a 'quoted' <tag> & more") + "'" in markup
+
+
+def test_the_estimation_explorer_embeds_every_case():
+    from snaketutor.figures import current_estimate_svg, estimation_static_explorer
+    from snaketutor.kalman import KalmanCurrent
+    from snaketutor.mpc import ShapeMPC
+    from snaketutor.simulation import simulate
+
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5)
+    runs = {(n, s, "constant"): simulate(mpc, duration=2.0, measurement_noise=n,
+                                         estimate=KalmanCurrent(process_std=s,
+                                                                measurement_noise=n))
+            for n in (0.0, 0.01) for s in (0.2, 1.0)}
+    markup = estimation_static_explorer(runs, (0.0, 0.01), (0.2, 1.0), ("constant",),
+                                        profile_labels={"constant": "constant"})
+    assert_self_contained(markup)
+    images = case_images(markup)
+    assert len(images) == 4 and len({im[0] for im in images}) == 4
+    assert images[0][0] == current_estimate_svg(runs[(0.0, 0.2, "constant")])
+    alts = payload(markup)["slots"][0]["alt"]
+    assert all("Kalman filter's estimate" in a for a in alts)
+    with pytest.raises(ValueError, match="runs has no run"):
+        estimation_static_explorer(runs, (0.0, 0.03), (0.2,), ("constant",))

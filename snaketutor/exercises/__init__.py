@@ -22,6 +22,7 @@ The checks live in one module per topic; import them from here:
 - ``snaketutor.exercises.kinematics`` -- ``check_k_matrix`` and ``check_link_positions``
 - ``snaketutor.exercises.guidance``   -- ``check_guidance_vector`` and ``check_lyapunov_rate``
 - ``snaketutor.exercises.model``      -- ``check_rk4_step``
+- ``snaketutor.exercises.estimation`` -- ``check_scalar_gain`` and ``check_filter_tuning``
 - ``snaketutor.exercises._common``    -- ``ExerciseError``, ``CheckPassed`` and the shared helpers
 
 References
@@ -31,6 +32,7 @@ References
 """
 
 from ._common import CheckPassed, ExerciseError
+from .estimation import check_filter_tuning, check_scalar_gain
 from .guidance import check_guidance_vector, check_lyapunov_rate
 from .kinematics import check_k_matrix, check_link_positions
 from .model import check_rk4_step
@@ -43,4 +45,6 @@ __all__ = [
     "check_guidance_vector",
     "check_lyapunov_rate",
     "check_rk4_step",
+    "check_scalar_gain",
+    "check_filter_tuning",
 ]

@@ -279,7 +279,8 @@ def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[fl
 
     def render(noise, process, profile):
         r = runs[(noise, process, profile)]
-        keep = r.t[:-1] >= 8.0 - 1e-9
+        after = 8.0 if r.t[-1] > 9.0 else round(float(r.t[-1]) / 2, 1)
+        keep = r.t[:-1] >= after - 1e-9
         err = np.sqrt(np.mean(np.sum((r.current_estimates[keep]
                                       - r.true_currents[keep]) ** 2, axis=1)))
         svg = current_estimate_svg(r)
@@ -287,9 +288,9 @@ def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[fl
         alt = (f"The Kalman filter's estimate of the two components of the current (coloured) "
                f"against the true current (black and grey) over 15 s, for the {name} current "
                f"with {100 * noise:g} cm of position noise and process noise {process:g} "
-               f"m/s²; from t = 8 s its RMS error is {100 * err:.1f} cm/s.")
+               f"m/s²; from t = {after:g} s its RMS error is {100 * err:.1f} cm/s.")
         note = (f"average link error {r.metrics['avg_link_error']:.4f} m; current "
-                f"estimate's RMS error from t = 8 s: {100 * err:.1f} cm/s")
+                f"estimate's RMS error from t = {after:g} s: {100 * err:.1f} cm/s")
         return StaticView(svg, alt, note)
 
     return static_explorer(None, controls, render,

@@ -36,7 +36,7 @@ from ..simulation import ESTIMATES, SimulationResult, simulate
 
 __all__ = ["PROFILES", "PROFILE_LABELS", "STEP_TIME", "EstimationRow", "estimation_runs",
            "monte_carlo", "gap_closure", "estimate_error", "nees_runs",
-           "filter_step_response", "random_walk_profile"]
+           "filter_step_response", "rise_time", "random_walk_profile"]
 
 STEP_TIME = 6.0
 """[s] when the step current steps."""
@@ -225,10 +225,14 @@ def nees_runs(results: Sequence[SimulationResult]) -> np.ndarray:
 
 
 def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float = 0.01, *,
-                         t_step: float = 1.0, duration: float = 6.0, dt: float = 0.1,
-                         seed: int = 0, current: Callable | None = None):
+                         measurement_std: float | None = None, t_step: float = 1.0,
+                         duration: float = 6.0, dt: float = 0.1, seed: int = 0,
+                         current: Callable | None = None):
     """The filter alone on a step of the current: the plant (3) driven by a fixed input
-    (no MPC), measured with noise sigma, the filter tuned with ``process_std``.
+    (no MPC), measured with noise sigma (``noise``), the filter tuned with ``process_std`` and
+    ``measurement_std`` (default ``noise``). With ``noise=0`` and ``measurement_std=0.01`` it
+    is the filter's deterministic response, the mean over noise realisations (the filter is
+    linear).
 
     Returns
     -------
@@ -245,7 +249,8 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
     current = StepCurrent(t_step, (0.25, -0.2)) if current is None else current
     plant = KinematicPlant(2, dt, current, measurement_noise=noise, seed=seed)
     plant.reset(np.zeros(4))
-    kf = KalmanCurrent(process_std=process_std, measurement_noise=noise)
+    kf = KalmanCurrent(process_std=process_std, measurement_noise=noise,
+                       measurement_std=measurement_std)
     kf.reset(None)
     steps = round(duration / dt)
     u = np.array([0.3, 0.2, 0.0, 0.0])
@@ -260,6 +265,18 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
         kf.applied(u)
         plant.step(u)
     return np.array(t), np.array(est), np.array(truth), np.array(stds)
+
+
+def rise_time(t, estimates, truth, *, t_step: float, fraction: float = 0.9) -> float:
+    """[s] from ``t_step`` until the estimate has covered ``fraction`` of the step (in the
+    direction of the step, its larger component), inf if it never does."""
+    t = np.asarray(t, dtype=float)
+    est, truth = np.asarray(estimates, dtype=float), np.asarray(truth, dtype=float)
+    before, after = truth[np.searchsorted(t, t_step) - 1], truth[-1]
+    i = int(np.argmax(np.abs(after - before)))
+    progress_ = (est[:, i] - before[i]) / (after[i] - before[i])
+    reached = np.flatnonzero((t >= t_step) & (progress_ >= fraction))
+    return float(t[reached[0]] - t_step) if reached.size else float("inf")
 
 
 def random_walk_profile(seed: int, process_std: float = DEFAULT_PROCESS_STD,
