@@ -24,6 +24,7 @@ parts:
     chapters:
       - file: book/closed_loop
       - file: book/table1
+      - file: book/estimation
       - file: book/realtime
   - caption: Back matter
     chapters:
