@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
 from .static_explorer import (
     _TICK_PX,
@@ -67,15 +68,17 @@ def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     d = r.measurements - r.measurements[0] - commanded
     drift = np.vstack([np.zeros(2), dt * np.cumsum(r.true_currents[:-1], axis=0)])
     fig, (ax, bx) = plt.subplots(1, 2, figsize=figsize, layout="constrained")
-    colors = ("tab:blue", "tab:orange")
+    colors, truth = ("tab:blue", "tab:orange"), ("k", "0.45")
     for i, c in enumerate(colors):
-        ax.plot(t, d[:, i], ".", ms=3, color=c, label=f"measured, {'xy'[i]}")
-        ax.plot(t, drift[:, i], "-", color="k" if i == 0 else "0.4", lw=1.2,
-                label=f"∫V_c{'xy'[i]} dt")
-        bx.plot(t, r.true_currents[:, i], "-", color="k" if i == 0 else "0.4", lw=1.5,
-                label=f"true {_COMPONENTS[i]}")
-        bx.plot(t, r.current_estimates[:, i], "-", color=c, lw=1.3,
-                label=f"estimated {_COMPONENTS[i]}")
+        ax.plot(t, d[:, i], ".", ms=3, color=c)
+        ax.plot(t, drift[:, i], "-", color=truth[i], lw=1.2)
+        bx.plot(t, r.true_currents[:, i], "-", color=truth[i], lw=1.5)
+        bx.plot(t, r.current_estimates[:, i], "-", color=c, lw=1.3)
+    handles = [Line2D([], [], color=colors[0], marker=".", label="x: measured, estimated"),
+               Line2D([], [], color=colors[1], marker=".", label="y: measured, estimated"),
+               Line2D([], [], color=truth[0], label="x: true"),
+               Line2D([], [], color=truth[1], label="y: true")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=9)
     ax.set_xlabel("time t [s]", fontsize=fontsize)
     ax.set_ylabel("unexplained displacement [m]", fontsize=fontsize)
     ax.set_title("what the inputs do not explain", fontsize=fontsize)
@@ -85,7 +88,6 @@ def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     for a in (ax, bx):
         a.grid(True, alpha=0.3)
         a.tick_params(labelsize=max(fontsize - 1, 9))
-        a.legend(fontsize=9)
     return fig
 
 
@@ -124,7 +126,9 @@ def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=max(fontsize - 1, 9))
     axes[-1].set_xlabel("time t [s]", fontsize=fontsize)
-    axes[0].legend(fontsize=9, ncol=min(len(results) + 1, 3))
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside upper center", fontsize=9,
+               ncol=min(len(results) + 1, 4))
     return fig
 
 
@@ -163,7 +167,7 @@ def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
 def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(7.0, 3.2),
                 fontsize: float = 10, dim: int = 4):
     """The NEES averaged over runs at each sample (one line per case), the state's dimension
-    (dashed) and the 95 % band of a consistent filter (grey), on a log axis.
+    (dashed) and the 95 % band of a consistent filter (grey).
 
     Returns
     -------
@@ -176,12 +180,13 @@ def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(
     ax.axhline(dim, color="k", ls="--", lw=1, label=f"n = {dim}")
     for j, (lab, eps) in enumerate(nees_by_label.items()):
         ax.plot(t, np.asarray(eps, dtype=float), lw=1.2, color=f"C{j}", label=lab)
-    ax.set_yscale("log")
+    top = max([hi] + [float(np.nanmax(v)) for v in nees_by_label.values()])
+    ax.set_ylim(0.0, 1.45 * top)
     ax.set_xlabel("time t [s]", fontsize=fontsize)
     ax.set_ylabel("mean NEES over the runs", fontsize=fontsize)
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(True, alpha=0.3)
     ax.tick_params(labelsize=max(fontsize - 1, 9))
-    ax.legend(fontsize=9, ncol=2)
+    ax.legend(fontsize=9, ncol=4, loc="upper center")
     return fig
 
 
