@@ -242,3 +242,10 @@ def test_bad_estimation_flags_exit_with_code_2(argv, message):
     code, out, err = run(["simulate", *FAST, *argv])
     assert code == 2
     assert message in err
+
+
+def test_the_figures_of_a_run_with_a_changing_current(tmp_path):
+    code, out, err = run(["simulate", *FAST, "--current-step", "0.5:0.25,-0.2",
+                          "--plot", str(tmp_path)])
+    assert code == 0, err
+    assert (tmp_path / "fig4_angles_velocities.png").stat().st_size > 1000

@@ -124,10 +124,19 @@ def figure4_angles_velocities(result, *, figsize=(7.0, 7.6)):
     """
     result = _check_result(result)
     s = result.info["settings"]
-    current = np.asarray(result.info["current"], dtype=float)
     t = result.t
     n = result.n_links
-    qdot = kinematic_model(result.q[:-1], result.u, current)           # (3)
+    currents = getattr(result, "true_currents", None)
+    if (currents is not None and len(currents) and np.all(np.isfinite(currents))
+            and np.ptp(currents, axis=0).max() > 0):                    # V_c(t) changes
+        qdot = np.array(result.u, dtype=float)                         # (3), V_c(t_n)
+        qdot[:, :2] += currents
+        current = np.vstack([currents, currents[-1:]])
+    else:
+        current = (np.asarray(currents[0], dtype=float) if currents is not None
+                   and len(currents) and np.all(np.isfinite(currents))
+                   else np.asarray(result.info["current"], dtype=float))
+        qdot = kinematic_model(result.q[:-1], result.u, current)       # (3)
     steps = np.vstack([qdot, qdot[-1:]])                               # over [t_k, t_k+1)
     fig, (ax_phi, ax_lin, ax_ang) = plt.subplots(3, 1, figsize=figsize, sharex=True,
                                                  layout="constrained")
@@ -145,7 +154,11 @@ def figure4_angles_velocities(result, *, figsize=(7.0, 7.6)):
                                        (r"$\dot p_y$", "tab:orange"))):
         ax_lin.step(t, steps[:, i], where="post", lw=1.4, color=color, label=name)
         for sign in (1, -1):
-            ax_lin.axhline(sign * vmax + current[i], color=color, ls=":", lw=1)
+            if current.ndim == 1:
+                ax_lin.axhline(sign * vmax + current[i], color=color, ls=":", lw=1)
+            else:
+                ax_lin.step(t, sign * vmax + current[:, i], where="post", color=color,
+                            ls=":", lw=1)
     ax_lin.axhline(vmax, color="k", ls="--", lw=1, label=rf"$\pm${vmax:g} m/s (11d)")
     ax_lin.axhline(-vmax, color="k", ls="--", lw=1)
     ax_lin.plot([], [], "k:", lw=1, label=r"$\pm u_{\max} + V_c$")
