@@ -196,10 +196,10 @@ class KalmanCurrent:
     measurement_std : float, optional
         sigma_r [m], the position noise the filter assumes; default the sensor's
         ``measurement_noise`` when built by :func:`snaketutor.simulation.simulate`, and never
-        less than :data:`MIN_MEASUREMENT_STD`.
+        less than :data:`snaketutor.kalman.MIN_MEASUREMENT_STD`.
     process_std : float
-        sigma_a [m/s^2] (:data:`DEFAULT_PROCESS_STD`): larger follows a changing current
-        faster, and passes more of the measurement noise into the estimate.
+        sigma_a [m/s^2] (:data:`snaketutor.kalman.DEFAULT_PROCESS_STD`): larger follows a
+        changing current faster, and passes more of the measurement noise into the estimate.
     initial_current : (float, float)
         [m/s] the estimate before any measurement; default (0, 0), the "unknown current".
     initial_current_std : float

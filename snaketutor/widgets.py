@@ -624,9 +624,10 @@ def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
     """Position noise, the filter's process noise, the current and the estimate -> a fresh
     closed loop (about half a second), redrawn when a control is released
     (``continuous_update=False``): the current estimate against the truth
-    (:func:`snaketutor.figures.current_estimate_figure`), with the average link error and the
-    estimate's error after the transient in the title. The static companion for the rendered
-    book is :func:`snaketutor.figures.estimation_static_explorer` (runs of
+    (:func:`snaketutor.figures.estimation.current_estimate_figure`), with the average link
+    error and the estimate's error after the transient in the title. The static companion
+    for the rendered book is
+    :func:`snaketutor.figures.estimation.estimation_static_explorer` (runs of
     :func:`estimation_static_runs`).
 
     Returns
@@ -669,7 +670,7 @@ def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
 def estimation_static_runs(noises=(0.0, 0.01, 0.03), process_stds=(0.05, 0.2, 1.0),
                            profiles=("constant", "step", "rotating"), *, progress=None) -> dict:
     """The Kalman filter's closed loops for the explorer of the static page
-    (:func:`snaketutor.figures.estimation_static_explorer`): one 15 s run of the paper's
+    (:func:`snaketutor.figures.estimation.estimation_static_explorer`): one 15 s run of the paper's
     scenario for every noise sigma [m], process noise sigma_a [m/s^2] and current profile
     (:data:`snaketutor.studies.estimation.PROFILES`), seed 0. The default grid is 27 runs.
 

@@ -104,9 +104,8 @@ def _rise_time(process_std: float, measurement_std: float = 0.01, dt: float = 0.
 
 def check_filter_tuning(process_std) -> CheckPassed:
     """Check a process noise ``sigma_a`` [m/s^2] for :class:`~snaketutor.kalman.KalmanCurrent`
-    with 1 cm of position noise: 90 % of a step of the current within
-    :data:`TUNING_RISE_TIME` and an estimate's noise below :data:`TUNING_NOISE_STD` (each
-    component, :func:`snaketutor.kalman.steady_noise_std`).
+    with 1 cm of position noise: 90 % of a step of the current within 0.4 s and an
+    estimate's noise below 4 cm/s (each component, :func:`snaketutor.kalman.steady_noise_std`).
 
     Examples
     --------
