@@ -479,17 +479,23 @@ def test_alt_texts_are_escaped_in_the_page():
     assert "alt='" + html.escape("a 'quoted' <tag> & more") + "'" in markup
 
 
-def test_the_estimation_explorer_embeds_every_case():
-    from snaketutor.figures import current_estimate_svg, estimation_static_explorer
+@pytest.fixture(scope="module")
+def estimation_runs():
     from snaketutor.kalman import KalmanCurrent
     from snaketutor.mpc import ShapeMPC
     from snaketutor.simulation import simulate
+    from snaketutor.studies.estimation import PROFILES
 
     mpc = ShapeMPC(Sinusoid(), horizon=0.5)
-    runs = {(n, s, "constant"): simulate(mpc, duration=2.0, measurement_noise=n,
-                                         estimate=KalmanCurrent(process_std=s,
-                                                                measurement_noise=n))
-            for n in (0.0, 0.01) for s in (0.2, 1.0)}
+    return {(n, s, p): simulate(mpc, duration=2.0, measurement_noise=n, current=PROFILES[p],
+                                estimate=KalmanCurrent(process_std=s, measurement_noise=n))
+            for n in (0.0, 0.01) for s in (0.2, 1.0) for p in ("constant", "step")}
+
+
+def test_the_estimation_explorer_embeds_every_case(estimation_runs):
+    from snaketutor.figures import current_estimate_svg, estimation_static_explorer
+
+    runs = {k: v for k, v in estimation_runs.items() if k[2] == "constant"}
     markup = estimation_static_explorer(runs, (0.0, 0.01), (0.2, 1.0), ("constant",),
                                         profile_labels={"constant": "constant"})
     assert_self_contained(markup)
@@ -500,3 +506,27 @@ def test_the_estimation_explorer_embeds_every_case():
     assert all("Kalman filter's estimate" in a for a in alts)
     with pytest.raises(ValueError, match="runs has no run"):
         estimation_static_explorer(runs, (0.0, 0.03), (0.2,), ("constant",))
+
+
+def test_the_estimation_explorer_in_the_browser(browser, tmp_path, estimation_runs):
+    from snaketutor.figures import estimation_static_explorer
+
+    markup = estimation_static_explorer(estimation_runs, (0.0, 0.01), (0.2, 1.0),
+                                        ("constant", "step"), uid="est",
+                                        profile_labels={"step": "step at 6 s"})
+    page, problems = _open(browser, tmp_path, markup, 1280)
+    try:
+        img = page.locator("#est img")
+        alt = img.get_attribute("alt")
+        assert "constant current with 0 cm" in alt
+        page.get_by_label("current", exact=True).select_option(label="step at 6 s")
+        assert "step at 6 s current" in img.get_attribute("alt")
+        slider = page.get_by_label("position noise σ", exact=True)
+        slider.focus()
+        page.keyboard.press("ArrowRight")
+        assert "with 1 cm of position noise" in img.get_attribute("alt")
+        case = int(page.locator("#est").get_attribute("data-case"))
+        assert page.locator("#est .ste-note").text_content() == payload(markup)["notes"][case]
+        assert problems == []
+    finally:
+        page.close()
