@@ -438,7 +438,8 @@ def score_readings(values: Mapping, paper: Mapping | None = None,
         Case key -> :func:`reading_values` of our run of that case. The cases of
         :data:`RATIO_ROWS` must be among them.
     paper : mapping, optional
-        Case key -> the paper's "Avg. link error"; default :data:`~snaketutor.studies.table1.PAPER_TABLE1`'s.
+        Case key -> the paper's "Avg. link error"; default the values of
+        :data:`~snaketutor.studies.table1.PAPER_TABLE1`.
     readings : sequence of Reading
         Default :data:`READING_GRID`; every one must have a value in every case.
 
