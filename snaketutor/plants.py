@@ -2,20 +2,34 @@
 
 - :class:`KinematicPlant`: the paper's simulation (Section 4), the kinematic model (3) with
   the TRUE current, integrated with RK4 over each sampling interval, the input held.
+- :class:`DynamicPlant`: the robot's dynamics (:mod:`snaketutor.dynamics`) under a low-level
+  computed-torque controller that tracks the MPC's plan (the paper's future work).
 
 References
 ----------
-(3) and Section 4 of the paper.
+(3), Section 4, Assumption 2 and the conclusions of the paper.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import casadi as ca
 import numpy as np
 
-from ._validation import check_configuration, check_current, check_int, check_real
+from ._validation import (
+    check_configuration,
+    check_current,
+    check_int,
+    check_real,
+)
+from .dynamics import ComputedTorque, SnakeDynamics
 from .model import kinematic_model, rk4_step
 
-__all__ = ["KinematicPlant"]
+__all__ = ["KinematicPlant", "DynamicPlant", "DynamicStep", "PLANTS"]
+
+PLANTS = ("kinematic", "dynamic")
+"""The plants :func:`snaketutor.simulation.simulate` knows by name."""
 
 
 class KinematicPlant:
@@ -57,4 +71,164 @@ class KinematicPlant:
         """Integrate (3) over one interval with ``u`` held (RK4, exact for (3)); ``plan`` is
         not needed by a kinematic plant."""
         self._q = rk4_step(kinematic_model, self._q, u, self.dt, self.current)   # (3)
+        return self._q
+
+
+@dataclass
+class DynamicStep:
+    """What the dynamic plant did over one sampling interval.
+
+    Attributes
+    ----------
+    forces : ndarray, shape (n_c, N+2)
+        The generalised forces tau [N, N, N m, ...] of each of the low-level controller's
+        n_c ticks (held over a tick).
+    tracking_error : ndarray, shape (N+2,)
+        ``q(t + delta) - q_ref(t + delta)``: where the robot is against where the plan put it
+        at the interval's end [m, m, rad, ...].
+    velocity_error : ndarray, shape (N+2,)
+        ``qdot(t + delta) - qdot_ref``.
+    max_tracking_error : ndarray, shape (N+2,)
+        The largest ``|q - q_ref|`` of every coordinate at the controller's ticks.
+    saturated : float
+        The fraction of the ticks' components at their limit.
+    """
+
+    forces: np.ndarray
+    tracking_error: np.ndarray
+    velocity_error: np.ndarray
+    max_tracking_error: np.ndarray
+    saturated: float
+
+
+class DynamicPlant:
+    """The underwater snake robot's dynamics under a low-level controller that tracks the
+    MPC's plan: the plant of the paper's future work.
+
+    Over each sampling interval ``[t, t + delta)`` the plan's first interval is the reference:
+    ``q_ref(t + s) = q_0 + s qdot_ref`` with ``qdot_ref = (q_1 - q_0) / delta = u_0 +
+    V_c_hat`` (the plan's configurations, linear in time because (3) holds ``u_0``) and
+    ``qddot_ref = 0``. The controller (:class:`snaketutor.dynamics.ComputedTorque`, with the
+    plan's current estimate V_c_hat) runs ``n_c = delta * control_rate`` times per interval,
+    its forces held over a tick; between ticks the model (:class:`SnakeDynamics`, with the
+    TRUE current) is integrated by RK4 with ``substeps`` steps. When the MPC's solve failed
+    (``plan`` is None) the reference velocity is ``u`` plus the last plan's current estimate.
+
+    Parameters
+    ----------
+    robot : SnakeDynamics
+        The true robot.
+    dt : float
+        delta [s], the MPC's sampling interval.
+    current : (float, float)
+        The TRUE current V_c [m/s].
+    controller : ComputedTorque, optional
+        Default ``ComputedTorque(robot)`` (the model exact, the default gains and limits).
+    control_rate : float
+        [Hz] of the low-level controller, default 100 Hz; ``dt * control_rate`` must be whole.
+    substeps : int
+        RK4 steps per controller tick (default 2).
+
+    You may read ``robot``, ``controller``, ``dt``, ``current``, ``n_links``, ``n_control``,
+    ``state`` (q), ``velocity`` (qdot) and ``last_step`` (a :class:`DynamicStep`, None before
+    the first step). ``measure()`` returns q exactly, as the kinematic plant's.
+    """
+
+    def __init__(self, robot, dt: float, current, *, controller=None,
+                 control_rate: float = 100.0, substeps: int = 2):
+        if not isinstance(robot, SnakeDynamics):
+            raise TypeError(f"robot must be a SnakeDynamics, got {type(robot).__name__}")
+        self.robot = robot
+        self.n_links = robot.n_links
+        self.dt = check_real("dt", dt, positive=True)
+        self.current = check_current("current", current)
+        controller = ComputedTorque(robot) if controller is None else controller
+        if not isinstance(controller, ComputedTorque):
+            raise TypeError(f"controller must be a ComputedTorque, got "
+                            f"{type(controller).__name__}")
+        if controller.model.n_links != self.n_links:
+            raise ValueError(f"controller must be built for {self.n_links} links, got a model "
+                             f"of {controller.model.n_links}")
+        self.controller = controller
+        self.control_rate = check_real("control_rate", control_rate, positive=True)
+        ticks = self.dt * self.control_rate
+        if round(ticks) < 1 or abs(round(ticks) - ticks) > 1e-9 * max(ticks, 1.0):
+            raise ValueError(f"control_rate must make dt * control_rate a whole number of "
+                             f"controller ticks per sample, got {self.control_rate:g} Hz with "
+                             f"dt = {self.dt:g} s ({ticks:.6g} ticks)")
+        self.n_control = int(round(ticks))
+        self.substeps = check_int("substeps", substeps, minimum=1)
+        self._tick = self._build_tick()
+        self._q = np.zeros(self.n_links + 2)
+        self._qd = np.zeros(self.n_links + 2)
+        self._current_hat = np.zeros(2)
+        self.last_step = None
+
+    def _build_tick(self):
+        """One controller tick as one CasADi Function: the forces, then the substeps."""
+        m = self.n_links + 2
+        x = ca.MX.sym("x", 2 * m)
+        qr, vr, vc_hat, vc = ca.MX.sym("q_ref", m), ca.MX.sym("v_ref", m), \
+            ca.MX.sym("V_c_hat", 2), ca.MX.sym("V_c", 2)
+        tau = self.controller.function(x[:m], x[m:], qr, vr, ca.MX.zeros(m), vc_hat)
+        h = 1.0 / self.control_rate / self.substeps
+        rk4 = self.robot.functions["rk4"]
+        y = x
+        for _ in range(self.substeps):
+            y = rk4(y, tau, vc, h)
+        return ca.Function("tick", [x, qr, vr, vc_hat, vc], [y, tau])
+
+    def reset(self, q0, qdot0=None) -> None:
+        """Start at ``q0``, shape (N+2,), at rest (or with velocity ``qdot0``)."""
+        self._q = check_configuration("q0", q0, self.n_links).copy()
+        self._qd = (np.zeros(self.n_links + 2) if qdot0 is None
+                    else check_configuration("qdot0", qdot0, self.n_links).copy())
+        self._current_hat = np.zeros(2)
+        self.last_step = None
+
+    @property
+    def state(self) -> np.ndarray:
+        """The configuration q now, shape (N+2,)."""
+        return self._q
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The velocity qdot now, shape (N+2,)."""
+        return self._qd
+
+    def measure(self) -> np.ndarray:
+        """The configuration as the controller measures it: exactly."""
+        return self._q.copy()
+
+    def step(self, u, plan=None) -> np.ndarray:
+        """One sampling interval: the low-level controller tracks the plan's first interval
+        (or ``u`` when there is no plan); returns the new q."""
+        m = self.n_links + 2
+        u = check_configuration("u", u, self.n_links)
+        if plan is not None:
+            self._current_hat = np.asarray(plan.current, dtype=float)
+            q_ref0 = np.asarray(plan.q[0], dtype=float)
+            v_ref = (np.asarray(plan.q[1], dtype=float) - q_ref0) / self.dt
+        else:
+            q_ref0 = self._q.copy()
+            v_ref = u + np.r_[self._current_hat, np.zeros(self.n_links)]
+        x = np.concatenate([self._q, self._qd])
+        h = 1.0 / self.control_rate
+        forces = np.empty((self.n_control, m))
+        worst = np.zeros(m)
+        for j in range(self.n_control):
+            worst = np.maximum(worst, np.abs(x[:m] - (q_ref0 + j * h * v_ref)))
+            y, tau = self._tick(x, q_ref0 + j * h * v_ref, v_ref, self._current_hat,
+                                self.current)
+            x = np.asarray(y).ravel()
+            forces[j] = np.asarray(tau).ravel()
+        if not np.all(np.isfinite(x)):
+            raise FloatingPointError("the dynamic plant's state is no longer finite (the "
+                                     "controller's gains are too high for its rate?)")
+        self._q, self._qd = x[:m], x[m:]
+        error = self._q - (q_ref0 + self.dt * v_ref)
+        worst = np.maximum(worst, np.abs(error))
+        limits = self.controller.limits
+        saturated = float(np.mean(np.abs(forces) >= limits * (1 - 1e-9)))
+        self.last_step = DynamicStep(forces, error, self._qd - v_ref, worst, saturated)
         return self._q
