@@ -158,7 +158,7 @@ class DynamicPlant:
                              f"dt = {self.dt:g} s ({ticks:.6g} ticks)")
         self.n_control = int(round(ticks))
         self.substeps = check_int("substeps", substeps, minimum=1)
-        self._tick = self._build_tick()
+        self._interval = self._build_tick()
         self._q = np.zeros(self.n_links + 2)
         self._qd = np.zeros(self.n_links + 2)
         self._current_hat = np.zeros(2)
@@ -176,7 +176,14 @@ class DynamicPlant:
         y = x
         for _ in range(self.substeps):
             y = rk4(y, tau, vc, h)
-        return ca.Function("tick", [x, qr, vr, vc_hat, vc], [y, tau])
+        tick = ca.Function("tick", [x, qr, vr, vc_hat, vc], [y, tau])
+        # all ticks of one interval in one call: the state accumulated, q_ref per tick
+        return tick.mapaccum("interval", self.n_control, [0], [0])
+
+    def describe(self) -> dict:
+        """The plant's settings, JSON-serialisable: the robot's, the controller's, the rates."""
+        return {"robot": self.robot.describe(), "controller": self.controller.describe(),
+                "control_rate": self.control_rate, "substeps": self.substeps}
 
     def reset(self, q0, qdot0=None) -> None:
         """Start at ``q0``, shape (N+2,), at rest (or with velocity ``qdot0``)."""
@@ -213,15 +220,13 @@ class DynamicPlant:
             q_ref0 = self._q.copy()
             v_ref = u + np.r_[self._current_hat, np.zeros(self.n_links)]
         x = np.concatenate([self._q, self._qd])
-        h = 1.0 / self.control_rate
-        forces = np.empty((self.n_control, m))
-        worst = np.zeros(m)
-        for j in range(self.n_control):
-            worst = np.maximum(worst, np.abs(x[:m] - (q_ref0 + j * h * v_ref)))
-            y, tau = self._tick(x, q_ref0 + j * h * v_ref, v_ref, self._current_hat,
-                                self.current)
-            x = np.asarray(y).ravel()
-            forces[j] = np.asarray(tau).ravel()
+        s = np.arange(self.n_control) / self.control_rate        # the ticks' times in [0, dt)
+        q_ref = q_ref0[:, None] + v_ref[:, None] * s[None, :]
+        states, forces = self._interval(x, q_ref, v_ref, self._current_hat, self.current)
+        states, forces = np.asarray(states), np.asarray(forces).T
+        before = np.column_stack([x, states[:, :-1]])[:m]          # q at every tick
+        worst = np.abs(before - q_ref).max(axis=1)
+        x = states[:, -1]
         if not np.all(np.isfinite(x)):
             raise FloatingPointError("the dynamic plant's state is no longer finite (the "
                                      "controller's gains are too high for its rate?)")

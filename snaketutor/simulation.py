@@ -30,14 +30,15 @@ from ._validation import (
     check_real,
     whole_multiple,
 )
+from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
-from .loop import ClosedLoop, Estimator, input_after_failure
+from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
-from .plants import KinematicPlant
+from .plants import PLANTS, DynamicPlant, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
-__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "ESTIMATES",
+__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
            "input_after_failure"]
 
@@ -125,6 +126,12 @@ class SimulationResult:
         :func:`closed_loop_metrics` of the run.
     info : dict
         The settings of the run (JSON-serialisable).
+    forces : ndarray, shape (K, n_c, N+2), or None
+        With a dynamic plant: the low-level controller's generalised forces [N, N, N m, ...]
+        at each of its n_c ticks per sample; None for the kinematic plant.
+    tracking_errors : ndarray, shape (K, N+2), or None
+        With a dynamic plant: ``q(t_k+1) - q_ref(t_k+1)``, the robot's configuration at the
+        end of each interval against the plan's; None for the kinematic plant.
     """
 
     t: np.ndarray
@@ -138,9 +145,14 @@ class SimulationResult:
     failures: list = field(default_factory=list)
     metrics: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    forces: np.ndarray | None = None
+    tracking_errors: np.ndarray | None = None
 
     _ARRAYS = ("t", "q", "u", "link_errors", "joint_angles", "estimates", "solve_times",
                "iterations")
+    #: Arrays a result may lack (then None): those of a dynamic plant. A file without them
+    #: loads as a kinematic run, so no format version is needed for them.
+    _OPTIONAL = ("forces", "tracking_errors")
 
     @property
     def n_links(self) -> int:
@@ -157,8 +169,9 @@ class SimulationResult:
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
         meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
                 "info": self.info}
+        optional = {k: getattr(self, k) for k in self._OPTIONAL if getattr(self, k) is not None}
         np.savez_compressed(filename, **{k: getattr(self, k) for k in self._ARRAYS},
-                            meta=np.array(json.dumps(_json_safe(meta))))
+                            **optional, meta=np.array(json.dumps(_json_safe(meta))))
         return filename
 
     @classmethod
@@ -188,6 +201,7 @@ class SimulationResult:
                 raise ValueError(f"{filename}: not a saved SimulationResult (no "
                                  f"{', '.join(missing)})")
             arrays = {k: data[k] for k in cls._ARRAYS}
+            optional = {k: data[k] for k in cls._OPTIONAL if k in data.files}
             meta_text = str(data["meta"])
         try:
             meta = json.loads(meta_text)
@@ -201,12 +215,15 @@ class SimulationResult:
                              f"snaketutor does not read (it reads formats 0 and {cls.FORMAT}: "
                              "save it again with a matching version)")
         fields = _checked_fields(str(filename), arrays, meta)
+        fields.update(_checked_optional(str(filename), optional, fields["q"].shape))
         return cls(**fields)
 
     def to_json(self) -> str:
         """The whole result as strict JSON (arrays as nested lists; nan, e.g. the solve time
         of a failed solve, as null)."""
         out = {k: getattr(self, k).tolist() for k in self._ARRAYS}
+        out.update({k: getattr(self, k).tolist() for k in self._OPTIONAL
+                    if getattr(self, k) is not None})
         out.update(failures=self.failures, metrics=self.metrics, info=self.info)
         return json.dumps(_json_safe(out), allow_nan=False)
 
@@ -257,6 +274,84 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
                 info=meta["info"])
 
 
+def _checked_optional(source: str, arrays: dict, q_shape: tuple) -> dict:
+    """The optional arrays of a loaded result (a dynamic plant's), each checked; absent ones
+    are None."""
+    n_s, m = q_shape[0] - 1, q_shape[1]
+    out = {}
+    for name, arr in arrays.items():
+        if arr.dtype.kind not in "fiu":
+            raise ValueError(f"{source}: field {name!r} must be numbers, got dtype {arr.dtype}")
+        arr = arr.astype(float)
+        ok = (arr.ndim == 3 and arr.shape[0] == n_s and arr.shape[1] >= 1
+              and arr.shape[2] == m) if name == "forces" else arr.shape == (n_s, m)
+        if not ok:
+            shape = f"({n_s}, n_c, {m})" if name == "forces" else f"({n_s}, {m})"
+            raise ValueError(f"{source}: field {name!r} must have shape {shape} (from t and "
+                             f"q), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{source}: field {name!r} must contain only finite numbers "
+                             "(no nan or inf)")
+        out[name] = arr
+    return out
+
+
+def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
+                    limits) -> dict:
+    """What a dynamic plant adds to :func:`closed_loop_metrics`.
+
+    Returns
+    -------
+    dict with ``max_tracking_position`` [m] and ``max_tracking_angle`` [rad] (the largest
+    ``|q - q_ref|`` at the controller's ticks and the intervals' ends, over p and over theta),
+    ``rms_tracking_angle`` [rad] (of the intervals' ends), ``max_force`` [N] and ``max_torque``
+    [N m] (the largest generalised forces used), ``rms_force`` [N], ``rms_torque`` [N m] and
+    ``saturated_fraction`` (of the ticks' components at their limit) and, when ``limits``
+    (the controller's, shape (N+2,)) is given, ``force_limit``, ``torque_limit``.
+    """
+    F = np.asarray(forces, dtype=float)
+    worst = np.asarray(max_tracking_errors, dtype=float)
+    e = np.asarray(tracking_errors, dtype=float)
+    return {
+        "max_tracking_position": float(worst[:, :2].max()),
+        "max_tracking_angle": float(worst[:, 2:].max()),
+        "rms_tracking_angle": float(np.sqrt(np.mean(e[:, 2:] ** 2))),
+        "max_force": float(np.abs(F[..., :2]).max()),
+        "max_torque": float(np.abs(F[..., 2:]).max()),
+        "rms_force": float(np.sqrt(np.mean(F[..., :2] ** 2))),
+        "rms_torque": float(np.sqrt(np.mean(F[..., 2:] ** 2))),
+        "saturated_fraction": float(np.mean(saturated)),
+        **({} if limits is None else {"force_limit": float(limits[0]),
+                                      "torque_limit": float(limits[2])}),
+    }
+
+
+def _make_plant(plant, mpc: ShapeMPC, true_current: np.ndarray):
+    """The plant of :func:`simulate`: by name, or an object with the Plant protocol."""
+    s = mpc.settings
+    if isinstance(plant, str):
+        if plant == "kinematic":
+            return KinematicPlant(s.n_links, s.dt, true_current), "kinematic"
+        if plant == "dynamic":
+            robot = SnakeDynamics(s.n_links, s.half_length)
+            return DynamicPlant(robot, s.dt, true_current), "dynamic"
+        raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
+    if not isinstance(plant, Plant):
+        raise ValueError(f"plant must be one of {PLANTS} or a Plant object (dt, reset, state, "
+                         f"measure, step), got {type(plant).__name__}")
+    dt = getattr(plant, "dt", None)
+    if not isinstance(dt, (int, float)) or abs(dt - s.dt) > 1e-12:
+        raise ValueError(f"plant.dt must equal the MPC's delta = {s.dt:g} s, got {dt!r}")
+    if getattr(plant, "n_links", s.n_links) != s.n_links:
+        raise ValueError(f"plant must have the MPC's {s.n_links} links, got "
+                         f"{plant.n_links}")
+    own = getattr(plant, "current", None)
+    if own is not None and not np.allclose(np.asarray(own, dtype=float), true_current):
+        raise ValueError(f"plant's current {list(np.asarray(own, dtype=float))} differs from "
+                         f"current = {true_current.tolist()}: give both the same TRUE current")
+    return plant, type(plant).__name__
+
+
 def _json_safe(value):
     """``value`` with every non-finite float replaced by None (JSON has no nan/inf)."""
     if isinstance(value, float):
@@ -269,8 +364,10 @@ def _json_safe(value):
 
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
-             estimate="known", seed: int = 0, progress=None) -> SimulationResult:
-    """Run the MPC in closed loop with the kinematic plant, as in Section 4.
+             estimate="known", seed: int = 0, progress=None, *,
+             plant="kinematic") -> SimulationResult:
+    """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
+    robot's dynamics under a low-level controller, ``plant="dynamic"``).
 
     Parameters
     ----------
@@ -291,6 +388,16 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         Seed of the stochastic estimate (the same seed gives identical results).
     progress : callable, optional
         Called as ``progress(k, K)`` after every sample (e.g. to drive a progress bar).
+    plant : {"kinematic", "dynamic"} or Plant
+        The system the MPC acts on: the kinematic model (3), as in the paper; the underwater
+        snake robot's dynamics (:class:`snaketutor.dynamics.SnakeDynamics`, the MPC's N and
+        l, the literature's parameters) under the computed-torque controller that tracks the
+        plan (:class:`snaketutor.plants.DynamicPlant` with its defaults); or any object with
+        the :class:`snaketutor.loop.Plant` protocol and the MPC's delta (a
+        :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
+        plant with a ``current`` must have ``current`` as its true current. A plant with a
+        ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
+        errors recorded.
 
     Returns
     -------
@@ -320,15 +427,20 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     else:
         raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
                          f"{estimate!r}")
-    loop = ClosedLoop(mpc, KinematicPlant(n, s.dt, true_current), estimator, q)
+    plant, plant_name = _make_plant(plant, mpc, true_current)
+    loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):
         if sample.failure is not None:
             warnings.warn(f"t = {sample.t:.2f} s: {sample.failure}; applying the previous "
                           f"plan's next input", RuntimeWarning, stacklevel=4)
 
+    steps = []
+    observers = [warn]
+    if hasattr(plant, "last_step"):
+        observers.append(lambda sample: steps.append(plant.last_step))
     wall = time.perf_counter()
-    samples = loop.run(K, observers=[warn], progress=progress)
+    samples = loop.run(K, observers=observers, progress=progress)
     wall = time.perf_counter() - wall
 
     qs = np.vstack([q] + [smp.q_next for smp in samples])
@@ -348,8 +460,22 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         "current": true_current.tolist(), "estimate": estimate_name, "seed": seed,
         "solver": mpc.solver_name,
     }
+    forces = tracking = None
+    if plant_name != "kinematic":
+        info["plant"] = plant_name
+        if hasattr(plant, "describe"):
+            info["plant_settings"] = plant.describe()
+    if steps:
+        forces = np.array([st.forces for st in steps])
+        tracking = np.array([st.tracking_error for st in steps])
+        metrics.update(dynamic_metrics(forces, tracking,
+                                       [st.max_tracking_error for st in steps],
+                                       [st.saturated for st in steps],
+                                       limits=getattr(getattr(plant, "controller", None),
+                                                      "limits", None)))
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,
                             solve_times=solve_times, iterations=iterations, failures=failures,
-                            metrics=metrics, info=info)
+                            metrics=metrics, info=info, forces=forces,
+                            tracking_errors=tracking)

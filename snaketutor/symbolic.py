@@ -1,4 +1,5 @@
-"""Symbolic derivations (sympy) of the paper's kinematic results.
+"""Symbolic derivations (sympy) of the paper's kinematic results, and of the equations of
+motion of the rigid links (:mod:`snaketutor.dynamics`).
 
 The book derives, rather than restates, the equations it uses: this module holds those
 derivations so a chapter can show each step and the tests can check them for many ``n``.
@@ -30,6 +31,8 @@ __all__ = [
     "derive_link_velocities",
     "LyapunovDerivation",
     "derive_lyapunov",
+    "DynamicsDerivation",
+    "derive_equations_of_motion",
 ]
 
 
@@ -331,3 +334,82 @@ def derive_lyapunov() -> LyapunovDerivation:
     Vdot_paper = -k * (grad[0] ** 2 + grad[1] ** 2) * e**2        # (10b)
     return LyapunovDerivation(t, k, h, sp.Matrix([xt, yt]), Phi, e, grad, R, chi, tangential,
                               V, Vdot_chain, Vdot_raw, Vdot, Vdot_paper)
+
+
+@dataclass(frozen=True)
+class DynamicsDerivation:
+    """Lagrange's equations of the rigid links in the coordinates (2), derived from (5).
+
+    Attributes
+    ----------
+    n : int
+    q, qdot, qddot : sympy.Matrix
+        ``(p_x, p_y, theta_1..theta_n)`` and their rates, as plain symbols.
+    params : tuple of sympy.Symbol
+        ``(m, J, l)``: a link's mass, moment of inertia about its centre, half length.
+    Xdot, Ydot : sympy.Matrix
+        The link velocities (5) in these symbols.
+    T : sympy.Expr
+        The kinetic energy ``sum_i m/2 (Xdot_i^2 + Ydot_i^2) + J/2 thetadot_i^2``.
+    M : sympy.Matrix
+        Its Hessian in ``qdot``: the mass matrix.
+    lhs : sympy.Matrix
+        ``d/dt dT/dqdot - dT/dq``, the left-hand side of Lagrange's equations (equal to the
+        generalised forces).
+    """
+
+    n: int
+    q: sp.Matrix
+    qdot: sp.Matrix
+    qddot: sp.Matrix
+    params: tuple
+    Xdot: sp.Matrix
+    Ydot: sp.Matrix
+    T: sp.Expr
+    M: sp.Matrix
+    lhs: sp.Matrix
+
+    def energy_is_quadratic_form(self) -> bool:
+        """True when ``T = 1/2 qdot^T M qdot`` identically (T is quadratic in qdot)."""
+        r = sp.expand(self.T - (self.qdot.T * self.M * self.qdot)[0, 0] / 2)
+        return sp.simplify(r) == 0
+
+    def centre_of_mass_decouples(self) -> bool:
+        """True when ``M`` is block diagonal with ``n m I_2`` for p (because K 1 = 0)."""
+        m = self.params[0]
+        block = sp.simplify(self.M[:2, :2] - self.n * m * sp.eye(2))
+        cross = sp.simplify(self.M[:2, 2:])
+        return block.is_zero_matrix is True and cross.is_zero_matrix is True
+
+
+def derive_equations_of_motion(n: int) -> DynamicsDerivation:
+    """The rigid links' kinetic energy from (5), the mass matrix as its Hessian, and
+    Lagrange's equations ``d/dt dT/dqdot - dT/dq = Q``.
+
+    Examples
+    --------
+    >>> d = derive_equations_of_motion(2)
+    >>> d.energy_is_quadratic_form(), d.centre_of_mass_decouples()
+    (True, True)
+    """
+    n = check_int("n", n, minimum=2)
+    m, J, l = sp.symbols("m J l", positive=True)
+    names = ["p_x", "p_y"] + [f"theta_{i}" for i in range(1, n + 1)]
+    q = sp.Matrix(sp.symbols(names, real=True))
+    qdot = sp.Matrix(sp.symbols([rf"\dot{{{s}}}" for s in names], real=True))
+    qddot = sp.Matrix(sp.symbols([rf"\ddot{{{s}}}" for s in names], real=True))
+    theta, thetadot = q[2:, 0], qdot[2:, 0]
+    K = k_matrix_sym(n)
+    e = sp.ones(n, 1)
+    S = sp.diag(*[sp.sin(th) for th in theta])
+    C = sp.diag(*[sp.cos(th) for th in theta])
+    Xdot = l * K.T * S * thetadot + e * qdot[0]                       # (5a)
+    Ydot = -l * K.T * C * thetadot + e * qdot[1]                      # (5b)
+    T = (m / 2 * (Xdot.T * Xdot + Ydot.T * Ydot)[0, 0]
+         + J / 2 * (thetadot.T * thetadot)[0, 0])
+    M = sp.hessian(T, list(qdot))
+    dT_dqdot = sp.Matrix([T.diff(v) for v in qdot])
+    # d/dt of dT/dqdot along the motion: its q-derivative times qdot, qdot-derivative times qddot
+    ddt = dT_dqdot.jacobian(q) * qdot + dT_dqdot.jacobian(qdot) * qddot
+    lhs = ddt - sp.Matrix([T.diff(v) for v in q])
+    return DynamicsDerivation(n, q, qdot, qddot, (m, J, l), Xdot, Ydot, T, M, lhs)

@@ -1,0 +1,316 @@
+"""Tests of the underwater snake robot's dynamics, the computed-torque controller and the
+dynamic plant (snaketutor.dynamics, snaketutor.plants.DynamicPlant).
+
+Every identity is checked on seeded random configurations, against an independent
+formulation where there is one: the kinetic energy from finite differences of (4), the
+equations of motion from sympy, the fluid forces in Kelasidi et al.'s published form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from snaketutor.dynamics import (
+    ComputedTorque,
+    SnakeDynamics,
+    fluid_parameters,
+    link_fluid_forces,
+)
+from snaketutor.kinematics import k_matrix, link_positions, link_velocities
+from snaketutor.mpc import ShapeMPC
+from snaketutor.paths import Sinusoid
+from snaketutor.plants import DynamicPlant, DynamicStep
+from snaketutor.scenario import PAPER_CURRENT
+from snaketutor.simulation import SimulationResult, simulate
+from snaketutor.symbolic import derive_equations_of_motion
+
+RNG_SEED = 20240
+N = 6
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return SnakeDynamics()
+
+
+@pytest.fixture(scope="module")
+def vacuum():
+    return SnakeDynamics(fluid=False)
+
+
+def random_states(count, n=N, seed=RNG_SEED):
+    rng = np.random.default_rng(seed)
+    q = np.column_stack([rng.uniform(-2, 2, (count, 2)), rng.uniform(-np.pi, np.pi, (count, n))])
+    qd = np.column_stack([rng.normal(0, 0.5, (count, 2)), rng.normal(0, 1.0, (count, n))])
+    return q, qd
+
+
+# ------------------------------------------------------------------ parameters
+
+
+def test_the_published_parameters_are_reproduced():
+    # Kelasidi et al. (2017)'s link, l = 0.07 m: c_t = 0.2639, c_n = 8.4, mu_n = 0.3958,
+    # lambda_1 = 2.2988e-7, lambda_2 = 4.3e-4, lambda_3 = 2.2e-5, m = 0.6597 kg
+    p = fluid_parameters(0.07)
+    assert p.mass == pytest.approx(0.6597, abs=1e-4)
+    assert p.drag == pytest.approx((0.2639, 8.4), abs=1e-4)
+    assert p.added_mass == pytest.approx(0.3958, abs=1e-4)
+    assert p.added_inertia == pytest.approx(2.2988e-7, rel=1e-3)
+    assert p.rotational_drag == pytest.approx((4.3e-4, 2.26e-5), rel=1e-2)
+
+
+def test_the_defaults_follow_the_link_and_are_readable(robot):
+    assert robot.mass == pytest.approx(1000 * np.pi * 0.03 * 0.05 * 0.4)
+    assert robot.inertia == pytest.approx(robot.mass * 0.2 ** 2 / 3)
+    assert robot.added_mass == pytest.approx(1000 * np.pi * 0.03 ** 2 * 0.4)
+    other = SnakeDynamics(n_links=4, half_length=0.1, mass=2.0, inertia=0.01, added_mass=0.5)
+    assert (other.mass, other.inertia, other.added_mass) == (2.0, 0.01, 0.5)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"n_links": 1}, "n_links"), ({"half_length": -0.2}, "half_length"),
+    ({"mass": 0.0}, "mass"), ({"inertia": -1.0}, "inertia"),
+    ({"added_mass": -0.1}, "added_mass"), ({"added_inertia": float("nan")}, "added_inertia"),
+    ({"linear_drag": (1.0,)}, "linear_drag"), ({"quadratic_drag": (1.0, -2.0)}, "quadratic_drag"),
+    ({"rotational_drag": "big"}, "rotational_drag"),
+])
+def test_bad_parameters_are_named(kwargs, name):
+    with pytest.raises((ValueError, TypeError), match=name):
+        SnakeDynamics(**kwargs)
+
+
+def test_bad_states_are_named(robot):
+    with pytest.raises(ValueError, match="q must have length"):
+        robot.mass_matrix(np.zeros(5))
+    with pytest.raises(ValueError, match="forces"):
+        robot.accelerations(np.zeros(8), np.zeros(8), np.zeros(3))
+    with pytest.raises(ValueError, match="current"):
+        robot.accelerations(np.zeros(8), np.zeros(8), np.zeros(8), current=(1.0,))
+
+
+# ------------------------------------------------------------------ the mass matrix
+
+
+def test_mass_matrix_is_symmetric_positive_definite(robot):
+    q, _ = random_states(25)
+    for qi in q:
+        for M in (robot.mass_matrix(qi), robot.mass_matrix(qi, include_added=False)):
+            np.testing.assert_allclose(M, M.T, atol=1e-12)
+            assert np.linalg.eigvalsh(M).min() > 1e-4
+
+
+def test_half_qdot_M_qdot_is_the_links_kinetic_energy(robot):
+    """Against the link velocities from central differences of the positions (4)."""
+    q, qd = random_states(25)
+    l, eps = robot.half_length, 1e-6
+    for qi, qdi in zip(q, qd, strict=True):
+        Xp, Yp = link_positions(qi + eps * qdi, l)
+        Xm, Ym = link_positions(qi - eps * qdi, l)
+        vx, vy = (Xp - Xm) / (2 * eps), (Yp - Ym) / (2 * eps)
+        links = 0.5 * robot.mass * (vx ** 2 + vy ** 2).sum() + \
+            0.5 * robot.inertia * (qdi[2:] ** 2).sum()
+        M = robot.mass_matrix(qi, include_added=False)
+        assert 0.5 * qdi @ M @ qdi == pytest.approx(links, rel=1e-7)
+        assert robot.kinetic_energy(qi, qdi) == pytest.approx(links, rel=1e-7)
+
+
+def test_the_centre_of_mass_block_decouples(robot):
+    """K 1 = 0: the link centres average to p, so M_rb = blockdiag(N m I_2, M_theta)."""
+    np.testing.assert_allclose(k_matrix(N) @ np.ones(N), 0.0, atol=1e-12)
+    q, _ = random_states(10)
+    for qi in q:
+        M = robot.mass_matrix(qi, include_added=False)
+        np.testing.assert_allclose(M[:2, :2], N * robot.mass * np.eye(2), atol=1e-12)
+        np.testing.assert_allclose(M[:2, 2:], 0.0, atol=1e-12)
+        # the added mass couples them: a link pushed sideways drags water along
+        assert np.abs(robot.mass_matrix(qi)[:2, 2:]).max() > 1e-3
+
+
+def test_the_equations_of_motion_match_the_sympy_derivation():
+    n = 3
+    d = derive_equations_of_motion(n)
+    assert d.energy_is_quadratic_form() and d.centre_of_mass_decouples()
+    rigid = SnakeDynamics(n_links=n, half_length=0.15, mass=1.3, inertia=0.02, fluid=False)
+    m, J, l = d.params
+    lhs = sp.lambdify([*d.q, *d.qdot, *d.qddot],
+                      d.lhs.subs({m: 1.3, J: 0.02, l: 0.15}), "numpy")
+    Msym = sp.lambdify([*d.q], d.M.subs({m: 1.3, J: 0.02, l: 0.15}), "numpy")
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(5):
+        q, qd, qdd = rng.normal(size=(3, n + 2))
+        np.testing.assert_allclose(np.asarray(Msym(*q), dtype=float),
+                                   rigid.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(np.asarray(lhs(*q, *qd, *qdd), dtype=float).ravel(),
+                                   rigid.inverse_dynamics(q, qd, qdd), atol=1e-10)
+
+
+def test_accelerations_invert_the_inverse_dynamics(robot):
+    q, qd = random_states(10)
+    rng = np.random.default_rng(1)
+    for qi, qdi in zip(q, qd, strict=True):
+        tau = rng.normal(0, 5, N + 2)
+        qdd = robot.accelerations(qi, qdi, tau, current=PAPER_CURRENT)
+        np.testing.assert_allclose(robot.inverse_dynamics(qi, qdi, qdd, PAPER_CURRENT), tau,
+                                   atol=1e-9)
+
+
+# ------------------------------------------------------------------ energy
+
+
+def test_free_motion_without_fluid_conserves_energy_and_momentum(vacuum):
+    q, qd = random_states(3, seed=7)
+    for qi, qdi in zip(q, qd, strict=True):
+        T0 = vacuum.kinetic_energy(qi, qdi)
+        qs, qds = qi, qdi
+        energies = []
+        for _ in range(40):                                      # 2 s in steps of 0.05 s
+            qs, qds = vacuum.step(qs, qds, np.zeros(N + 2), 0.05, substeps=50)
+            energies.append(vacuum.kinetic_energy(qs, qds))
+        drift = np.abs(np.array(energies) - T0).max() / T0
+        assert drift < 1e-8
+        np.testing.assert_allclose(qds[:2], qdi[:2], atol=1e-10)    # N m pdot is conserved
+
+
+def test_drag_only_dissipates(robot):
+    """The drag's power on the motion relative to the water is never positive."""
+    q, qd = random_states(200, seed=3)
+    vc = np.array(PAPER_CURRENT)
+    rel = np.zeros(N + 2)
+    rel[:2] = vc
+    for qi, qdi in zip(q, qd, strict=True):
+        assert (qdi - rel) @ robot.drag_forces(qi, qdi, vc) <= 1e-12
+        assert qdi @ robot.drag_forces(qi, qdi) < 0
+
+
+def test_drag_drains_the_energy_of_a_coasting_robot():
+    draggy = SnakeDynamics(added_mass=0.0, added_inertia=0.0)
+    q, qd = random_states(1, seed=11)
+    qs, qds = q[0], qd[0]
+    energies = [draggy.kinetic_energy(qs, qds)]
+    for _ in range(20):
+        qs, qds = draggy.step(qs, qds, np.zeros(N + 2), 0.05, substeps=10)
+        energies.append(draggy.kinetic_energy(qs, qds))
+    assert np.all(np.diff(energies) < 0) and energies[-1] < 0.2 * energies[0]
+
+
+def test_the_fluid_forces_are_kelasidis_published_form(robot):
+    """Against f_A and f_D written with S_theta, C_theta and mapped through each link's
+    Jacobian (the link centres' accelerations from central differences of (5))."""
+    q, qd = random_states(10, seed=5)
+    rng = np.random.default_rng(6)
+    vc, l, eps = np.array(PAPER_CURRENT), robot.half_length, 1e-6
+    for qi, qdi in zip(q, qd, strict=True):
+        qdd = rng.normal(size=N + 2)
+        v = np.array(link_velocities(qi, qdi, l))
+        # d/dt v(q, qdot) = v(q, qddot) + dv/dq qdot (v is linear in qdot)
+        vp = np.array(link_velocities(qi + eps * qdi, qdi, l))
+        vm = np.array(link_velocities(qi - eps * qdi, qdi, l))
+        acc = np.array(link_velocities(qi, qdd, l)) + (vp - vm) / (2 * eps)
+        f_added, f_drag = link_fluid_forces(
+            qi[2:], v, acc, qdi[2:], vc, added_mass=robot.added_mass,
+            linear_drag=robot.linear_drag, quadratic_drag=robot.quadratic_drag)
+        f = f_added + f_drag
+        Q = np.zeros(N + 2)
+        for k in range(N + 2):                                   # J^T f, column by column
+            Jk = np.array(link_velocities(qi, np.eye(N + 2)[k], l))
+            Q[k] = (Jk * f).sum()
+        lam1, (lam2, lam3) = robot.added_inertia, robot.rotational_drag
+        Q[2:] += -lam1 * qdd[2:] - lam2 * qdi[2:] - lam3 * np.abs(qdi[2:]) * qdi[2:]
+        np.testing.assert_allclose(robot.fluid_forces(qi, qdi, qdd, vc), Q, atol=1e-7)
+
+
+# ------------------------------------------------------------------ the controller
+
+
+def test_computed_torque_tracks_with_the_designed_error_dynamics(robot):
+    """Model exact, no limit active: e'' + 2 w e' + w^2 e = 0, from a velocity step."""
+    ctrl = ComputedTorque(robot, bandwidth=20.0, force_limit=1e6, torque_limit=1e6)
+    q0 = np.r_[0.0, 0.0, 0.1, 0.0, -0.1, 0.05, 0.0, 0.1]
+    v_ref = np.r_[0.3, -0.1, 0.2, 0.1, 0.0, -0.1, 0.2, 0.1]
+    q, qd, dt = q0.copy(), np.zeros(N + 2), 1e-3
+    for j in range(100):                                         # 0.1 s, torque every 1 ms
+        t = j * dt
+        tau = ctrl(q, qd, q0 + t * v_ref, v_ref, np.zeros(N + 2), np.zeros(2))
+        q, qd = robot.step(q, qd, tau, dt)
+    t = 0.1
+    e_expected = -v_ref * t * np.exp(-20.0 * t)                  # e(0) = 0, e'(0) = -v_ref
+    np.testing.assert_allclose(q - (q0 + t * v_ref), e_expected, atol=2e-4)
+
+
+def test_computed_torque_respects_its_limits(robot):
+    ctrl = ComputedTorque(robot, force_limit=5.0, torque_limit=0.5)
+    tau = ctrl(np.zeros(N + 2), np.zeros(N + 2), np.ones(N + 2), np.ones(N + 2),
+               np.zeros(N + 2), np.zeros(2))
+    np.testing.assert_allclose(np.abs(tau), np.r_[5.0, 5.0, np.full(N, 0.5)])
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"bandwidth": 0.0}, "bandwidth"), ({"damping": -1.0}, "damping"),
+    ({"force_limit": 0.0}, "force_limit"), ({"torque_limit": float("inf")}, "torque_limit"),
+])
+def test_bad_gains_are_named(robot, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        ComputedTorque(robot, **kwargs)
+
+
+# ------------------------------------------------------------------ the dynamic plant
+
+
+def test_bad_plant_settings_are_named(robot):
+    with pytest.raises(ValueError, match="control_rate"):
+        DynamicPlant(robot, 0.1, PAPER_CURRENT, control_rate=15.0)
+    with pytest.raises(TypeError, match="robot"):
+        DynamicPlant("robot", 0.1, PAPER_CURRENT)
+    with pytest.raises(ValueError, match="current"):
+        DynamicPlant(robot, 0.1, (1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="plant"):
+        simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.2, plant="rigid")
+
+
+def test_a_stiff_low_level_loop_makes_the_plant_kinematic(robot):
+    """With a high bandwidth and generous limits the robot ends each interval where the
+    plan put it: the kinematic assumption holds."""
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5)
+    stiff = ComputedTorque(robot, bandwidth=150.0, force_limit=1e5, torque_limit=1e5)
+    plant = DynamicPlant(robot, 0.1, PAPER_CURRENT, controller=stiff, control_rate=1000.0,
+                         substeps=1)
+    q0 = np.r_[-1.0, -1.0, np.zeros(N)]
+    plant.reset(q0, qdot0=np.r_[PAPER_CURRENT, np.zeros(N)])
+    plan = mpc.solve(q0, current=PAPER_CURRENT)
+    plant.step(plan.u[0], plan)
+    step = plant.last_step
+    assert isinstance(step, DynamicStep) and step.forces.shape == (100, N + 2)
+    np.testing.assert_allclose(plant.state, plan.q[1], atol=2e-3)
+
+
+@pytest.fixture(scope="module")
+def paper_pair():
+    mpc = ShapeMPC(Sinusoid())
+    return simulate(mpc), simulate(mpc, plant="dynamic")
+
+
+def test_the_dynamic_loop_follows_the_path_as_the_kinematic_one(paper_pair):
+    """The paper's setting: average link error within 1.5x of the kinematic loop's, the
+    joint limits held up to the tracking error."""
+    kin, dyn = paper_pair
+    assert dyn.failures == []
+    ratio = dyn.metrics["avg_link_error"] / kin.metrics["avg_link_error"]
+    assert ratio <= 1.5
+    # phi_i = theta_i - theta_i+1: a violation is at most twice the angles' tracking error
+    assert dyn.metrics["max_joint_violation"] <= 2 * dyn.metrics["max_tracking_angle"]
+    assert dyn.forces.shape == (150, 10, N + 2) and dyn.tracking_errors.shape == (150, N + 2)
+    assert dyn.metrics["max_force"] <= dyn.metrics["force_limit"] + 1e-9
+    assert dyn.info["plant"] == "dynamic" and kin.forces is None
+
+
+def test_a_dynamic_result_saves_and_loads(paper_pair, tmp_path):
+    _, dyn = paper_pair
+    back = SimulationResult.load(dyn.save(tmp_path / "dyn.npz"))
+    np.testing.assert_array_equal(back.forces, dyn.forces)
+    np.testing.assert_array_equal(back.tracking_errors, dyn.tracking_errors)
+    assert back.info == dyn.info
+    bad = SimulationResult(**{**vars(dyn), "forces": dyn.forces[:, :, :3]})
+    with pytest.raises(ValueError, match="'forces' must have shape"):
+        SimulationResult.load(bad.save(tmp_path / "bad.npz"))
