@@ -3,22 +3,24 @@ Adjustment for AIAUVs".
 
 Modules, in the order data flows through them (nothing lower imports anything higher):
 
-- :mod:`snaketutor.symbolic`       -- sympy derivations of K, the forward kinematics (4)-(5)
-  and the Lyapunov argument (10)
+- :mod:`snaketutor.symbolic`       -- sympy derivations of K, the forward kinematics (4)-(5),
+  the Lyapunov argument (10) and the links' equations of motion
 - :mod:`snaketutor.kinematics`     -- (1), (4), (5) for numpy arrays and CasADi symbols
 - :mod:`snaketutor.expressions`    -- the safe parser of typed potentials (text to sympy, never
   evaluated)
 - :mod:`snaketutor.paths`          -- paths as zero level sets of a potential, (6)-(7)
 - :mod:`snaketutor.guidance`       -- the guidance vector field (9) and (10)
 - :mod:`snaketutor.model`          -- the kinematic model with currents (3) and RK4
+- :mod:`snaketutor.dynamics`       -- beyond (3): the underwater snake robot's dynamics
+  (Kelasidi et al.) in the coordinates (2), and the computed-torque low-level controller
 - :mod:`snaketutor.shape_metrics`  -- link errors e_p and Remark 1's alternatives
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
 - :mod:`snaketutor.scenario`       -- the paper's scenario (path, current, start, duration)
 - :mod:`snaketutor.loop`           -- the closed loop, once: controller, plant, estimator
-- :mod:`snaketutor.plants`, :mod:`snaketutor.estimators` -- the kinematic plant (3); the
-  paper's current estimates
+- :mod:`snaketutor.plants`, :mod:`snaketutor.estimators` -- the kinematic plant (3) and the
+  dynamic plant tracking the MPC's plan; the paper's current estimates
 - :mod:`snaketutor.simulation`     -- the closed loop of Section 4 run and recorded, Table 1's
   metrics
 - :mod:`snaketutor.studies`        -- Table 1, readings of its error, the sensitivity study,
