@@ -57,3 +57,13 @@ def test_the_run_leaves_only_its_outputs(tmp_path):
     bad = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_solvers.py"),
                           "--steps", "1"], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "--steps must be at least 2" in bad.stderr
+
+
+def test_the_plant_benchmark_runs_and_writes_its_table(tmp_path):
+    out = tmp_path / "plants.md"
+    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_plants.py"),
+                           "--duration", "0.5", "--repeats", "1", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    table = out.read_text()
+    assert "| kinematic |" in table and "| dynamic |" in table
