@@ -92,6 +92,10 @@ class DynamicStep:
         The largest ``|q - q_ref|`` of every coordinate at the controller's ticks.
     saturated : float
         The fraction of the ticks' components at their limit.
+    q, qdot : ndarray, shape (n_c + 1, N+2)
+        The configuration and the velocity at the ticks ``t + j delta / n_c``, j = 0..n_c.
+    q_ref, qdot_ref : ndarray, shape (n_c + 1, N+2)
+        The reference at the same times.
     """
 
     forces: np.ndarray
@@ -99,6 +103,10 @@ class DynamicStep:
     velocity_error: np.ndarray
     max_tracking_error: np.ndarray
     saturated: float
+    q: np.ndarray
+    qdot: np.ndarray
+    q_ref: np.ndarray
+    qdot_ref: np.ndarray
 
 
 class DynamicPlant:
@@ -224,16 +232,16 @@ class DynamicPlant:
         q_ref = q_ref0[:, None] + v_ref[:, None] * s[None, :]
         states, forces = self._interval(x, q_ref, v_ref, self._current_hat, self.current)
         states, forces = np.asarray(states), np.asarray(forces).T
-        before = np.column_stack([x, states[:, :-1]])[:m]          # q at every tick
-        worst = np.abs(before - q_ref).max(axis=1)
-        x = states[:, -1]
-        if not np.all(np.isfinite(x)):
+        ticks = np.column_stack([x, states]).T                    # (n_c + 1, 2 (N+2))
+        if not np.all(np.isfinite(ticks)):
             raise FloatingPointError("the dynamic plant's state is no longer finite (the "
                                      "controller's gains are too high for its rate?)")
-        self._q, self._qd = x[:m], x[m:]
-        error = self._q - (q_ref0 + self.dt * v_ref)
-        worst = np.maximum(worst, np.abs(error))
+        q_ref = np.vstack([q_ref.T, q_ref0 + self.dt * v_ref])
+        error = ticks[:, :m] - q_ref
+        self._q, self._qd = ticks[-1, :m].copy(), ticks[-1, m:].copy()
         limits = self.controller.limits
         saturated = float(np.mean(np.abs(forces) >= limits * (1 - 1e-9)))
-        self.last_step = DynamicStep(forces, error, self._qd - v_ref, worst, saturated)
+        self.last_step = DynamicStep(forces, error[-1], self._qd - v_ref,
+                                     np.abs(error).max(axis=0), saturated, ticks[:, :m],
+                                     ticks[:, m:], q_ref, np.tile(v_ref, (len(ticks), 1)))
         return self._q

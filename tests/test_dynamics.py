@@ -314,3 +314,24 @@ def test_a_dynamic_result_saves_and_loads(paper_pair, tmp_path):
     bad = SimulationResult(**{**vars(dyn), "forces": dyn.forces[:, :, :3]})
     with pytest.raises(ValueError, match="'forces' must have shape"):
         SimulationResult.load(bad.save(tmp_path / "bad.npz"))
+
+
+# ------------------------------------------------------------------ the study
+
+
+def test_the_gap_study_compares_the_two_loops_and_names_bad_input():
+    from snaketutor.studies.dynamics import dynamic_gap, holds
+
+    rows = dynamic_gap("force_scale", (0.4, 1.0), duration=3.0)
+    weak, nominal = rows
+    assert nominal.kinematic is weak.kinematic                 # one kinematic run, reused
+    assert nominal.failures == 0 and holds(nominal)
+    # 40 % of the default limits: the start from rest saturates and the joints overshoot
+    assert weak.violation > nominal.violation + np.radians(5)
+    assert weak.dynamic.metrics["saturated_fraction"] > nominal.dynamic.metrics[
+        "saturated_fraction"]
+    assert weak.dynamic.info["force_scale"] == 0.4
+    with pytest.raises(ValueError, match="parameter"):
+        dynamic_gap("mass", (1.0,))
+    with pytest.raises(ValueError, match="values"):
+        dynamic_gap("k", (0.0,))

@@ -7,7 +7,9 @@
   unknown current's penalty against the fit;
 - :mod:`snaketutor.studies.bounds`: bounds that hold for every controller;
 - :mod:`snaketutor.studies.realtime`: the back-ends compared, the solve time against the horizon;
-- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling.
+- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling;
+- :mod:`snaketutor.studies.dynamics`: the dynamic closed loop against the kinematic one, one
+  setting varied at a time (when the kinematic assumption breaks).
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
 :mod:`snaketutor.figures`.
