@@ -16,6 +16,9 @@ measured too.
 
 from __future__ import annotations
 
+import functools
+import math
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -30,6 +33,7 @@ from snaketutor.mpc import ShapeMPC  # noqa: E402
 from snaketutor.paths import Sinusoid  # noqa: E402
 from snaketutor.profiling import SolveProfile  # noqa: E402
 from snaketutor.simulation import simulate  # noqa: E402
+from snaketutor.studies.dynamics import GapRow  # noqa: E402
 from snaketutor.studies.realtime import HorizonSweep, ladder  # noqa: E402
 from snaketutor.studies.sampling import SamplingCase  # noqa: E402
 from snaketutor.studies.sensitivity import SensitivityRow, SensitivityStudy  # noqa: E402
@@ -105,6 +109,31 @@ def _sensitivity_study():
 def _table1_rows():
     return [Table1Row(c, {"avg_link_error": 0.01 / (1 + c.horizon), "avg_solve_time": 0.001,
                           "active_constraints": 3}) for c in PAPER_TABLE1]
+
+
+@functools.cache
+def _dynamic_run():
+    """A short dynamic closed loop and the plant's steps (1 s, T = 0.5 s)."""
+    from snaketutor.dynamics import SnakeDynamics
+    from snaketutor.estimators import KnownCurrent
+    from snaketutor.loop import ClosedLoop
+    from snaketutor.plants import DynamicPlant
+    from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
+
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5)
+    plant = DynamicPlant(SnakeDynamics(), 0.1, PAPER_CURRENT)
+    loop = ClosedLoop(mpc, plant, KnownCurrent(PAPER_CURRENT), paper_initial_state())
+    steps = []
+    loop.run(5, observers=[lambda s: steps.append(plant.last_step)])
+    return simulate(mpc, duration=1.0, plant="dynamic"), steps
+
+
+def _gap_studies(run):
+    dyn, _ = _dynamic_run()
+    rows = {p: [GapRow(p, v, run, dyn, r, math.radians(d), r, 0.0, f)
+                for v, r, d, f in ((0.5, 1.9, 2.0, 0), (2.0, 1.0, 0.5, 0), (20.0, 1.0, 9.0, 3))]
+            for p in ("bandwidth", "force_scale", "k", "added_mass_scale")}
+    return rows
 
 
 def _animation_figure(run):
@@ -183,6 +212,11 @@ FIGURES = {
                      (0.5, 1.0, 2.0), ("ipm", "ipopt"), 0.1, 0.0),
         {0.5: 0.05, 1.0: 0.12, 2.0: 0.3}),
     "sampling_figure": lambda run: figures.sampling_figure(_sampling_cases(run)),
+    "velocity_step_figure": lambda run: figures.velocity_step_figure(
+        _dynamic_run()[1], 0.1, coordinate=2, limit=20.0),
+    "kinematic_vs_dynamic_figure": lambda run: figures.kinematic_vs_dynamic_figure(
+        run, _dynamic_run()[0]),
+    "dynamic_gap_figure": lambda run: figures.dynamic_gap_figure(_gap_studies(run)),
     "link_sketch": lambda run: figures.link_sketch().figure,
     "chain_sketch": lambda run: figures.chain_sketch().figure,
     "draw_guidance_decomposition": _draw_into(lambda ax, run: figures.draw_guidance_decomposition(

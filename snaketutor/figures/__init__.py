@@ -15,6 +15,8 @@
 - :mod:`snaketutor.figures.realtime`    -- solve-time profiles, the ladder, the horizon sweep
 - :mod:`snaketutor.figures.mpc_intro`   -- the receding horizon, a transcription's sparsity,
   the multipliers of the limits, what the snake's MPC trades off
+- :mod:`snaketutor.figures.dynamics`    -- the dynamic closed loop: the plan against the robot,
+  the two loops side by side, where the kinematic assumption breaks
 
 Every public name of these modules is importable from here, e.g.
 ``from snaketutor.figures import draw_robot, figure4_angles_velocities``. All lengths are in
@@ -24,6 +26,7 @@ metres; axes are labelled with units.
 from . import (
     closed_loop,
     diagrams,
+    dynamics,
     fields,
     mpc_intro,
     plans,
@@ -36,7 +39,7 @@ from . import (
 )
 
 _MODULES = (robot, diagrams, sketches, fields, plans, mpc_intro, closed_loop, player,
-            static_explorer, studies, realtime)
+            static_explorer, studies, realtime, dynamics)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 
