@@ -38,7 +38,7 @@ from .simulation import ESTIMATES, SimulationResult, simulate
 
 __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output", "kinematics_explorer",
            "guidance_explorer", "GUIDANCE_PATHS", "closed_loop_explorer", "CLOSED_LOOP_PATHS",
-           "closed_loop_static_runs"]
+           "closed_loop_static_runs", "dynamic_explorer", "dynamic_static_runs"]
 
 _PAPER = MPCSettings()   # the paper's values (13) and Section 4, defined in MPCSettings
 
@@ -593,3 +593,153 @@ def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
                 if progress is not None:
                     progress(len(runs), total)
     return runs
+
+
+def dynamic_static_runs(bandwidths=(1.0, 5.0, 20.0), force_scales=(0.5, 0.75, 1.0), *,
+                        duration: float = 10.0, progress=None) -> list[SimulationResult]:
+    """The dynamic closed loops of a grid of low-level gains and force limits, for the static
+    explorer of the chapter *Beyond kinematics*
+    (:func:`snaketutor.figures.static_explorer.closed_loop_static_explorer` with the controls
+    ``("bandwidth", "force_scale")``).
+
+    Every run is the paper's setting with :class:`snaketutor.plants.DynamicPlant`: its
+    controller's bandwidth omega [rad/s] and its force and torque limits scaled by the force
+    scale; the two values are stored in each run's ``info``. About 0.7 s per run here (more
+    when solves fail).
+
+    Returns
+    -------
+    list of SimulationResult
+        In the order of the grid (bandwidth, then force scale).
+    """
+    from .dynamics import ComputedTorque, SnakeDynamics
+    from .plants import DynamicPlant
+
+    duration = check_real("duration", duration, positive=True)
+    bandwidths = [check_real("bandwidths", b, positive=True) for b in bandwidths]
+    force_scales = [check_real("force_scales", f, positive=True) for f in force_scales]
+    mpc = ShapeMPC(Sinusoid())
+    robot = SnakeDynamics(mpc.n_links, mpc.settings.half_length)
+    ref = ComputedTorque(robot)
+    runs, total = [], len(bandwidths) * len(force_scales)
+    for bandwidth in bandwidths:
+        for scale in force_scales:
+            controller = ComputedTorque(robot, bandwidth=bandwidth,
+                                        force_limit=scale * ref.force_limit,
+                                        torque_limit=scale * ref.torque_limit)
+            plant = DynamicPlant(robot, mpc.settings.dt, PAPER_CURRENT, controller=controller)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)   # failures: recorded
+                run = simulate(mpc, duration=duration, plant=plant)
+            run.info.update(bandwidth=bandwidth, force_scale=scale)
+            runs.append(run)
+            if progress is not None:
+                progress(len(runs), total)
+    return runs
+
+
+def dynamic_explorer(kinematic=None, dynamic=None, *, duration: float = PAPER_DURATION):
+    """Low-level bandwidth, force limits, guidance gain and the true added mass -> the
+    kinematic and the dynamic closed loop side by side, on a Run button.
+
+    Each Run makes the two closed loops of the paper's setting (about a second each) with the
+    values chosen: the MPC's guidance gain k; the computed-torque controller's bandwidth omega
+    and its limits (the defaults times the force scale); the true robot's added mass and added
+    inertia (the literature's times a factor, the controller's model keeping the
+    literature's). The result is drawn with
+    :func:`snaketutor.figures.dynamics.kinematic_vs_dynamic_figure`. The static companions for
+    the rendered book are :func:`snaketutor.figures.dynamics.dynamic_gap_figure` and, without
+    a kernel, :func:`~snaketutor.figures.static_explorer.closed_loop_static_explorer` of the
+    runs of :func:`dynamic_static_runs`.
+
+    Parameters
+    ----------
+    kinematic, dynamic : SimulationResult, optional
+        Recorded runs to show before the first Run.
+    duration : float
+        Initial simulated time [s] (2 to 30).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        ``box.run()`` runs it from code; ``box.result`` holds the last pair shown
+        ``(kinematic, dynamic)``, ``box.status`` the status line.
+    """
+    from .dynamics import ComputedTorque, SnakeDynamics
+    from .figures.dynamics import kinematic_vs_dynamic_figure
+    from .plants import DynamicPlant
+
+    duration = check_real("duration", duration, positive=True)
+    if not 2.0 <= duration <= 30.0:
+        raise ValueError(f"duration must be between 2 and 30 s in the explorer, got {duration}")
+    style = {"description_width": _LABEL}
+    common = dict(continuous_update=False, style=style, layout=_fill())
+    c = {
+        "bandwidth": widgets.FloatLogSlider(value=20.0, base=10, min=-0.5, max=1.7, step=0.1,
+                                            description="bandwidth ω [rad/s]",
+                                            readout_format=".3g", **common),
+        "force_scale": widgets.FloatSlider(value=1.0, min=0.2, max=2.0, step=0.05,
+                                           description="force limits ×", **common),
+        "k": widgets.FloatSlider(value=_PAPER.k, min=0.5, max=10.0, step=0.1,
+                                 description="guidance gain k", **common),
+        "added_mass_scale": widgets.FloatSlider(value=1.0, min=0.0, max=10.0, step=0.5,
+                                                description="true added mass ×", **common),
+        "duration": widgets.FloatSlider(value=duration, min=2.0, max=30.0, step=1.0,
+                                        description="duration [s]", **common),
+    }
+    button = widgets.Button(description="Run", button_style="primary", icon="play")
+    status = widgets.HTML()
+    out = widgets.Output()
+    box = widgets.VBox()
+
+    def show(kin, dyn, title):
+        def draw():
+            fig = kinematic_vs_dynamic_figure(kin, dyn)
+            fig.suptitle(title, fontsize=10)
+            plt.show()
+
+        render_into(out, draw, alt=f"The kinematic and the dynamic closed loop, {title}: the "
+                    "mean link error, the largest joint angle against its limit, the dynamic "
+                    "robot's tracking error and the forces it used as a fraction of their "
+                    "limits, over time.")
+        box.result = (kin, dyn)
+
+    def run(_=None):
+        v = {name: w.value for name, w in c.items()}
+        status.value = "running ..."
+        mpc = ShapeMPC(Sinusoid(), k=float(v["k"]))
+        nominal = SnakeDynamics(mpc.n_links, mpc.settings.half_length)
+        robot = SnakeDynamics(mpc.n_links, mpc.settings.half_length,
+                              added_mass=v["added_mass_scale"] * nominal.added_mass,
+                              added_inertia=v["added_mass_scale"] * nominal.added_inertia)
+        ref = ComputedTorque(nominal)
+        controller = ComputedTorque(nominal, bandwidth=float(v["bandwidth"]),
+                                    force_limit=v["force_scale"] * ref.force_limit,
+                                    torque_limit=v["force_scale"] * ref.torque_limit)
+        plant = DynamicPlant(robot, mpc.settings.dt, PAPER_CURRENT, controller=controller)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            kin = simulate(mpc, duration=float(v["duration"]))
+            try:
+                dyn = simulate(mpc, duration=float(v["duration"]), plant=plant)
+            except FloatingPointError as exc:
+                status.value = (f"<span style='color:#b00'><b>The simulation diverged:</b> "
+                                f"{html.escape(str(exc))}</span>")
+                return None
+        ratio = dyn.metrics["avg_link_error"] / kin.metrics["avg_link_error"]
+        status.value = (f"error ratio {ratio:.2f}, largest joint excess "
+                        f"{math.degrees(dyn.metrics['max_joint_violation']):.1f}°, "
+                        f"{dyn.metrics['failures']} failed solve(s)")
+        show(kin, dyn, f"ω = {v['bandwidth']:.3g} rad/s, limits × {v['force_scale']:g}, "
+                       f"k = {v['k']:g}, added mass × {v['added_mass_scale']:g}")
+        return kin, dyn
+
+    button.on_click(run)
+    box.children = [_wrap([_column([c[n] for n in ("bandwidth", "force_scale", "duration")]),
+                           _column([c[n] for n in ("k", "added_mass_scale")])]),
+                    _wrap([button, status], "center"), out]
+    box.status, box.result, box.run, box.controls = status, None, run, c
+    if kinematic is not None and dynamic is not None:
+        status.value = "showing recorded runs; press Run"
+        show(kinematic, dynamic, "recorded runs at the paper's setting")
+    return box

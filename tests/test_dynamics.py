@@ -335,3 +335,58 @@ def test_the_gap_study_compares_the_two_loops_and_names_bad_input():
         dynamic_gap("mass", (1.0,))
     with pytest.raises(ValueError, match="values"):
         dynamic_gap("k", (0.0,))
+
+
+# ------------------------------------------------------------------ self-check and explorers
+
+
+def _mass_matrix(q, m, J, l, *, length=1.0, inertia=True, n_factor=True, kt=False,
+                 parts=("S", "C")):
+    n = len(q) - 2
+    K = k_matrix(n)
+    KK = K.T @ K if kt else K @ K.T
+    S, C = np.diag(np.sin(q[2:])), np.diag(np.cos(q[2:]))
+    M = np.zeros((n + 2, n + 2))
+    M[:2, :2] = (n * m if n_factor else m) * np.eye(2)
+    M[2:, 2:] = (J if inertia else 0.0) * np.eye(n)
+    for part, P in (("S", S), ("C", C)):
+        if part in parts:
+            M[2:, 2:] += m * (length * l) ** 2 * P @ KK @ P
+    return M
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"length": 2.0}, "full link length"), ({"inertia": False}, "moment of inertia"),
+    ({"n_factor": False}, "N m I_2"), ({"kt": True}, "K^T K"),
+    ({"parts": ("S",)}, "C K K^T C"), ({"parts": ("C",)}, "S K K^T S"),
+])
+def test_the_mass_matrix_check_diagnoses_the_usual_slips(kwargs, words):
+    from snaketutor.exercises import ExerciseError, check_mass_matrix
+
+    assert check_mass_matrix(_mass_matrix).startswith("Correct")
+    with pytest.raises(ExerciseError, match=words.replace("^", r"\^")):
+        check_mass_matrix(lambda q, m, J, l: _mass_matrix(q, m, J, l, **kwargs))
+
+
+def test_the_mass_matrix_check_reports_shapes_and_asymmetry():
+    from snaketutor.exercises import ExerciseError, check_mass_matrix
+
+    with pytest.raises(ExerciseError, match="shape"):
+        check_mass_matrix(lambda q, m, J, l: np.eye(3))
+    with pytest.raises(ExerciseError, match="symmetric"):
+        check_mass_matrix(lambda q, m, J, l: _mass_matrix(q, m, J, l)
+                          + np.triu(np.ones((len(q), len(q))), 1))
+
+
+def test_the_dynamic_explorer_and_its_static_companion(paper_pair):
+    from snaketutor.figures import closed_loop_static_explorer
+    from snaketutor.widgets import dynamic_explorer, dynamic_static_runs
+
+    kin, dyn = paper_pair
+    box = dynamic_explorer(kin, dyn)
+    assert box.result == (kin, dyn) and "recorded" in box.status.value
+    runs = dynamic_static_runs((5.0, 20.0), (1.0,), duration=1.0)
+    assert [r.info["bandwidth"] for r in runs] == [5.0, 20.0]
+    markup = closed_loop_static_explorer(runs, ("bandwidth", "force_scale"))
+    assert markup.count("<input type='range'") == 1        # one slider: the bandwidth
+    assert "bandwidth ω" in markup

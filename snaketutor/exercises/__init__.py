@@ -22,15 +22,18 @@ The checks live in one module per topic; import them from here:
 - ``snaketutor.exercises.kinematics`` -- ``check_k_matrix`` and ``check_link_positions``
 - ``snaketutor.exercises.guidance``   -- ``check_guidance_vector`` and ``check_lyapunov_rate``
 - ``snaketutor.exercises.model``      -- ``check_rk4_step``
+- ``snaketutor.exercises.dynamics``   -- ``check_mass_matrix``
 - ``snaketutor.exercises._common``    -- ``ExerciseError``, ``CheckPassed`` and the shared helpers
 
 References
 ----------
 (4) ``check_link_positions``, text below (4) ``check_k_matrix``, (9) ``check_guidance_vector``,
-(10b) ``check_lyapunov_rate`` and Section 4 (RK4) ``check_rk4_step`` in the paper.
+(10b) ``check_lyapunov_rate`` and Section 4 (RK4) ``check_rk4_step`` in the paper; (5)
+``check_mass_matrix`` (the links' dynamics, beyond the paper).
 """
 
 from ._common import CheckPassed, ExerciseError
+from .dynamics import check_mass_matrix
 from .guidance import check_guidance_vector, check_lyapunov_rate
 from .kinematics import check_k_matrix, check_link_positions
 from .model import check_rk4_step
@@ -38,6 +41,7 @@ from .model import check_rk4_step
 __all__ = [
     "ExerciseError",
     "CheckPassed",
+    "check_mass_matrix",
     "check_k_matrix",
     "check_link_positions",
     "check_guidance_vector",

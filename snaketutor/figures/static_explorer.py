@@ -1174,6 +1174,7 @@ _RUN_SETTINGS = {
     "estimate": ("current estimate", ""), "duration": ("duration", " s"),
     "k": ("gain k", ""), "h": ("direction h", ""), "path": ("path", ""),
     "seed": ("seed", ""), "solver": ("solver", ""),
+    "bandwidth": ("bandwidth ω", " rad/s"), "force_scale": ("force limits ×", ""),
 }
 
 
