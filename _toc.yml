@@ -25,6 +25,7 @@ parts:
       - file: book/closed_loop
       - file: book/table1
       - file: book/realtime
+      - file: book/dynamics
   - caption: Back matter
     chapters:
       - file: book/glossary

@@ -104,5 +104,5 @@ def check_mass_matrix(mass_matrix, n_links: int = 4, *, seed: int = 0) -> CheckP
         worst = np.unravel_index(np.argmax(np.abs(got - right)), got.shape)
         raise ExerciseError(f"your mass matrix differs at entry {worst} by "
                             f"{float(np.abs(got - right)[worst]):.3g} for {described}")
-    return CheckPassed("Correct: your mass matrix is the Hessian of the links' kinetic energy "
-                       "at 5 random configurations.")
+    return CheckPassed("Correct: the Hessian of the links' kinetic energy, at 5 "
+                       "configurations.")

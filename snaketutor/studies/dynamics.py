@@ -35,10 +35,10 @@ __all__ = ["GAP_PARAMETERS", "GapRow", "dynamic_gap", "holds", "late_metrics",
            "RATIO_TOLERANCE"]
 
 GAP_PARAMETERS = {
-    "bandwidth": ("bandwidth omega", "rad/s"),
-    "force_scale": ("force limits x", ""),
+    "bandwidth": ("bandwidth ω", "rad/s"),
+    "force_scale": ("force limits ×", ""),
     "k": ("guidance gain k", ""),
-    "added_mass_scale": ("true added mass x", ""),
+    "added_mass_scale": ("true added mass ×", ""),
 }
 """The settings :func:`dynamic_gap` varies: name -> (label, unit)."""
 
