@@ -26,6 +26,7 @@ parts:
       - file: book/table1
       - file: book/estimation
       - file: book/realtime
+      - file: book/dynamics
   - caption: Back matter
     chapters:
       - file: book/glossary

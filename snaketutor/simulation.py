@@ -29,15 +29,16 @@ from ._validation import (
     check_real,
     whole_multiple,
 )
-from .currents import check_current_profile
+from .currents import check_current_profile, evaluate_current
+from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
-from .loop import ClosedLoop, Estimator, input_after_failure
+from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
-from .plants import KinematicPlant
+from .plants import PLANTS, DynamicPlant, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
-__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "ESTIMATES",
+__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
            "input_after_failure"]
 
@@ -125,6 +126,12 @@ class SimulationResult:
         :func:`closed_loop_metrics` of the run.
     info : dict
         The settings of the run (JSON-serialisable).
+    forces : ndarray, shape (K, n_c, N+2), or None
+        With a dynamic plant: the low-level controller's generalised forces [N, N, N m, ...]
+        at each of its n_c ticks per sample; None for the kinematic plant.
+    tracking_errors : ndarray, shape (K, N+2), or None
+        With a dynamic plant: ``q(t_k+1) - q_ref(t_k+1)``, the robot's configuration at the
+        end of each interval against the plan's; None for the kinematic plant.
     measurements : ndarray, shape (K, 2)
         The measured centre of mass at each solve [m] (the true one without sensor noise).
     position_estimates : ndarray, shape (K, 2)
@@ -156,10 +163,15 @@ class SimulationResult:
     position_estimates: np.ndarray | None = None
     true_currents: np.ndarray | None = None
     covariances: np.ndarray | None = None
+    forces: np.ndarray | None = None
+    tracking_errors: np.ndarray | None = None
 
     _ARRAYS = ("t", "q", "u", "link_errors", "joint_angles", "estimates", "solve_times",
                "iterations")
     _ARRAYS_2 = ("measurements", "position_estimates", "true_currents", "covariances")
+    #: Arrays a result may lack (then None): those of a dynamic plant. A file without them
+    #: loads as a kinematic run.
+    _OPTIONAL = ("forces", "tracking_errors")
 
     def __post_init__(self):
         n_s = len(self.u)
@@ -199,9 +211,10 @@ class SimulationResult:
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
         meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
                 "info": self.info}
+        optional = {k: getattr(self, k) for k in self._OPTIONAL if getattr(self, k) is not None}
         np.savez_compressed(filename,
                             **{k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)},
-                            meta=np.array(json.dumps(_json_safe(meta))))
+                            **optional, meta=np.array(json.dumps(_json_safe(meta))))
         return filename
 
     @classmethod
@@ -238,6 +251,7 @@ class SimulationResult:
                                  f"{', '.join(missing)})")
             arrays = {k: data[k] for k in cls._ARRAYS}
             extra = {k: data[k] for k in cls._ARRAYS_2 if k in data.files}
+            optional = {k: data[k] for k in cls._OPTIONAL if k in data.files}
             meta_text = str(data["meta"])
         try:
             meta = json.loads(meta_text)
@@ -259,12 +273,15 @@ class SimulationResult:
             extra = {}
         fields = _checked_fields(str(filename), arrays, meta)
         fields.update(_checked_fields_2(str(filename), extra, fields))
+        fields.update(_checked_optional(str(filename), optional, fields["q"].shape))
         return cls(**fields)
 
     def to_json(self) -> str:
         """The whole result as strict JSON (arrays as nested lists; nan, e.g. the solve time
         of a failed solve, as null)."""
         out = {k: getattr(self, k).tolist() for k in (*self._ARRAYS, *self._ARRAYS_2)}
+        out.update({k: getattr(self, k).tolist() for k in self._OPTIONAL
+                    if getattr(self, k) is not None})
         out.update(failures=self.failures, metrics=self.metrics, info=self.info)
         return json.dumps(_json_safe(out), allow_nan=False)
 
@@ -347,6 +364,103 @@ def _checked_fields_2(source: str, arrays: dict, fields: dict) -> dict:
     return out
 
 
+def _checked_optional(source: str, arrays: dict, q_shape: tuple) -> dict:
+    """The optional arrays of a loaded result (a dynamic plant's), each checked; absent ones
+    are None."""
+    n_s, m = q_shape[0] - 1, q_shape[1]
+    out = {}
+    for name, arr in arrays.items():
+        if arr.dtype.kind not in "fiu":
+            raise ValueError(f"{source}: field {name!r} must be numbers, got dtype {arr.dtype}")
+        arr = arr.astype(float)
+        ok = (arr.ndim == 3 and arr.shape[0] == n_s and arr.shape[1] >= 1
+              and arr.shape[2] == m) if name == "forces" else arr.shape == (n_s, m)
+        if not ok:
+            shape = f"({n_s}, n_c, {m})" if name == "forces" else f"({n_s}, {m})"
+            raise ValueError(f"{source}: field {name!r} must have shape {shape} (from t and "
+                             f"q), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{source}: field {name!r} must contain only finite numbers "
+                             "(no nan or inf)")
+        out[name] = arr
+    return out
+
+
+def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
+                    limits) -> dict:
+    """What a dynamic plant adds to :func:`closed_loop_metrics`.
+
+    Returns
+    -------
+    dict with ``max_tracking_position`` [m] and ``max_tracking_angle`` [rad] (the largest
+    ``|q - q_ref|`` at the controller's ticks and the intervals' ends, over p and over theta),
+    ``rms_tracking_angle`` [rad] (of the intervals' ends), ``max_force`` [N] and ``max_torque``
+    [N m] (the largest generalised forces used), ``rms_force`` [N], ``rms_torque`` [N m] and
+    ``saturated_fraction`` (of the ticks' components at their limit) and, when ``limits``
+    (the controller's, shape (N+2,)) is given, ``force_limit``, ``torque_limit``.
+    """
+    F = np.asarray(forces, dtype=float)
+    worst = np.asarray(max_tracking_errors, dtype=float)
+    e = np.asarray(tracking_errors, dtype=float)
+    return {
+        "max_tracking_position": float(worst[:, :2].max()),
+        "max_tracking_angle": float(worst[:, 2:].max()),
+        "rms_tracking_angle": float(np.sqrt(np.mean(e[:, 2:] ** 2))),
+        "max_force": float(np.abs(F[..., :2]).max()),
+        "max_torque": float(np.abs(F[..., 2:]).max()),
+        "rms_force": float(np.sqrt(np.mean(F[..., :2] ** 2))),
+        "rms_torque": float(np.sqrt(np.mean(F[..., 2:] ** 2))),
+        "saturated_fraction": float(np.mean(saturated)),
+        **({} if limits is None else {"force_limit": float(limits[0]),
+                                      "torque_limit": float(limits[2])}),
+    }
+
+
+def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float = 0.0,
+                seed: int = 0):
+    """The plant of :func:`simulate`: by name, or an object with the Plant protocol.
+
+    ``true_current`` is a pair or a function of time (:mod:`snaketutor.currents`); the
+    kinematic plant takes either, and the measurement noise."""
+    s = mpc.settings
+    constant = not callable(true_current)
+    if isinstance(plant, str):
+        if plant == "kinematic":
+            return KinematicPlant(s.n_links, s.dt, true_current,
+                                  measurement_noise=measurement_noise, seed=seed), "kinematic"
+        if plant == "dynamic":
+            if not constant:
+                raise ValueError("plant='dynamic' takes a constant current (V_cx, V_cy); a "
+                                 "current that changes in time needs plant='kinematic'")
+            if measurement_noise > 0:
+                raise ValueError("plant='dynamic' measures its configuration exactly: "
+                                 "measurement_noise must be 0 with it")
+            robot = SnakeDynamics(s.n_links, s.half_length)
+            return DynamicPlant(robot, s.dt, true_current), "dynamic"
+        raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
+    if not isinstance(plant, Plant):
+        raise ValueError(f"plant must be one of {PLANTS} or a Plant object (dt, reset, state, "
+                         f"measure, step), got {type(plant).__name__}")
+    if measurement_noise > 0:
+        raise ValueError("measurement_noise applies to the plants made by name; a Plant "
+                         "object measures as it does itself: give measurement_noise = 0")
+    dt = getattr(plant, "dt", None)
+    if not isinstance(dt, (int, float)) or abs(dt - s.dt) > 1e-12:
+        raise ValueError(f"plant.dt must equal the MPC's delta = {s.dt:g} s, got {dt!r}")
+    if getattr(plant, "n_links", s.n_links) != s.n_links:
+        raise ValueError(f"plant must have the MPC's {s.n_links} links, got "
+                         f"{plant.n_links}")
+    own = getattr(plant, "current", None)
+    if own is not None and not (own is true_current or (
+            constant and not callable(own)
+            and np.allclose(np.asarray(own, dtype=float), true_current))):
+        shown = own if callable(own) else list(np.asarray(own, dtype=float))
+        raise ValueError(f"plant's current {shown} differs from current = "
+                         f"{true_current if callable(true_current) else true_current.tolist()}"
+                         ": give both the same TRUE current")
+    return plant, type(plant).__name__
+
+
 def _json_safe(value):
     """``value`` with every non-finite float replaced by None (JSON has no nan/inf)."""
     if isinstance(value, float):
@@ -360,8 +474,9 @@ def _json_safe(value):
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
              estimate="known", seed: int = 0, progress=None, *,
-             measurement_noise: float = 0.0) -> SimulationResult:
-    """Run the MPC in closed loop with the kinematic plant, as in Section 4.
+             measurement_noise: float = 0.0, plant="kinematic") -> SimulationResult:
+    """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
+    robot's dynamics under a low-level controller, ``plant="dynamic"``).
 
     Parameters
     ----------
@@ -392,6 +507,16 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         noise of this standard deviation in each coordinate, the joint angles exactly
         (:class:`snaketutor.plants.KinematicPlant`). The "known", "stochastic" and "unknown"
         estimates hand the MPC the raw measurement.
+    plant : {"kinematic", "dynamic"} or Plant
+        The system the MPC acts on: the kinematic model (3), as in the paper; the underwater
+        snake robot's dynamics (:class:`snaketutor.dynamics.SnakeDynamics`, the MPC's N and
+        l, the literature's parameters) under the computed-torque controller that tracks the
+        plan (:class:`snaketutor.plants.DynamicPlant` with its defaults); or any object with
+        the :class:`snaketutor.loop.Plant` protocol and the MPC's delta (a
+        :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
+        plant with a ``current`` must have ``current`` as its true current. A plant with a
+        ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
+        errors recorded.
 
     Returns
     -------
@@ -424,7 +549,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     else:
         raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
                          f"{estimate!r}")
-    plant = KinematicPlant(n, s.dt, true_current, measurement_noise=noise, seed=seed)
+    plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
+                                    seed=seed)
     loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):
@@ -432,8 +558,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
             warnings.warn(f"t = {sample.t:.2f} s: {sample.failure}; applying the previous "
                           f"plan's next input", RuntimeWarning, stacklevel=4)
 
+    steps = []
+    observers = [warn]
+    if hasattr(plant, "last_step"):
+        observers.append(lambda sample: steps.append(plant.last_step))
     wall = time.perf_counter()
-    samples = loop.run(K, observers=[warn], progress=progress)
+    samples = loop.run(K, observers=observers, progress=progress)
     wall = time.perf_counter() - wall
 
     qs = np.vstack([q] + [smp.q_next for smp in samples])
@@ -444,7 +574,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     failures = [(smp.k, str(smp.failure)) for smp in samples if smp.failure is not None]
     measured = np.array([smp.measurement[:2] for smp in samples])
     positions = np.array([smp.q_estimate[:2] for smp in samples], dtype=float)
-    currents = np.array([plant.true_current(smp.t) for smp in samples])
+    currents = np.array([evaluate_current(true_current, smp.t) if callable(true_current)
+                         else true_current for smp in samples])
     covariances = np.array([np.full((4, 4), np.nan) if smp.covariance is None
                             or np.shape(smp.covariance) != (4, 4) else smp.covariance
                             for smp in samples])
@@ -466,10 +597,24 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         info["current_profile"] = str(true_current.describe())
     if not isinstance(estimate, str):
         info["estimator"] = repr(estimate)[:200]
+    forces = tracking = None
+    if plant_name != "kinematic":
+        info["plant"] = plant_name
+        if hasattr(plant, "describe"):
+            info["plant_settings"] = plant.describe()
+    if steps:
+        forces = np.array([st.forces for st in steps])
+        tracking = np.array([st.tracking_error for st in steps])
+        metrics.update(dynamic_metrics(forces, tracking,
+                                       [st.max_tracking_error for st in steps],
+                                       [st.saturated for st in steps],
+                                       limits=getattr(getattr(plant, "controller", None),
+                                                      "limits", None)))
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,
                             solve_times=solve_times, iterations=iterations, failures=failures,
                             metrics=metrics, info=info, measurements=measured,
                             position_estimates=positions, true_currents=currents,
-                            covariances=covariances)
+                            covariances=covariances, forces=forces,
+                            tracking_errors=tracking)

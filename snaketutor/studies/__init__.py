@@ -10,6 +10,8 @@
 - :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling;
 - :mod:`snaketutor.studies.estimation`: the current estimated in the loop by a Kalman filter,
   beside Table 1's three estimates.
+- :mod:`snaketutor.studies.dynamics`: the dynamic closed loop against the kinematic one, one
+  setting varied at a time (when the kinematic assumption breaks).
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
 :mod:`snaketutor.figures`.
