@@ -182,13 +182,14 @@ class DynamicPlant:
     V_c_hat`` (the plan's configurations, linear in time because (3) holds ``u_0``) and
     ``qddot_ref = 0``. The controller (:class:`snaketutor.dynamics.ComputedTorque`, with the
     plan's current estimate V_c_hat) runs ``n_c = delta * control_rate`` times per interval,
-    its forces held over a tick; between ticks the model (:class:`SnakeDynamics`, with the
-    TRUE current) is integrated by RK4 with ``substeps`` steps. When the MPC's solve failed
+    its forces held over a tick; between ticks the model
+    (:class:`~snaketutor.dynamics.SnakeDynamics`, with the TRUE current) is integrated by RK4
+    with ``substeps`` steps. When the MPC's solve failed
     (``plan`` is None) the reference velocity is ``u`` plus the last plan's current estimate.
 
     Parameters
     ----------
-    robot : SnakeDynamics
+    robot : snaketutor.dynamics.SnakeDynamics
         The true robot.
     dt : float
         delta [s], the MPC's sampling interval.
