@@ -262,6 +262,25 @@ def test_casadi_row_vector_and_mixed_inputs(kind):
     np.testing.assert_allclose(Xdm, X, rtol=0, atol=1e-15)
 
 
+@pytest.mark.parametrize("kind", [ca.SX, ca.MX])
+@pytest.mark.parametrize("n", [2, 5])
+@pytest.mark.parametrize("row", [False, True])
+def test_symbolic_relative_angles_are_a_column_of_n_minus_1(kind, n, row):
+    """phi = D theta for a CasADi column or row of N angles: an (N-1) x 1 column, entries
+    theta_i - theta_{i+1} (the MPC's (11c) bounds them, entry by entry)."""
+    theta = kind.sym("theta", 1, n) if row else kind.sym("theta", n)
+    phi = relative_angles(theta)
+    assert isinstance(phi, kind)
+    assert phi.shape == (n - 1, 1)
+    values = np.linspace(0.3, -0.5, n) ** 2
+    out = ca.Function("f", [theta], [phi])(values.reshape(theta.shape))
+    assert out.shape == (n - 1, 1)
+    np.testing.assert_allclose(np.array(out)[:, 0], values[:-1] - values[1:], rtol=0,
+                               atol=1e-15)
+    np.testing.assert_allclose(relative_angles(values), values[:-1] - values[1:], rtol=0,
+                               atol=1e-15)
+
+
 # --- batches: leading axes --------------------------------------------------------------------
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import builtins
+import math
 import os
 import subprocess
 import sys
@@ -46,6 +47,23 @@ def test_ready_made_expressions_are_the_papers():
     assert sp.simplify(Sinusoid(2.0, 3.0).expr - (y - 2 * sp.sin(3 * x))) == 0
     assert sp.expand(Circle(2.0).expr - (x**2 + y**2 - 4)) == 0       # text below (6)
     assert sp.expand(Circle(1.0, (1.0, 2.0)).expr - ((x - 1) ** 2 + (y - 2) ** 2 - 1)) == 0
+
+
+def test_default_parameters_are_the_documented_ones():
+    """Line(a) passes through the origin (the command line's 'line' is Line(0.5)); Sinusoid()
+    is y = sin x; Circle(R) is centred on the origin."""
+    line = Line(0.5)
+    assert line.intercept == 0.0 and line.slope == 0.5
+    assert sp.expand(line.expr - (y - x / 2)) == 0
+    assert line.phi(0.0, 0.0) == 0.0 and line.phi(2.0, 1.0) == 0.0
+    assert paths.path_from_spec("line").phi(0.0, 0.0) == 0.0
+    assert paths.path_from_spec("line").intercept == 0.0
+    s = Sinusoid()
+    assert (s.amplitude, s.frequency) == (1.0, 1.0)
+    assert s.phi(math.pi / 2, 1.0) == pytest.approx(0.0, abs=1e-15)
+    c = Circle(2.0)
+    assert c.center == (0.0, 0.0)
+    assert c.phi(0.0, 0.0) == -4.0 and c.phi(0.0, 2.0) == 0.0
 
 
 @FAST

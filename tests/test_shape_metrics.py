@@ -145,6 +145,42 @@ def test_areas_of_straight_robots_on_lines(slope, intercept, heading, px, py, n,
                                atol=1e-9)
 
 
+def test_a_vertical_link_centred_on_the_x_axis_has_area_l_squared():
+    """Phi = y through the centre of a vertical link, which is an interior scan point (s = 0):
+    the distance |s| has its kink there, and the area is exactly l^2 (two triangles)."""
+    l = 0.5
+    q = np.array([0.0, l, math.pi / 2, math.pi / 2])      # link 1 centred on the origin
+    np.testing.assert_allclose(link_positions(q, l)[1], [0.0, 2 * l], rtol=0, atol=0)
+    areas = link_areas(Line(0.0), q, l)
+    assert areas[0] == pytest.approx(l**2, rel=1e-14)      # integral_{-l}^{l} |s| ds
+    assert areas[1] == pytest.approx(4 * l**2, rel=1e-14)  # a rectangle: 2 l times 2 l
+
+
+@pytest.mark.parametrize("where", ["scan", "near_end"])
+def test_crossings_at_scan_points_and_near_the_ends_of_a_link(where):
+    """A vertical link and a horizontal line y = b crossing it exactly at a scan point (the first
+    and last interior ones, the middle one) or inside the first or last scan interval: the kink
+    of the distance is found exactly, so the area is the two triangles' to rounding."""
+    l, scan = 0.5, 65            # dyadic numbers throughout, so that Phi is exactly 0 there
+    q = np.array([0.3, -0.25, math.pi / 2, math.pi / 2])
+    (_, yt), (_, yh) = link_ends(q, l)
+    s = np.linspace(-l, l, scan)
+    Yc = link_positions(q, l)[1][0]
+    if where == "scan":
+        offsets = [s[1], s[2], s[scan // 2 + 1], s[-3], s[-2]]
+    else:
+        step = s[1] - s[0]
+        offsets = [-l + 0.01 * step, -l + 0.37 * step, l - 0.41 * step, l - 0.02 * step]
+    for offset in offsets:
+        b = Yc + offset                                      # y = b crosses link 1 at s = offset
+        path = Line(0.0, intercept=b)
+        if where == "scan":
+            assert path.phi(0.3, Yc + offset) == 0.0         # an exact zero of Phi at a scan point
+        expected = [area_linear(ya - b, yb - b, l) for ya, yb in zip(yt, yh, strict=True)]
+        np.testing.assert_allclose(link_areas(path, q, l, scan=scan), expected,
+                                   rtol=1e-13, atol=1e-15, err_msg=f"crossing at s = {offset}")
+
+
 def test_zigzag_with_every_centre_on_the_path():
     """theta_i = +-alpha alternately: all link centres lie on y = 0, every link crosses it.
 
@@ -288,6 +324,21 @@ def test_chord_configuration_puts_every_joint_on_the_path(path, start, h):
     _, gx, gy = path.phi_and_grad(xt[0], yt[0])
     tangent = h * np.array([-float(gy), float(gx)])
     assert np.dot(tangent, [math.cos(q[2]), math.sin(q[2])]) > 0
+
+
+def test_chord_configuration_travels_in_direction_minus_one_by_default():
+    """The default h is -1, which on the paper's sinusoid is +x: the head is ahead in x."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    path, start = Sinusoid(), (0.0, 0.0)
+    q = chord_configuration(path, start, N, L_HALF)
+    np.testing.assert_array_equal(q, chord_configuration(path, start, N, L_HALF, h=-1))
+    assert not np.allclose(q, chord_configuration(path, start, N, L_HALF, h=1))
+    X, _ = link_positions(q, L_HALF)
+    assert np.all(np.diff(X) > 0)                       # tail to head along +x
+    assert np.all(np.cos(q[2:]) > 0)
+    # the first link leaves the origin along the tangent h R(pi/2) grad Phi = -(-1, -1)
+    assert q[2] == pytest.approx(math.pi / 4, abs=0.2)
 
 
 def test_chord_configuration_on_a_circle_is_the_regular_polygon():
