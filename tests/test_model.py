@@ -149,3 +149,94 @@ def test_bad_model_input_refused():
         simulate_open_loop(np.zeros(4), np.zeros((3, 5)), 0.1)
     with pytest.raises(ValueError, match="q0"):
         simulate_open_loop(np.zeros(2), np.zeros((3, 2)), 0.1)
+
+
+def _column(expr, *symbols_and_values):
+    """A CasADi expression evaluated at the given values, as a flat numpy array."""
+    symbols = [s for s, _ in symbols_and_values]
+    f = ca.Function("f", symbols, [expr])
+    return np.asarray(f(*[v for _, v in symbols_and_values])).ravel()
+
+
+@pytest.mark.parametrize("kind", [ca.SX, ca.MX])
+def test_model_with_only_one_symbolic_argument(kind):
+    """Any one of q, u and the current symbolic makes the result a CasADi column u + V_c,gen
+    (a constant DM for a symbolic q alone: (3) does not depend on q); a numeric u (a list, a DM
+    or a vector) with a symbolic q is a column, a row u is transposed."""
+    u = np.array([1.0, 2.0, 3.0, 4.0])
+    c = (0.5, -0.25)
+    want = u + np.array([0.5, -0.25, 0.0, 0.0])
+    q = kind.sym("q", 4)
+    for u_numeric in (u, list(u), ca.DM(u)):
+        out = kinematic_model(q, u_numeric, c)
+        assert isinstance(out, ca.DM) and out.shape == (4, 1)
+        np.testing.assert_array_equal(np.asarray(out).ravel(), want)
+    us = kind.sym("u", 4)
+    out = kinematic_model(np.zeros(4), us, c)
+    assert isinstance(out, kind) and out.shape == (4, 1)
+    np.testing.assert_array_equal(_column(out, (us, u)), want)
+    ur = kind.sym("u", 1, 4)                                   # a row vector
+    out = kinematic_model(q, ur, c)
+    assert out.shape == (4, 1)
+    np.testing.assert_array_equal(_column(out, (q, np.zeros(4)), (ur, u.reshape(1, 4))), want)
+    cs = kind.sym("c", 2)
+    out = kinematic_model(np.zeros(4), u, cs)
+    assert isinstance(out, kind) and out.shape == (4, 1)
+    np.testing.assert_array_equal(_column(out, (cs, np.array(c))), want)
+    vc = current_vector(3, cs)
+    assert isinstance(vc, kind) and vc.shape == (5, 1)
+
+
+def test_model_broadcasts_a_batch_of_inputs_against_one_configuration():
+    qdot = kinematic_model(np.zeros(4), np.ones((3, 4)), (0.5, 0.25))
+    assert qdot.shape == (3, 4)
+    np.testing.assert_array_equal(qdot, np.tile([1.5, 1.25, 1.0, 1.0], (3, 1)))
+    # both components of the current add to what u already has
+    np.testing.assert_array_equal(kinematic_model([0, 0, 0, 0], [0.1, 0.2, 0.3, 0.4],
+                                                  (-0.5, 0.25)), [-0.4, 0.45, 0.3, 0.4])
+
+
+def test_rk4_hands_f_an_array_for_a_list():
+    """q given as a list reaches f as a float array (f may use array arithmetic)."""
+    q = rk4_step(lambda q, u: -q, [1.0, 2.0], None, 0.1)
+    decay = 1 - 0.1 + 0.1**2 / 2 - 0.1**3 / 6 + 0.1**4 / 24        # RK4 on q' = -q
+    np.testing.assert_allclose(q, [decay, 2 * decay], rtol=1e-15)
+
+
+def test_open_loop_starts_at_q0_and_refuses_a_bad_dt_even_with_no_steps():
+    q0 = np.array([0.1, -0.2, 0.3, 0.4])
+    q = simulate_open_loop(q0, np.zeros((1, 4)), 0.1)
+    np.testing.assert_array_equal(q, [q0, q0])
+    assert simulate_open_loop(q0, np.zeros((0, 4)), 0.1).tolist() == [q0.tolist()]
+    for dt in (0.0, -0.1):
+        with pytest.raises(ValueError, match=r"^dt must be > 0"):
+            simulate_open_loop(q0, np.zeros((0, 4)), dt)
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: current_vector(1, (0.0, 0.0)), ValueError, r"^n_links must be an integer >= 2"),
+    (lambda: current_vector(3, (np.nan, 0.0)), ValueError, r"^current must contain only finite"),
+    (lambda: current_vector(3, ca.SX.sym("c", 3)), ValueError, r"^current must have length 2"),
+    (lambda: kinematic_model(np.zeros(4), [0, 0, np.inf, 0]), ValueError, r"^u must contain"),
+    (lambda: kinematic_model(ca.SX.sym("q", 1, 4).T @ ca.SX.sym("q", 1, 4), ca.SX.sym("u", 4)),
+     ValueError, r"^q must be a CasADi vector"),
+    (lambda: kinematic_model(ca.SX.sym("q", 4), ca.SX.sym("u", 4, 4)),
+     ValueError, r"^u must be a CasADi vector"),
+    (lambda: kinematic_model(ca.SX.sym("q", 4), np.zeros((2, 4))),
+     ValueError, r"^u must be a vector when combined with CasADi symbols, got shape \(2, 4\)"),
+    (lambda: kinematic_model(ca.SX.sym("q", 4), [0, np.nan, 0, 0]), ValueError, r"^u must"),
+    (lambda: kinematic_model(ca.SX.sym("q", 3), ca.SX.sym("u", 3)),
+     ValueError, r"^q must have length N \+ 2 with N >= 2 links, got length 3"),
+    (lambda: rk4_step("f", np.zeros(4), np.zeros(4), 0.1), TypeError, r"^f must be callable.*"
+     r"got str$"),
+    (lambda: rk4_step(kinematic_model, np.zeros(4), np.zeros(4), 0.0), ValueError, r"^dt must"),
+    (lambda: simulate_open_loop([0, 0, np.nan, 0], np.zeros((1, 4)), 0.1), ValueError,
+     r"^q0 must contain"),
+    (lambda: simulate_open_loop(np.zeros(4), [[0, 0, np.nan, 0]], 0.1), ValueError,
+     r"^inputs must contain"),
+    (lambda: simulate_open_loop(np.zeros(4), np.zeros((1, 4)), np.inf), ValueError,
+     r"^dt must be finite"),
+])
+def test_refusals_name_the_argument(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
