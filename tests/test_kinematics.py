@@ -437,3 +437,40 @@ def test_theta_too_short_names_theta():
         relative_angles(ca.SX.sym("theta", 1))
     with pytest.raises(ValueError, match=r"^theta must contain only finite values"):
         relative_angles([0.1, np.nan])
+
+
+def test_refusals_quote_the_numbers_and_kinds_they_saw():
+    with pytest.raises(ValueError, match=r"got length 7$"):
+        link_velocities(np.zeros(5), np.zeros(7), 0.2)
+    with pytest.raises(TypeError, match=r"^q and qdot must be CasADi expressions of the same "
+                                        r"kind \(both SX or both MX\), got MX and SX$"):
+        link_velocities(ca.MX.sym("q", 5), ca.SX.sym("qdot", 5), 0.2)
+    with pytest.raises(ValueError, match=r"^with a CasADi q or qdot, the other one must be a "
+                                         r"single configuration \(a vector of length N \+ 2\), "
+                                         r"not a batch$"):
+        link_velocities(np.zeros((3, 5)), ca.SX.sym("qdot", 5), 0.2)
+    with pytest.raises(ValueError, match=r"^the batch shapes of q \(2, 3\) and qdot \(4, 3\) "
+                                         r"do not broadcast$"):
+        link_velocities(np.zeros((2, 3, 5)), np.zeros((4, 3, 5)), 0.2)
+    with pytest.raises(ValueError, match=r"^theta must be a CasADi vector"):
+        relative_angles(ca.SX.sym("theta", 3, 3))
+
+
+def test_relative_angles_of_a_casadi_dm_are_numbers():
+    phi = relative_angles(ca.DM([0.3, 0.1, 0.0]))
+    assert isinstance(phi, np.ndarray)
+    np.testing.assert_allclose(phi, [0.2, 0.1], rtol=0, atol=1e-16)
+
+
+@pytest.mark.parametrize("func", [link_ends, head_position])
+def test_n_links_is_checked_by_the_derived_functions(func):
+    q = np.zeros(5)
+    with pytest.raises(ValueError, match=r"^q must have length n_links \+ 2 = 6"):
+        func(q, 0.2, 4)
+    func(q, 0.2, 3)                                     # the right count is accepted
+
+
+def test_n_links_is_checked_by_head_velocity():
+    with pytest.raises(ValueError, match=r"^q must have length n_links \+ 2 = 6"):
+        head_velocity(np.zeros(5), np.zeros(5), 0.2, 4)
+    np.testing.assert_array_equal(head_velocity(np.zeros(5), [1, 1, 0, 0, 0], 0.2, 3), (1.0, 1.0))
