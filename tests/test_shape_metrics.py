@@ -362,3 +362,96 @@ def test_chord_configuration_refuses_impossible_requests():
         chord_configuration(Sinusoid(), (0.0, 0.0), N, L_HALF, h=0)
     with pytest.raises(ValueError, match="n_links"):
         chord_configuration(Sinusoid(), (0.0, 0.0), 1, L_HALF)
+
+
+def _roots_around(path, joint, l, centre):
+    """Every link angle psi in centre +- 90 deg at which Phi(joint + 2 l (cos, sin)(psi)) = 0,
+    by a dense brute-force scan (to about 1e-5 rad)."""
+    psi = centre + np.linspace(-np.pi / 2, np.pi / 2, 200_001)
+    f = path.phi(joint[0] + 2 * l * np.cos(psi), joint[1] + 2 * l * np.sin(psi))
+    k = np.nonzero(f[:-1] * f[1:] <= 0.0)[0]
+    return 0.5 * (psi[k] + psi[k + 1])
+
+
+@pytest.mark.parametrize("path, start, h", [
+    (Sinusoid(0.05, 20.0), (0.0, 0.0), -1),              # many candidate joints per link
+    (Path.from_expression("y - 0.5*x - 0.05*sin(20*x)"), (0.0, 0.0), 1),
+    (Sinusoid(), (math.pi / 2 - 0.01, math.sin(math.pi / 2 - 0.01)), -1),   # at a crest
+])
+def test_chord_configuration_takes_the_root_closest_to_the_previous_angle(path, start, h):
+    """Each joint is the path point 2 l ahead whose angle is closest to the previous link's
+    (the first link's: the tangent h R(pi/2) grad Phi), among all within +- 90 deg."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    n, l = 4, 0.2
+    q = chord_configuration(path, start, n, l, h=h)
+    (xt, yt), _ = link_ends(q, l)
+    _, gx, gy = path.phi_and_grad(xt[0], yt[0])
+    previous = math.atan2(h * float(gx), -h * float(gy))
+    for i in range(n):
+        roots = _roots_around(path, (xt[i], yt[i]), l, previous)
+        assert len(roots) >= 1
+        nearest = roots[np.argmin(np.abs(roots - previous))]
+        assert q[2 + i] == pytest.approx(nearest, abs=1e-4), f"link {i + 1}"
+        previous = q[2 + i]
+
+
+@pytest.mark.parametrize("h", [1, -1])
+def test_chord_configuration_follows_a_turn_of_70_degrees_per_link(h):
+    """A circle on which consecutive chords turn by 2 beta = 70 deg: within the +- 90 deg that
+    each joint searches, so every link is found."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    beta = math.radians(35.0)
+    radius = L_HALF / math.sin(beta)
+    q = chord_configuration(Circle(radius), (radius, 0.0), N, L_HALF, h=h)
+    np.testing.assert_allclose(np.diff(q[2:]), h * 2 * beta, atol=1e-12)
+
+
+def test_chord_configuration_projects_the_start_onto_the_path():
+    """The tail end is the start itself when it is on the path, the radial projection on a
+    circle, and some point of the path (Newton steps) on the sinusoid."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    for path, start, tail in [(Line(0.0), (0.5, 0.0), (0.5, 0.0)),
+                              (Circle(1.0), (2.0, 0.0), (1.0, 0.0)),
+                              (Circle(1.0), (0.0, -0.25), (0.0, -1.0))]:
+        q = chord_configuration(path, start, 2, L_HALF)
+        (xt, yt), _ = link_ends(q, L_HALF)
+        assert (xt[0], yt[0]) == pytest.approx(tail, abs=1e-12)
+    q = chord_configuration(Sinusoid(), (0.5, 0.2), 3, L_HALF)
+    (xt, yt), _ = link_ends(q, L_HALF)
+    assert abs(float(Sinusoid().phi(xt[0], yt[0]))) <= 1e-12
+    assert math.hypot(xt[0] - 0.5, yt[0] - 0.2) < 0.3
+
+
+def test_chord_configuration_options_at_their_limits():
+    from snaketutor.shape_metrics import chord_configuration
+
+    line = Line(0.0)
+    q2 = chord_configuration(line, (0.5, 0.0), 2, L_HALF)             # N = 2 is allowed
+    np.testing.assert_allclose(q2, [0.5 + 2 * L_HALF, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(chord_configuration(line, (0.5, 0.0), 2, L_HALF, scan=3), q2,
+                               atol=1e-12)                            # scan = 3 is allowed
+
+
+@pytest.mark.parametrize("args, kwargs, error, message", [
+    ((Sinusoid(), (0.0, 0.0), 1, L_HALF), {}, ValueError, r"^n_links must be an integer >= 2"),
+    ((Sinusoid(), (0.0, 0.0), N, 0.0), {}, ValueError, r"^l must be > 0, got 0.0"),
+    ((Sinusoid(), (0.0, 0.0), N, -0.2), {}, ValueError, r"^l must be > 0"),
+    ((Sinusoid(), (0.0, np.nan), N, L_HALF), {}, ValueError, r"^start must contain only finite"),
+    ((Sinusoid(), (0.0, 0.0), N, L_HALF), {"scan": 2}, ValueError,
+     r"^scan must be an integer >= 3, got 2"),
+    ((Circle(1.0), (0.0, 0.0), N, L_HALF), {}, ValueError,
+     r"^grad Phi vanishes at \(.*0\.0\), .*0\.0\)\): cannot project start onto the path$"),
+    ((Path.from_expression("x**2 + y**2 + 1"), (1.0, 1.0), N, L_HALF), {}, ValueError,
+     r"^start \(.*1\.0\), .*1\.0\)\) could not be projected onto the path$"),
+    ((Circle(0.123456), (0.123456, 0.0), N, L_HALF), {}, ValueError,
+     r"^no point of the path at distance 2 l = 0\.4 m ahead of joint 0 "
+     r"\(at \(.*0\.1235\), .*0\.0\)\)\): the path ends or turns too sharply there$"),
+])
+def test_chord_configuration_refusals_say_what_and_where(args, kwargs, error, message):
+    from snaketutor.shape_metrics import chord_configuration
+
+    with pytest.raises(error, match=message):
+        chord_configuration(*args, **kwargs)
