@@ -695,7 +695,10 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
         # (the polyline's distance is accurate to about the grid spacing squared).
         spacing = max((x1 - x0), (y1 - y0)) / (resolution - 1)
         on_path = np.abs(phi) <= 1e-9 * np.sqrt(gx**2 + gy**2) * (1 + np.abs(xi).max(axis=1))
-        accept = ok & np.isfinite(d_newton) & on_path & (d_newton <= d_poly + spacing)
+        # ... and stayed inside the window: only path points inside it count.
+        inside = (xi[:, 0] >= x0) & (xi[:, 0] <= x1) & (xi[:, 1] >= y0) & (xi[:, 1] <= y1)
+        accept = (ok & np.isfinite(d_newton) & on_path & inside
+                  & (d_newton <= d_poly + spacing))
     return np.where(accept, d_newton, d_poly).reshape(shape)
 
 

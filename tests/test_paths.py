@@ -424,6 +424,14 @@ def test_distance_to_sinusoid_matches_brute_force():
     assert np.allclose(d, brute, atol=1e-9)
 
 
+def test_distance_counts_only_the_path_inside_the_window():
+    """The x-axis seen through the window x in [5, 6]: the segment from (5, 0) to (6, 0). The
+    Newton polish must not move the foot point onto the part of the path outside the window."""
+    px, py = np.array([0.0, 5.5, 7.0]), np.array([1.0, 1.0, 0.5])
+    d = distance_to_path(Line(0.0), px, py, window=(5.0, 6.0, -1.0, 2.0))
+    np.testing.assert_allclose(d, [math.hypot(5.0, 1.0), 1.0, math.hypot(1.0, 0.5)], rtol=1e-9)
+
+
 def test_distance_bad_input():
     with pytest.raises(ValueError, match="no point inside window"):
         distance_to_path(Circle(1.0), 0.0, 0.0, window=(5, 6, 5, 6))
