@@ -455,3 +455,94 @@ def test_chord_configuration_refusals_say_what_and_where(args, kwargs, error, me
 
     with pytest.raises(error, match=message):
         chord_configuration(*args, **kwargs)
+
+
+def test_scan_decides_whether_two_close_crossings_are_found():
+    """A link that crosses a small circle twice: scanned at 65 points both kinks are found and
+    the area is exact; scanned at its two ends only (scan = 2, allowed) neither is."""
+    from scipy.integrate import quad
+
+    q = np.array([0.05, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])   # link 2 through x = 0.05
+    l = 0.25
+    c = math.sqrt(0.1**2 - 0.05**2)                                     # the crossings, s = +-c
+    exact = quad(lambda s: abs(0.1 - math.hypot(0.05, s)), -l, l, points=[-c, c],
+                 epsabs=1e-15, epsrel=1e-14)[0]
+    assert link_areas(Circle(0.1), q, l)[1] == pytest.approx(exact, abs=1e-10)
+    assert abs(link_areas(Circle(0.1), q, l, scan=2)[1] - exact) > 1e-5
+    # one node per piece (samples = 1) is exact for a straight path
+    q_line = straight(3, 0.3, (0.1, 0.05))
+    np.testing.assert_allclose(link_areas(Line(0.0), q_line, L_HALF, samples=1),
+                               link_areas(Line(0.0), q_line, L_HALF), rtol=1e-13)
+
+
+def test_the_window_limits_the_path_points_that_count():
+    """Only path points inside the window count: the x-axis seen through x in [5, 6] is the
+    segment from (5, 0) to (6, 0), whose nearest point to a link centre is (5, 0)."""
+    q = straight(2, 0.0, (0.0, 1.0))
+    X, Y = link_positions(q, L_HALF)
+    window = (5.0, 6.0, -1.0, 2.0)
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF, window=window),
+                               np.hypot(5.0 - X, Y), rtol=1e-9)
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF), Y, atol=1e-12)
+    # resolution = 10, the smallest allowed grid, still gives the exact distance
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF, resolution=10), Y,
+                               atol=1e-12)
+    areas = link_areas(Line(0.0), q, L_HALF, window=window)
+    assert np.all(areas > 2 * L_HALF * 4.0)                  # every node is over 4 m away
+
+
+def test_metrics_take_a_casadi_dm_as_numbers():
+    q = straight(3, 0.4, (0.2, -0.1))
+    np.testing.assert_array_equal(link_errors(Line(0.5), ca.DM(q), L_HALF),
+                                  link_errors(Line(0.5), q, L_HALF))
+
+
+def test_casadi_normalized_errors_on_a_circle():
+    """Phi / ||grad Phi|| through CasADi where grad Phi has both components (on the sinusoid
+    dPhi/dy = 1 hides a wrong square)."""
+    q = np.array([0.3, 1.2, 0.4, -0.3, 0.2])
+    qs = ca.SX.sym("q", 5)
+    f = ca.Function("f", [qs], [normalized_link_errors(Circle(1.0), qs, L_HALF)])
+    np.testing.assert_allclose(np.asarray(f(q)).ravel(),
+                               normalized_link_errors(Circle(1.0), q, L_HALF), rtol=1e-13)
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: link_distances(Line(0.0), ca.SX.sym("q", 4), L_HALF), TypeError,
+     r"^q must be a numpy configuration here: this metric has no closed form, so it cannot be "
+     r"a CasADi expression \(Remark 1 in the paper\)$"),
+    (lambda: link_errors(Line(0.0), 3.0, L_HALF), ValueError,
+     r"^q must be a configuration \(p_x, p_y, theta_1\.\.theta_N\), got a scalar$"),
+    (lambda: link_errors(Line(0.0), ca.SX.sym("q", 5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_distances(Line(0.0), np.zeros(5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_areas(Line(0.0), np.zeros(5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window="abcd"), ValueError,
+     r"^window must be None or \(x_min, x_max, y_min, y_max\) in metres, got 'abcd'$"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 1, 0, np.inf)),
+     ValueError, r"^window must be None or four finite numbers \(x_min, x_max, y_min, y_max\), "),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 0, 0, 1)), ValueError,
+     r"^window must have x_min < x_max and y_min < y_max, got \(0, 0, 0, 1\)$"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 1, 1, 1)), ValueError,
+     r"^window must have x_min < x_max"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(1, 0, 0, 1)), ValueError,
+     r"^window must have x_min < x_max"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, resolution=9), ValueError,
+     r"^resolution must be an integer >= 10, got 9$"),
+    (lambda: normalized_link_errors(Circle(1.0), np.r_[0.5, 0.0, 0.0, 0.0], 0.5), ValueError,
+     r"^grad Phi vanishes at a link centre: Phi / \|\|grad Phi\|\| is undefined there$"),
+    (lambda: link_distances(Path.from_expression("x**2 + y**2 + 1"),
+                            np.r_[3.0, 0.0, np.zeros(6)], 0.2), ValueError,
+     r"^the path has no point within 256 m of the robot \(searched a window grown 8 times\); "
+     r"pass window=\(x_min, x_max, y_min, y_max\) to say where to look$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), L_HALF, samples=0), ValueError,
+     r"^samples must be an integer >= 1, got 0$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), L_HALF, scan=1), ValueError,
+     r"^scan must be an integer >= 2, got 1$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), 0.0), ValueError, r"^l must be > 0, got 0.0$"),
+])
+def test_refusals_of_the_metrics_say_what_they_got(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
