@@ -485,3 +485,105 @@ def test_derivative_errors_become_value_errors(monkeypatch):
     monkeypatch.setattr(paths_mod.sp, "diff", deep)
     with pytest.raises(ValueError, match="derivatives could not be built"):
         Path.from_expression("y - sin(x)")
+
+
+# --- named paths for the command line and the explorer (path_from_spec) -----------------------
+
+@pytest.mark.parametrize("spec, want", [
+    ("sinusoid", "Sinusoid(amplitude=1.0, frequency=1.0)"),
+    (" Sinusoid ", "Sinusoid(amplitude=1.0, frequency=1.0)"),
+    ("sinusoid:2,3", "Sinusoid(amplitude=2.0, frequency=3.0)"),
+    ("line", "Line(slope=0.5, intercept=0.0)"),
+    ("line:2", "Line(slope=2.0, intercept=0.0)"),
+    ("line:1,2", "Line(slope=1.0, intercept=2.0)"),
+    ("circle", "Circle(radius=2.0, center=(0.0, 0.0))"),
+    ("circle:3", "Circle(radius=3.0, center=(0.0, 0.0))"),
+    ("circle:3,1,2", "Circle(radius=3.0, center=(1.0, 2.0))"),
+    ("y - x", "Path('-x + y')"),
+])
+def test_path_from_spec_builds_the_named_path(spec, want):
+    assert repr(paths.path_from_spec(spec)) == want
+
+
+def test_path_from_spec_returns_a_path_as_it_is():
+    p = Sinusoid()
+    assert paths.path_from_spec(p) is p
+
+
+@pytest.mark.parametrize("spec, error, message", [
+    ("line:a", ValueError, r"^path 'line:a': the numbers after ':' must be comma-separated "
+                           r"reals, e.g\. line:1,1$"),
+    ("circle:x", ValueError, r"^path 'circle:x': the numbers after ':' must be comma-separated "
+                             r"reals, e\.g\. circle:2$"),
+    ("sinusoid:1", ValueError, r"^path 'sinusoid:1': sinusoid takes 0 or 2 numbers after ':' "
+                               r"\(the paper's y = sin x"),
+    ("sinusoid:1,2,3", ValueError, r"^path 'sinusoid:1,2,3': sinusoid takes 0 or 2 numbers"),
+    ("line:1,2,3", ValueError, r"^path 'line:1,2,3': line takes 0 or 1 or 2 numbers after ':' "
+                               r"\(the line y = 0\.5 x \(line:a,b for y = a x \+ b\)\)$"),
+    ("circle:1,2", ValueError, r"^path 'circle:1,2': circle takes 0 or 1 or 3 numbers"),
+    ("circle:1,2,3,4", ValueError, r"^path 'circle:1,2,3,4': circle takes 0 or 1 or 3 numbers"),
+    (3, TypeError, r"^path must be a string \(sinusoid, line, circle or an expression in x and y\) "
+                   r"or a Path, got int$"),
+])
+def test_path_from_spec_refusals_say_what_is_accepted(spec, error, message):
+    with pytest.raises(error, match=message):
+        paths.path_from_spec(spec)
+
+
+def test_names_and_reprs():
+    assert Line(2.0, 1.5).name == "line y = 2 x + 1.5"
+    assert Circle(2.5).name == "circle R = 2.5"
+    assert Sinusoid(0.5, 2.0).name == "sinusoid y = 0.5 sin(2 x)"
+    assert Sinusoid().name == "sinusoid y = sin x"
+    assert repr(Path(y - x)) == "Path('-x + y')"
+    assert repr(Line(1.0)) == "Line(slope=1.0, intercept=0.0)"
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: Line("a"), TypeError, r"^slope must be a real number"),
+    (lambda: Line(1.0, np.nan), ValueError, r"^intercept must be finite"),
+    (lambda: Circle(-1.0), ValueError, r"^radius must be > 0"),
+    (lambda: Circle(1.0, (np.nan, 0.0)), ValueError, r"^center\[0\] must be finite"),
+    (lambda: Circle(1.0, (0.0, np.inf)), ValueError, r"^center\[1\] must be finite"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a"), ca.MX.sym("b")), TypeError,
+     r"^x and y must both be SX or both MX \(CasADi cannot mix them\)$"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a", 3), ca.SX.sym("b", 2)), ValueError,
+     r"^x and y must have the same shape, got \(3, 1\) and \(2, 1\)$"),
+    (lambda: Sinusoid().phi(np.nan, ca.SX.sym("b")), ValueError, r"^x must be finite"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a"), np.nan), ValueError, r"^y must be finite"),
+])
+def test_refusals_name_the_parameter(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
+
+
+@pytest.mark.parametrize("kind", [ca.SX, ca.MX])
+def test_casadi_mixed_with_numbers_of_every_shape(kind):
+    """A symbol with a number, a list or a DM on either side; a scalar symbol against a
+    vector and a vector against a scalar: the result has the vector's shape and the values
+    of the numeric evaluation."""
+    path = Circle(1.5, center=(0.5, -0.25))
+    xs, ys = np.array([0.3, -1.0, 2.0]), np.array([0.7, 0.1, -0.4])
+    X, Y, s = kind.sym("X", 3), kind.sym("Y", 3), kind.sym("s")
+
+    def value(expr, sym, val):
+        return np.asarray(ca.Function("f", [sym], [expr])(val)).ravel()
+
+    for numeric in (ys, list(ys), ca.DM(ys)):
+        out = path.phi(X, numeric)
+        assert isinstance(out, kind) and out.shape == (3, 1)
+        np.testing.assert_allclose(value(out, X, xs), path.phi(xs, ys), rtol=1e-14)
+    for numeric in (xs, ca.DM(xs)):
+        out = path.phi(numeric, Y)
+        assert isinstance(out, kind) and out.shape == (3, 1)
+        np.testing.assert_allclose(value(out, Y, ys), path.phi(xs, ys), rtol=1e-14)
+    out = path.phi(s, ys)                                  # scalar symbol, vector number
+    assert out.shape == (3, 1)
+    np.testing.assert_allclose(value(out, s, 0.3), path.phi(0.3, ys), rtol=1e-14)
+    out = path.phi(X, 0.7)                                 # vector symbol, scalar number
+    assert out.shape == (3, 1)
+    np.testing.assert_allclose(value(out, X, xs), path.phi(xs, 0.7), rtol=1e-14)
+    gx, gy = path.grad(s, ys)                              # derivatives broadcast alike
+    assert gx.shape == gy.shape == (3, 1)
+    (hxx, _), _ = Line(0.5).hessian(X, Y)                  # a constant of the symbols' kind
+    assert isinstance(hxx, kind) and hxx.shape == (3, 1)
