@@ -587,3 +587,65 @@ def test_casadi_mixed_with_numbers_of_every_shape(kind):
     assert gx.shape == gy.shape == (3, 1)
     (hxx, _), _ = Line(0.5).hessian(X, Y)                  # a constant of the symbols' kind
     assert isinstance(hxx, kind) and hxx.shape == (3, 1)
+
+
+def _circle_points():
+    """Points outside and inside the unit circle in every direction, and their distances."""
+    angle = np.linspace(0.1, 6.2, 25)
+    r = np.r_[np.full(13, 2.0), np.full(12, 0.4)]
+    return r * np.cos(angle), r * np.sin(angle), np.abs(r - 1.0)
+
+
+def test_distance_traced_polyline_alone_is_as_fine_as_the_grid():
+    """newton_steps = 0: the distance to the traced zero set itself, accurate to about the
+    square of the grid spacing (6 mm here, so to 2e-5 m), and no better than that."""
+    px, py, true = _circle_points()
+    d = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=1000,
+                         newton_steps=0)
+    assert np.max(np.abs(d - true)) < 2e-5
+    assert np.max(np.abs(d - true)) > 1e-9               # the polish did not run
+    coarse = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=10,
+                              newton_steps=0)            # the smallest grid allowed
+    assert np.max(np.abs(coarse - true)) < 0.2
+
+
+def test_distance_newton_polish_converges_quadratically():
+    """From the polyline of a 100-point grid (error ~1e-3), three Newton steps on the
+    optimality conditions reach machine precision; two do not yet, and are then rejected."""
+    px, py, true = _circle_points()
+    d3 = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=100,
+                          newton_steps=3)
+    np.testing.assert_allclose(d3, true, rtol=0, atol=1e-14)
+    sx, sy = np.array([0.3, -1.1, 2.0, 0.1]), np.array([1.5, -0.9, 0.2, 0.05])
+    # a mixed second derivative, and a gradient of norm below 1 (a scaled, tilted ellipse)
+    for path in (Sinusoid(0.7, 1.3), Path.from_expression("0.3*(x**2 + x*y + 2*y**2 - 1)")):
+        fine = distance_to_path(path, sx, sy, window=(-5, 5, -5, 5))
+        np.testing.assert_allclose(distance_to_path(path, sx, sy, window=(-5, 5, -5, 5),
+                                                    resolution=200, newton_steps=4),
+                                   fine, rtol=0, atol=1e-13, err_msg=path.name)
+
+
+def test_distance_keeps_the_broadcast_shape_and_names_bad_input():
+    d = distance_to_path(Circle(1.0), np.zeros((2, 1)), np.array([0.5, 2.0, 3.0]),
+                         window=(-4, 4, -4, 4))
+    assert d.shape == (2, 3)
+    np.testing.assert_allclose(d, [[0.5, 1.0, 2.0]] * 2, atol=1e-12)
+    for bad, message in [
+        (dict(window=(0, 1, 0)), r"^window must be \(x_min, x_max, y_min, y_max\) of finite "
+                                 r"numbers: "),
+        (dict(window=(0, 1, 0, np.nan)), r"^window must be \(x_min, x_max, y_min, y_max\) of "
+                                         r"finite numbers: window must be finite"),
+        (dict(window=(0, 0, 0, 1)), r"^window must have x_min < x_max and y_min < y_max"),
+        (dict(window=(0, 1, 1, 1)), r"^window must have x_min < x_max and y_min < y_max"),
+        (dict(window=(-3, 3, -3, 3), resolution=9), r"^resolution must be an integer >= 10"),
+        (dict(window=(-3, 3, -3, 3), resolution=12.0), r"^resolution must be an integer >= 10"),
+        (dict(window=(-3, 3, -3, 3), resolution=True), r"^resolution must be an integer >= 10"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            distance_to_path(Circle(1.0), 0.0, 0.0, **bad)
+    assert distance_to_path(Circle(1.0), 2.0, 0.0, window=(-3, 3, -3, 3), resolution=10) \
+        == pytest.approx(1.0, abs=1e-12)
+    with pytest.raises(ValueError, match=r"^x must be finite"):
+        distance_to_path(Circle(1.0), np.nan, 0.0, window=(-3, 3, -3, 3))
+    with pytest.raises(ValueError, match=r"^y must be finite"):
+        distance_to_path(Circle(1.0), 0.0, np.inf, window=(-3, 3, -3, 3))
