@@ -16,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from snaketutor.guidance import (
+    DivergedError,
     guidance_vector,
     integral_curve,
     lyapunov_function,
@@ -278,3 +279,75 @@ def test_explorer_reports_refused_and_undefined_expressions(tmp_path, monkeypatc
         guidance_explorer(h=0)
     with pytest.raises(ValueError, match="k must be between"):
         guidance_explorer(k=50.0)
+
+
+def test_refusals_in_full():
+    """Every refusal of the guidance functions says what it got and what it wants."""
+    with pytest.raises(ValueError) as err:
+        rotation_matrix(ca.SX.sym("a", 2))
+    assert str(err.value) == "alpha must be a CasADi scalar, got shape (2, 1)"
+    with pytest.raises(TypeError) as err:
+        guidance_vector(Sinusoid(), 0.0, 0.0, ca.SX.sym("k"), 1)
+    assert str(err.value) == ("k must be a real number > 0 (the guidance gain of (9)), "
+                              "not a CasADi symbol")
+    with pytest.raises(TypeError) as err:
+        guidance_vector(Sinusoid(), 0.0, 0.0, 1.0, True)
+    assert str(err.value) == "h must be 1 or -1 (the direction of travel in (9)), got True (bool)"
+    with pytest.raises(TypeError) as err:
+        integral_curve(Sinusoid(), (0, 0), 1.0, "1", duration=1.0, dt=0.1)
+    assert str(err.value) == "h must be 1 or -1 (the direction of travel in (9)), got '1' (str)"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, 0), 1.0, 0.5, duration=1.0, dt=0.1)
+    assert str(err.value) == ("h must be 1 or -1 (the direction of travel in (9)), got 0.5; "
+                              "for the paper's sinusoid h = -1 travels towards +x")
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), np.zeros((1, 1, 2)), 1.0, 1, duration=1.0, dt=0.1)
+    assert str(err.value) == "xi0 must have shape (2,) or (m, 2), got (1, 1, 2)"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, 0), 0.0, 1, duration=1.0, dt=0.1)
+    assert str(err.value) == "k must be > 0, got 0.0"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, 0), 1.0, 1, duration=1.0, dt=0.0)
+    assert str(err.value) == "dt must be > 0, got 0.0"
+    # every function checks its path first
+    not_a_path = "path must be a snaketutor.paths.Path"
+    for call in (lambda: lyapunov_function(lambda x, y: y, 0.0, 0.0),
+                 lambda: lyapunov_rate(lambda x, y: y, 0.0, 0.0, 1.0),
+                 lambda: integral_curve(lambda x, y: y, (0, 0), 1.0, 1, 1.0, 0.1)):
+        with pytest.raises(TypeError, match=not_a_path):
+            call()
+    # the gain and the direction are checked, not just passed on
+    with pytest.raises(ValueError, match="k must be > 0"):
+        lyapunov_rate(Sinusoid(), 0.0, 0.0, -1.0)
+
+
+def test_divergence_is_reported_in_full():
+    """A diverging curve is a DivergedError (a ValueError) with the time, the bound, the step
+    and the gain; a stage point beyond the numbers guidance_vector accepts counts as diverged."""
+    with pytest.raises(DivergedError) as err:
+        integral_curve(Circle(1.0), [(1.0, 0.0), (-300.0, 0.0)], k=10.0, h=1,
+                       duration=1.0, dt=0.25)
+    assert isinstance(err.value, ValueError)
+    assert str(err.value) == (
+        "the integral curve diverged at t = 0.25 s (it left |xi| <= 3.01e+08 m): the step "
+        "0.25 s is too long for k = 10 from this start (RK4 is stable for about "
+        "k |grad Phi|^2 dt < 2.8); reduce dt")
+    with pytest.raises(DivergedError) as err:          # a stage lands beyond 1e9: refused
+        integral_curve(Circle(1.0), (1e8, 0.0), k=10.0, h=1, duration=1.0, dt=0.5)
+    assert str(err.value).startswith("the integral curve diverged at t = 0.5 s (it left "
+                                     "|xi| <= 1e+14 m): the step 0.5 s")
+    # a curve that converges within the bound is returned whole, however far it starts
+    t, xi = integral_curve(Line(0.0), (0.0, 1e5), 1.0, 1, duration=1.0, dt=0.1)
+    assert np.allclose(xi[:, 1], 1e5 * (1 - 0.1 + 0.1**2 / 2 - 0.1**3 / 6 + 0.1**4 / 24)
+                       ** np.arange(11), rtol=1e-13)
+
+
+def test_integral_curve_steps_divide_the_duration():
+    """n = ceil(duration / dt) up to rounding: 1.1 / 0.1 = 11.000000000000002 is 11 steps of
+    exactly 0.1 s; a duration far below dt is one step."""
+    t, xi = integral_curve(Line(0.0), (0.0, 1.0), 1.0, 1, duration=1.1, dt=0.1)
+    assert t.shape == (12,) and xi.shape == (12, 2)
+    assert np.allclose(np.diff(t), 0.1, rtol=1e-12) and t[0] == 0.0 and t[-1] == 1.1
+    t, xi = integral_curve(Line(0.0), (0.0, 1.0), 1.0, 1, duration=1e-12, dt=1.0)
+    assert list(t) == [0.0, 1e-12] and xi.shape == (2, 2)
+    assert np.allclose(xi[1], [-1e-12, 1.0 - 1e-12], rtol=0, atol=1e-15)   # chi = (-1, -1)
