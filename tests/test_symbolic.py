@@ -187,3 +187,90 @@ def test_kinematic_symbols_are_real_and_l_positive():
     assert px.is_real and py.is_real and l.is_positive
     assert theta.shape == (4, 1) and all(t.is_real for t in theta)
     assert [t.name for t in theta] == ["theta_1", "theta_2", "theta_3", "theta_4"]
+
+
+# --- the derivations' parts, exactly -------------------------------------------------------------
+# sympy symbols are equal only with the same name AND assumptions: these comparisons check both.
+
+
+def test_kinematic_symbols_are_the_papers_symbols():
+    px, py, l, theta = kinematic_symbols(3)
+    assert px == sp.Symbol("p_x", real=True) and py == sp.Symbol("p_y", real=True)
+    assert l == sp.Symbol("l", positive=True)
+    assert theta == sp.Matrix(sp.symbols("theta_1:4", real=True))
+
+
+def test_forward_kinematics_derivation_parts():
+    d = derive_forward_kinematics(2)
+    px, py, l, theta = d.symbols
+    assert d.symbols[:3] == kinematic_symbols(2)[:3] and theta == kinematic_symbols(2)[3]
+    X1, X2, Y1, Y2 = sp.symbols("X_1 X_2 Y_1 Y_2", real=True)
+    assert d.unknowns_x == sp.Matrix([X1, X2]) and d.unknowns_y == sp.Matrix([Y1, Y2])
+    t1, t2 = theta
+    assert d.equations_x == [sp.Eq(X1 - X2 + l * sp.cos(t1) + l * sp.cos(t2), 0),
+                             sp.Eq(X1 / 2 + X2 / 2, px)]
+    assert d.equations_y == [sp.Eq(Y1 - Y2 + l * sp.sin(t1) + l * sp.sin(t2), 0),
+                             sp.Eq(Y1 / 2 + Y2 / 2, py)]
+    # the two-link robot: the tail link's centre l (cos t1 + cos t2) / 2 behind p ... expanded
+    assert d.X == sp.Matrix([px - l * sp.cos(t1) / 2 - l * sp.cos(t2) / 2,
+                             px + l * sp.cos(t1) / 2 + l * sp.cos(t2) / 2])
+    assert d.Y == sp.Matrix([py - l * sp.sin(t1) / 2 - l * sp.sin(t2) / 2,
+                             py + l * sp.sin(t1) / 2 + l * sp.sin(t2) / 2])
+    assert d.X_paper == d.X and d.Y_paper == d.Y
+
+
+def test_each_matches_paper_can_say_false():
+    """One wrong component (x or y, or the tangential part) is enough for False."""
+    d = derive_forward_kinematics(3)
+    assert not type(d)(**{**d.__dict__, "Y_paper": -d.Y_paper}).matches_paper()
+    assert not type(d)(**{**d.__dict__, "X_paper": -d.X_paper}).matches_paper()
+    rx, ry = type(d)(**{**d.__dict__, "Y_paper": d.Y_paper * 0}).residual()
+    assert rx.is_zero_matrix and ry == d.Y
+    v = derive_link_velocities(3)
+    assert not type(v)(**{**v.__dict__, "Ydot_paper": -v.Ydot_paper}).matches_paper()
+    assert not type(v)(**{**v.__dict__, "Xdot_paper": -v.Xdot_paper}).matches_paper()
+    from snaketutor.symbolic import derive_lyapunov
+
+    g = derive_lyapunov()
+    assert not type(g)(**{**g.__dict__, "Vdot_paper": -g.Vdot_paper}).matches_paper()
+    assert not type(g)(**{**g.__dict__, "tangential": g.h}).matches_paper()
+
+
+def test_velocity_derivation_parts():
+    v = derive_link_velocities(2)
+    t = sp.Symbol("t", real=True)
+    l = sp.Symbol("l", positive=True)
+    assert v.t == t
+    px, py = sp.Function("p_x", real=True)(t), sp.Function("p_y", real=True)(t)
+    th1, th2 = (sp.Function(f"theta_{i}", real=True)(t) for i in (1, 2))
+    assert v.q_of_t == sp.Matrix([px, py, th1, th2])
+    assert all(f.is_real for f in v.q_of_t)
+    # d/dt of the two-link (4): the tail link's centre px - l (cos th1 + cos th2) / 2
+    want_x = px.diff(t) + l * (sp.sin(th1) * th1.diff(t) + sp.sin(th2) * th2.diff(t)) / 2
+    want_y = py.diff(t) - l * (sp.cos(th1) * th1.diff(t) + sp.cos(th2) * th2.diff(t)) / 2
+    assert sp.simplify(v.Xdot[0] - want_x) == 0 and sp.simplify(v.Ydot[0] - want_y) == 0
+    assert sp.simplify(v.Xdot_paper[0] - want_x) == 0
+    assert sp.simplify(v.Ydot_paper[0] - want_y) == 0
+
+
+def test_lyapunov_derivation_parts():
+    from snaketutor.symbolic import derive_lyapunov
+
+    d = derive_lyapunov()
+    t = sp.Symbol("t", real=True)
+    k, h = sp.Symbol("k", positive=True), sp.Symbol("h", real=True)
+    assert (d.t, d.k, d.h) == (t, k, h)
+    xt, yt = sp.Function("x", real=True)(t), sp.Function("y", real=True)(t)
+    assert d.xi == sp.Matrix([xt, yt]) and d.xi[0].is_real and d.xi[1].is_real
+    Phi = sp.Function("Phi", real=True)
+    assert d.Phi == Phi and d.e == Phi(xt, yt) and d.V == Phi(xt, yt) ** 2 / 2
+    gx, gy = sp.diff(Phi(xt, yt), xt), sp.diff(Phi(xt, yt), yt)
+    assert d.grad == sp.Matrix([gx, gy])
+    e = Phi(xt, yt)
+    assert d.chi == sp.Matrix([-h * gy - k * e * gx, h * gx - k * e * gy])
+    assert d.tangential == 0
+    assert sp.expand(d.Vdot_chain - e * (gx * xt.diff(t) + gy * yt.diff(t))) == 0
+    assert sp.expand(d.Vdot_raw - e * (gx * d.chi[0] + gy * d.chi[1])) == 0
+    assert d.Vdot == -k * (gx**2 + gy**2) * e**2 and d.Vdot_paper == d.Vdot
+    x, y = sp.symbols("x y", real=True)
+    assert d.in_xy(d.e) == Phi(x, y) and d.in_xy(d.V) == Phi(x, y) ** 2 / 2
