@@ -143,7 +143,9 @@ def _numeric_value(node: ast.AST):
                 return a * b
             if isinstance(node.op, ast.Div):
                 return a / b if b != 0 else math.inf
-            value = abs(a) ** b if a != 0 else 0.0  # magnitude only
+            if a == 0:                    # 0**b: 0 for b > 0, 1 for b = 0, 1/0 for b < 0
+                return 0.0 if b > 0 else (1.0 if b == 0 else math.inf)
+            value = abs(a) ** b           # magnitude only
             return value if isinstance(value, float) else math.inf
         except (OverflowError, ZeroDivisionError, ValueError):
             return math.inf
@@ -214,7 +216,7 @@ def _check_tree(node: ast.AST) -> None:
                               "absolute value")
             base = _numeric_value(node.left)
             if base is not None and exponent is not None and base != 0:
-                if abs(exponent) * math.log10(abs(base)) > 300:
+                if exponent * math.log10(abs(base)) > 300:   # |base|**exponent > 1e300
                     raise _refuse("a power of numbers whose value exceeds 1e300")
         return
     if isinstance(node, ast.Call):
@@ -277,11 +279,11 @@ def _check_size(tree: ast.AST, nodes: list) -> None:
 
 def _check_numbers(node: ast.AST) -> None:
     """Refuse a purely numeric part whose magnitude exceeds MAX_NUMBER (it would overflow to
-    inf when evaluated)."""
+    inf when evaluated), a lone number such as 1e301 included."""
     stack = [node]
     while stack:
         n = stack.pop()
-        if isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Call)):
+        if isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Call, ast.Constant)):
             value = _numeric_value(n)
             if value is not None:
                 if math.isnan(value):

@@ -649,3 +649,164 @@ def test_distance_keeps_the_broadcast_shape_and_names_bad_input():
         distance_to_path(Circle(1.0), np.nan, 0.0, window=(-3, 3, -3, 3))
     with pytest.raises(ValueError, match=r"^y must be finite"):
         distance_to_path(Circle(1.0), 0.0, np.inf, window=(-3, 3, -3, 3))
+
+
+# --- the parser's refusals, in full, and its limits at their boundaries ---------------------
+
+ALLOWED = ("Allowed: numbers, the variables x and y, the constants pi and e, + - * / ** and "
+           "parentheses, and the functions sin(), cos(), tan(), exp(), log(), sqrt(), sinh(), "
+           "cosh(), tanh(), asin(), acos(), atan(), atan2().")
+
+
+def _uses(what):
+    return f"expression refused: it uses {what}, which is not allowed. {ALLOWED}"
+
+
+NOT_FINITE = ("expression refused: a purely numeric part of it is not finite or larger than "
+              "1e+300 in magnitude (such as 1/0, log(0) or exp(10**15): inf when evaluated)")
+NOT_REAL = ("expression refused: a purely numeric part of it is not a real number (such as "
+            "acos(2) or log(-1))")
+BIG_EXPONENT = _uses("a numeric exponent larger than 100 in absolute value")
+ONE_EXPRESSION = ("expression refused: it has several lines or statements; a potential is one "
+                  "expression, e.g. y - sin(x)")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("x" * 501, "expression refused: it is 501 characters long; at most 500 are allowed"),
+    ("x # c", "expression refused: it contains '#', a comment; a potential is one expression, "
+              "e.g. y - sin(x)"),
+    ("x; y", ONE_EXPRESSION), ("x\ny", ONE_EXPRESSION), ("x\r+ y", ONE_EXPRESSION),
+    ("  ", "expression refused: it is empty. Type a potential such as y - sin(x)"),
+    ("x +", "expression refused: it does not parse (invalid syntax). Write it in Python "
+            "syntax, e.g. y - 0.5*sin(1.5*x), with ** for powers"),
+    ("__x + y", _uses("the name '__x' (double-underscore names are internals)")),
+    ("x.y", _uses("attribute access (a dot, as in a.b)")),
+    ("x + 1000000000000001", _uses("an integer literal larger than 1e+15")),
+    ("True", _uses("the constant True")), ("None", _uses("the constant None")),
+    ("...", _uses("the constant Ellipsis")), ("'s'", _uses("a string")),
+    ("b's'", _uses("a string")), ("1j", _uses("a complex number (such as 1j)")),
+    ("1e999", _uses("a non-finite number (such as 1e999)")),
+    ("sin", _uses("the function name 'sin' without a call")),
+    ("z", _uses("the name 'z' (a potential is a function of x and y only)")),
+    ("not x", _uses("the operator 'not'")), ("~x", _uses("the operator '~'")),
+    ("x // y", _uses("the operator //")), ("x % y", _uses("the operator %")),
+    ("x @ y", _uses("the operator @")), ("x & y", _uses("the operator &")),
+    ("x | y", _uses("the operator |")), ("x ^ y", _uses("the operator ^ (use ** for powers)")),
+    ("x << y", _uses("the operator <<")), ("x >> y", _uses("the operator >>")),
+    ("sin(x)(y)", _uses("a call of something other than a function name (such as sin(x))")),
+    ("foo(x)", _uses("the function 'foo'")),
+    ("sin(x, k=1)", _uses("keyword arguments")), ("sin(*x)", _uses("starred arguments")),
+    ("atan2(x)", "expression refused: atan2() takes 2 arguments, got 1"),
+    ("sin(x, y)", "expression refused: sin() takes 1 argument, got 2"),
+    ("[x]", _uses("a list")), ("(x, y)", _uses("a tuple (a comma)")), ("{x}", _uses("a set")),
+    ("{x: y}", _uses("a dictionary")), ("x[0]", _uses("indexing or slicing (brackets)")),
+    ("x if y else 1", _uses("a conditional expression (if/else)")),
+    ("x < y", _uses("a comparison")), ("x and y", _uses("and/or")),
+    ("(z := 1)", _uses("an assignment expression (:=)")), ("lambda: 1", _uses("a lambda function")),
+    ("[a for a in b]", _uses("a comprehension")), ("{a for a in b}", _uses("a comprehension")),
+    ("{a: a for a in b}", _uses("a comprehension")),
+    ("(a for a in b)", _uses("a generator expression")), ("f'{x}'", _uses("a string")),
+    ("x**100.5", BIG_EXPONENT), ("x**-101", BIG_EXPONENT), ("x**(-(-101))", BIG_EXPONENT),
+    ("x**(pi*32)", BIG_EXPONENT), ("x**(e*37)", BIG_EXPONENT), ("x**(E*37)", BIG_EXPONENT),
+    ("x**(50+51)", BIG_EXPONENT), ("x**(150-49)", BIG_EXPONENT), ("x**(202/2)", BIG_EXPONENT),
+    ("x**(1/0)", BIG_EXPONENT), ("x**(2**7)", BIG_EXPONENT), ("x**((-2)**7)", BIG_EXPONENT),
+    ("x**exp(5)", BIG_EXPONENT), ("x**log(0)", BIG_EXPONENT), ("x**exp(1000)", BIG_EXPONENT),
+    ("x**acos(2)", BIG_EXPONENT), ("x**(0**-1)", BIG_EXPONENT),
+    ("x**(1e200**2)", _uses("a power of numbers whose value exceeds 1e300")),
+    ("1e10**31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("(-1e10)**31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("1e-10**-31 + x", _uses("a power of numbers whose value exceeds 1e300")),   # 1e310
+    ("0**-1 + x", NOT_FINITE), ("x + 1e301", NOT_FINITE), ("x - 1e301", NOT_FINITE),
+    ("1e300*10 + x", NOT_FINITE), ("-1e300*10 + x", NOT_FINITE), ("x + +1e301", NOT_FINITE),
+    ("y + 1e299 * 10 - 1e300 * 10", NOT_FINITE), ("1/0 + x", NOT_FINITE),
+    ("log(0) + x", NOT_FINITE), ("x - exp(1000)", NOT_FINITE), ("1e300 + 1e300 + x", NOT_FINITE),
+    ("2e300 - 1e299 + x", NOT_FINITE), ("x + 1e200 * 1e101", NOT_FINITE),
+    ("x*(1e300 + 1e300)", NOT_FINITE),
+    ("acos(2) + x", NOT_REAL), ("x + log(-1)", NOT_REAL), ("asin(-2) + x", NOT_REAL),
+    ("sqrt(-1) + x", NOT_REAL),
+    ("-" * 23 + "x", "expression refused: it is nested more than 24 levels deep"),
+    ("sin(cos(exp(tan(x))))", "expression refused: it nests functions more than 3 deep (as in "
+                              "sin(cos(exp(tan(x)))) and deeper), which makes its second "
+                              "derivatives too large"),
+    ("+".join(["sin(x)"] * 11), "expression refused: it calls 11 functions; at most 10 are "
+                                "allowed, so that its derivatives stay quick to compute"),
+    ("+".join(["x"] * 31), "expression refused: it has 61 parts (numbers, names, operators, "
+                           "calls); at most 60 are allowed, so that its derivatives stay quick "
+                           "to compute"),
+])
+def test_parser_refusals_in_full(text, message):
+    with pytest.raises(ValueError) as err:
+        parse_expression(text)
+    assert str(err.value) == message
+
+
+NOT_SMOOTH = {
+    "abs": "abs(.) has a kink at 0", "Abs": "Abs(.) has a kink at 0",
+    "sign": "sign(.) jumps at 0", "sgn": "sign(.) jumps at 0",
+    "floor": "floor(.) jumps at every integer", "ceil": "ceil(.) jumps at every integer",
+    "ceiling": "ceiling(.) jumps at every integer", "round": "round(.) jumps",
+    "min": "min(.) has a kink where its arguments are equal",
+    "max": "max(.) has a kink where its arguments are equal",
+    "Min": "Min(.) has a kink where its arguments are equal",
+    "Max": "Max(.) has a kink where its arguments are equal",
+    "Heaviside": "Heaviside(.) jumps at 0", "heaviside": "Heaviside(.) jumps at 0",
+    "mod": "mod(.) jumps",
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOT_SMOOTH))
+def test_non_smooth_functions_refused_saying_why(name):
+    with pytest.raises(ValueError) as err:
+        parse_expression(f"y - {name}(x)")
+    assert str(err.value) == (
+        f"expression refused: {NOT_SMOOTH[name]}, so the potential would not be twice "
+        "continuously differentiable (the paper's (6) asks for a C^2 potential: the guidance "
+        "field (9) needs its gradient everywhere). Use a smooth function instead, e.g. "
+        f"sqrt(x**2 + 0.01) for a rounded |x|. {ALLOWED}")
+
+
+def test_parser_limits_are_inclusive():
+    """Each limit admits its boundary value: 500 characters, 10**15, |exponent| 100, numbers up
+    to 1e300, 60 parts, 10 calls, functions 3 deep, 24 levels."""
+    assert parse_expression("x +" + " " * 496 + "y") == x + y              # 500 characters
+    assert parse_expression("x + 1000000000000000") == x + 10**15
+    assert parse_expression("x**100") == x**100 and parse_expression("x**-100") == x**-100
+    assert parse_expression("x**(pi*31)") == x ** (31 * sp.pi)
+    assert parse_expression("x**(e*36)") == x ** (36 * sp.E)
+    assert parse_expression("1e10**30 + x") == x + sp.Float(1e300)
+    # the sign of the exponent counts: 0.1**-31 is 1e31, 1e10**-31 is 1e-310 (both allowed)
+    assert parse_expression("0.1**(-31) + x") == x + sp.Float(0.1) ** -31
+    assert parse_expression("1e10**-31 + x") == x + sp.Float(1e10) ** -31
+    assert parse_expression("0**50 + x") == x and parse_expression("(-0.0)**99 + x") == x
+    assert parse_expression("0**0 + x") == x + 1
+    assert parse_expression("1e300*1.0 + x") == x + sp.Float(1e300)
+    assert parse_expression("x - 1e300") == x - sp.Float(1e300)
+    sixty = "(-x+x+x+x+x)+" + "+".join(["(x+x+x+x+x)"] * 5)                # 60 parts
+    assert parse_expression(sixty) == 28 * x
+    with pytest.raises(ValueError, match="it has 61 parts"):
+        parse_expression("-" + sixty)
+    assert parse_expression("+".join(["sin(x)"] * 10)) == 10 * sp.sin(x)
+    assert parse_expression("sin(cos(exp(x)))") == sp.sin(sp.cos(sp.exp(x)))
+    assert parse_expression("-" * 22 + "x") == x                         # 24 levels with x
+    assert parse_expression("(" * 150 + "x" + ")" * 150) == x            # parentheses: no level
+
+
+def test_parser_builds_the_expression_node_by_node():
+    """Integers stay exact, floats are floats, every operator and name means what it says."""
+    assert parse_expression("x/2 + 3*y - 1.5") == x / 2 + 3 * y - sp.Float(1.5)
+    assert parse_expression("x/2").args == (sp.Rational(1, 2), x)
+    assert parse_expression("x - y") == x - y and parse_expression("x*y") == x * y
+    assert parse_expression("x**y") == x**y and parse_expression("x/y") == x / y
+    assert parse_expression("+x - (-y)") == x + y
+    assert parse_expression("pi*x + e*y + E") == sp.pi * x + sp.E * y + sp.E
+    for name, (arity, twin) in expressions.ALLOWED_FUNCTIONS.items():
+        args = "x" if arity == 1 else "y, x"
+        want = twin(x) if arity == 1 else twin(y, x)
+        assert parse_expression(f"{name}({args})") == want, name
+    assert parse_expression("sin(1e300*10) + x") == x + sp.sin(sp.Float(1e301))
+
+
+def test_non_string_refused_in_full():
+    with pytest.raises(TypeError) as err:
+        parse_expression(3)
+    assert str(err.value) == "text must be a string, got int"
