@@ -546,3 +546,72 @@ def test_casadi_normalized_errors_on_a_circle():
 def test_refusals_of_the_metrics_say_what_they_got(call, error, message):
     with pytest.raises(error, match=message):
         call()
+
+
+def test_distances_grow_the_window_until_the_path_is_inside(monkeypatch):
+    """With window=None the search window is the link centres' bounding box grown by a margin
+    of max(1 m, the box's extent), doubled until the path is inside and no farther than the
+    window's edge; a given window and the resolution are handed to distance_to_path as they
+    are."""
+    from snaketutor import shape_metrics
+    from snaketutor.paths import distance_to_path
+
+    calls = []
+
+    def spy(path, x, y, *, window, resolution=400, newton_steps=30):
+        calls.append((tuple(float(w) for w in window), resolution))
+        return distance_to_path(path, x, y, window=window, resolution=resolution,
+                                newton_steps=newton_steps)
+
+    monkeypatch.setattr(shape_metrics, "distance_to_path", spy)
+    q = np.r_[3.0, -1.0, 0.0, 0.0, 0.0]           # centres (2.5, 3, 3.5) at y = -1: extent 1 m
+    far = Line(0.0, intercept=9.0)
+    np.testing.assert_allclose(link_distances(far, q, 0.25, resolution=50), -10.0, atol=1e-9)
+    assert [c[1] for c in calls] == [50] * 5
+    np.testing.assert_allclose([c[0] for c in calls],
+                               [(2.5 - m, 3.5 + m, -1.0 - m, -1.0 + m) for m in (1, 2, 4, 8, 16)])
+    calls.clear()
+    np.testing.assert_allclose(link_areas(far, q, 0.25, window=(0, 5, 0, 10), resolution=30),
+                               0.5 * 10.0, atol=1e-9)
+    assert set(calls) == {((0.0, 5.0, 0.0, 10.0), 30)}
+    calls.clear()
+    q_wide = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # centres -2..2 at y = 0: extent 4 m
+    np.testing.assert_allclose(link_distances(far, q_wide, 0.5), -9.0, atol=1e-9)
+    np.testing.assert_allclose([c[0] for c in calls],
+                               [(-2.0 - m, 2.0 + m, -m, m) for m in (4, 8, 16)])
+    assert [c[1] for c in calls] == [400] * 3
+
+
+def test_resolution_must_be_an_integer():
+    with pytest.raises(ValueError) as err:
+        link_distances(Line(0.0), np.zeros(4), L_HALF, resolution=20.0)
+    assert str(err.value) == "resolution must be an integer >= 10, got 20.0"
+    with pytest.raises(ValueError) as err:
+        link_areas(Line(0.0), np.zeros(4), L_HALF, resolution=True)
+    assert str(err.value) == "resolution must be an integer >= 10, got True"
+
+
+def test_chord_configuration_takes_the_nearest_of_two_roots_on_two_lines():
+    """Two parallel lines 0.27 m apart: from a joint on the first, the circle of radius 2 l
+    meets the second line 0.735 rad below the first one's direction too; the chord stays on the
+    first line (the root nearest the previous angle, not the smallest or the first found)."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    path = Path.from_expression("(y - 0.5*x)*(y - 0.5*x + 0.3)")
+    l = 0.2
+    q = chord_configuration(path, (0.0, 0.0), 4, l)
+    np.testing.assert_allclose(q[2:], math.atan(0.5), atol=1e-12)
+    (xt, yt), _ = link_ends(q, l)
+    for i in range(4):   # the other root is really there, ahead within +-90 degrees
+        roots = _roots_around(path, (xt[i], yt[i]), l, q[2 + i])
+        np.testing.assert_allclose(roots[[0, -1]], [math.atan(0.5) - math.asin(0.3 / 1.25**0.5
+                                                     / (2 * l)), math.atan(0.5)], atol=1e-4)
+
+
+def test_link_areas_documented_defaults():
+    """samples = 16, scan = 65 and resolution = 400 unless said otherwise (bit for bit)."""
+    q = np.r_[0.3, 0.2, 0.4, -0.3, 0.9, 0.1]
+    default = link_areas(Sinusoid(), q, 0.5)
+    assert np.array_equal(default, link_areas(Sinusoid(), q, 0.5, samples=16, scan=65,
+                                              resolution=400))
+    assert not np.array_equal(default, link_areas(Sinusoid(), q, 0.5, samples=17))
