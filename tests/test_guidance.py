@@ -309,6 +309,18 @@ def test_refusals_in_full():
     with pytest.raises(ValueError) as err:
         integral_curve(Sinusoid(), (0, 0), 1.0, 1, duration=1.0, dt=0.0)
     assert str(err.value) == "dt must be > 0, got 0.0"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, 0), 1.0, 1, duration=0.0, dt=0.1)
+    assert str(err.value) == "duration must be > 0, got 0.0"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, np.nan), 1.0, 1, duration=1.0, dt=0.1)
+    assert str(err.value) == "xi0 must contain only finite values (no nan or inf)"
+    with pytest.raises(ValueError) as err:
+        integral_curve(Sinusoid(), (0, 0, 0), 1.0, 1, duration=1.0, dt=0.1)
+    assert str(err.value) == "xi0 must have length 2 along its last axis, got shape (3,)"
+    with pytest.raises(ValueError) as err:
+        rotation_matrix([0.0, np.inf])
+    assert str(err.value) == "alpha must contain only finite values (no nan or inf)"
     # every function checks its path first
     not_a_path = "path must be a snaketutor.paths.Path"
     for call in (lambda: lyapunov_function(lambda x, y: y, 0.0, 0.0),
