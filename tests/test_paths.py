@@ -722,6 +722,11 @@ ONE_EXPRESSION = ("expression refused: it has several lines or statements; a pot
     ("log(0) + x", NOT_FINITE), ("x - exp(1000)", NOT_FINITE), ("1e300 + 1e300 + x", NOT_FINITE),
     ("2e300 - 1e299 + x", NOT_FINITE), ("x + 1e200 * 1e101", NOT_FINITE),
     ("x*(1e300 + 1e300)", NOT_FINITE),
+    ("(1/0)*x + 2**2", NOT_FINITE),          # a good numeric part does not end the search
+    ("1e4**75.1 + x", _uses("a power of numbers whose value exceeds 1e300")),   # 10**300.4
+    ("1e10**+31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("x**(20/0.1)", BIG_EXPONENT), ("x**(101*1**2)", BIG_EXPONENT),
+    ("x**(101*0**0)", BIG_EXPONENT),          # 0**0 is 1
     ("acos(2) + x", NOT_REAL), ("x + log(-1)", NOT_REAL), ("asin(-2) + x", NOT_REAL),
     ("sqrt(-1) + x", NOT_REAL),
     ("-" * 23 + "x", "expression refused: it is nested more than 24 levels deep"),
@@ -779,6 +784,13 @@ def test_parser_limits_are_inclusive():
     assert parse_expression("1e10**-31 + x") == x + sp.Float(1e10) ** -31
     assert parse_expression("0**50 + x") == x and parse_expression("(-0.0)**99 + x") == x
     assert parse_expression("0**0 + x") == x + 1
+    # the numeric exponents are evaluated as written: 150 - 100, 1/2, 5/1, 0**2 = 0**0.5 = 0,
+    # 60 * 0**0 = 60
+    assert parse_expression("x**(150-100)") == x**50
+    assert parse_expression("x**(1/2)") == sp.sqrt(x)
+    assert parse_expression("x**(5/1)") == x**5
+    assert parse_expression("x**(101*0**2)") == 1 and parse_expression("x**(0**0.5)") == 1
+    assert parse_expression("x**(60*0**0)") == x**60
     assert parse_expression("1e300*1.0 + x") == x + sp.Float(1e300)
     assert parse_expression("x - 1e300") == x - sp.Float(1e300)
     sixty = "(-x+x+x+x+x)+" + "+".join(["(x+x+x+x+x)"] * 5)                # 60 parts
@@ -810,3 +822,16 @@ def test_non_string_refused_in_full():
     with pytest.raises(TypeError) as err:
         parse_expression(3)
     assert str(err.value) == "text must be a string, got int"
+
+
+def test_parser_refuses_outside_the_real_domain_without_warnings():
+    """acos(2), asin(-2), log(0): refused in words, and numpy's own RuntimeWarnings silenced."""
+    import warnings
+
+    for text, message in (("acos(2) + x", NOT_REAL), ("asin(-2) + x", NOT_REAL),
+                          ("log(0) + x", NOT_FINITE), ("sqrt(-1) + x", NOT_REAL)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(ValueError) as err:
+                parse_expression(text)
+        assert str(err.value) == message, text
