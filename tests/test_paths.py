@@ -835,3 +835,57 @@ def test_parser_refuses_outside_the_real_domain_without_warnings():
             with pytest.raises(ValueError) as err:
                 parse_expression(text)
         assert str(err.value) == message, text
+
+
+# --- more from mutation testing -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("window, point", [
+    ((-1, 1, -2, 2), (-0.5, 0.0)), ((-1, 1, -2, 2), (0.5, 0.0)),     # foot on x_min, x_max
+    ((-2, 2, -1, 1), (0.0, -0.5)), ((-2, 2, -1, 1), (0.0, 0.5)),     # foot on y_min, y_max
+])
+def test_distance_foot_point_on_the_window_edge_counts_as_inside(window, point):
+    """The window is closed: a foot point exactly on its edge is inside, so the Newton-polished
+    distance is kept (the traced polyline alone is off by about 1e-5 here)."""
+    d = distance_to_path(Circle(1.0), *point, window=window)
+    assert d == pytest.approx(0.5, abs=1e-13)
+    assert abs(distance_to_path(Circle(1.0), *point, window=window, newton_steps=0) - 0.5) > 1e-7
+
+
+def test_distance_window_test_uses_each_coordinate():
+    """A foot point (2, -1) inside x in [0.5, 3.5], y in [-3, 3]: its y below x_min is no
+    reason to drop it."""
+    d = distance_to_path(Circle(1.0, center=(2.0, 0.0)), 2.0, -0.5, window=(0.5, 3.5, -3, 3))
+    assert d == pytest.approx(0.5, abs=1e-13)
+
+
+def test_distance_of_many_points_at_once():
+    """More points than one chunk of the point-to-segment search: every one is answered."""
+    a = np.linspace(0.0, 2 * np.pi, 7000, endpoint=False)
+    d = distance_to_path(Circle(1.0), 1.5 * np.cos(a), 1.5 * np.sin(a), window=(-2, 2, -2, 2))
+    assert d.shape == (7000,)
+    np.testing.assert_allclose(d, 0.5, rtol=0, atol=1e-12)
+
+
+def test_path_names_and_refusals_in_full():
+    assert Sinusoid().name == "sinusoid y = sin x"
+    assert Sinusoid(amplitude=1.0, frequency=2.0).name == "sinusoid y = 1 sin(2 x)"
+    assert Sinusoid(amplitude=2.0, frequency=1.0).name == "sinusoid y = 2 sin(1 x)"
+    assert Path.from_expression("y - x", name="mine").name == "mine"
+    for call, error, message in [
+        (lambda: Sinusoid(amplitude=np.nan), ValueError, "amplitude must be finite, got nan"),
+        (lambda: Sinusoid(frequency=0.0), ValueError, "frequency must be > 0, got 0.0"),
+        (lambda: Path("y - x"), TypeError,
+         "expr must be a sympy expression; to build a path from text use "
+         "Path.from_expression(text), which parses it safely"),
+        (lambda: Path.from_expression("y + acos(x**2 + 2)"), ValueError,
+         "expression refused: y + acos(x**2 + 2) is not a finite real number anywhere on the "
+         "sample x, y in [-10, 10] (e.g. acos of a number larger than 1, or an exp that "
+         "overflows), so it defines no path"),
+        (lambda: Line(0.0).phi(-2e9, 0.0), ValueError,
+         "x must be at most 1e+09 in magnitude, got -2e+09"),
+    ]:
+        with pytest.raises(error) as err:
+            call()
+        assert str(err.value) == message
+    assert Line(0.0).phi(1e9, -1e9) == -1e9 and Line(1.0).phi(-1e9, 0.0) == 1e9   # inclusive
