@@ -889,3 +889,19 @@ def test_path_names_and_refusals_in_full():
             call()
         assert str(err.value) == message
     assert Line(0.0).phi(1e9, -1e9) == -1e9 and Line(1.0).phi(-1e9, 0.0) == 1e9   # inclusive
+
+
+def test_path_refuses_symbolic_infinities_and_other_symbols_in_full():
+    """A sympy potential built by hand (not parsed) is checked too: every kind of infinity, nan
+    and I is refused in words, and extra symbols are named, sorted."""
+    z, a = sp.symbols("z a")
+    with pytest.raises(ValueError) as err:
+        Path(x + y + z + a)
+    assert str(err.value) == ("expr must be an expression in x and y only (the real symbols "
+                              "snaketutor.paths.x, snaketutor.paths.y); it also uses a, z")
+    for expr in (y + sp.zoo * x, y + sp.oo * x, y - sp.oo * x, y + sp.nan * x, y + sp.I * x,
+                 y + sp.zoo, x + sp.oo, x - sp.oo):
+        with pytest.raises(ValueError) as err:
+            Path(expr)
+        assert str(err.value) == ("expression refused: it is not finite and real (division by "
+                                  "zero, log(0) or a complex number)"), expr
