@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from snaketutor import expressions, paths
 from snaketutor.expressions import parse_expression
-from snaketutor.paths import Circle, Line, Path, Sinusoid, distance_to_path, x, y
+from snaketutor.paths import Circle, Line, Path, Sinusoid, check_path, distance_to_path, x, y
 
 FAST = settings(max_examples=40, deadline=None)
 coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)  # [m]
@@ -905,3 +905,33 @@ def test_path_refuses_symbolic_infinities_and_other_symbols_in_full():
             Path(expr)
         assert str(err.value) == ("expression refused: it is not finite and real (division by "
                                   "zero, log(0) or a complex number)"), expr
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: Path(sp.Abs(x) - y), ValueError,
+     "expression refused: Abs(x) is not differentiable everywhere, and the potential must be "
+     "C^2 ((6) in the paper). (sympy writes sqrt(x**2) as Abs(x) for a real x.)"),
+    (lambda: Path(sp.Integer(3)), ValueError,
+     "expression refused: 3 does not depend on x or y, so its zero set is empty or the whole "
+     "plane: it defines no path"),
+    (lambda: check_path("circle"), TypeError,
+     "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
+     "Path.from_expression('y - sin(x)')), got str"),
+    (lambda: Line(0.0).phi(1j, 0.0), TypeError, "x must be real numbers, got complex values"),
+    (lambda: Line(0.0).phi(0.0, np.array([1j])), TypeError,
+     "y must be real numbers, got complex values"),
+    (lambda: Line(0.0).phi("a", 0.0), TypeError,
+     "x must be a real number, a numpy array or a CasADi SX/MX expression, got str"),
+    (lambda: Line(0.0).phi(0.0, [[1.0], [1.0, 2.0]]), TypeError,
+     "y must be a real number, a numpy array or a CasADi SX/MX expression, got list"),
+])
+def test_potential_and_point_refusals_in_full(call, error, message):
+    with pytest.raises(error) as err:
+        call()
+    assert str(err.value) == message
+
+
+def test_integer_points_are_evaluated_as_floats():
+    assert Line(0.5, intercept=1).phi(2, 3) == 1.0
+    value = Circle(1.0).phi(np.array([2, 0]), np.array([0, 3]))
+    assert value.dtype == float and list(value) == [3.0, 8.0]
