@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import builtins
+import math
 import os
 import subprocess
 import sys
@@ -22,7 +23,7 @@ from hypothesis import strategies as st
 
 from snaketutor import expressions, paths
 from snaketutor.expressions import parse_expression
-from snaketutor.paths import Circle, Line, Path, Sinusoid, distance_to_path, x, y
+from snaketutor.paths import Circle, Line, Path, Sinusoid, check_path, distance_to_path, x, y
 
 FAST = settings(max_examples=40, deadline=None)
 coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)  # [m]
@@ -46,6 +47,23 @@ def test_ready_made_expressions_are_the_papers():
     assert sp.simplify(Sinusoid(2.0, 3.0).expr - (y - 2 * sp.sin(3 * x))) == 0
     assert sp.expand(Circle(2.0).expr - (x**2 + y**2 - 4)) == 0       # text below (6)
     assert sp.expand(Circle(1.0, (1.0, 2.0)).expr - ((x - 1) ** 2 + (y - 2) ** 2 - 1)) == 0
+
+
+def test_default_parameters_are_the_documented_ones():
+    """Line(a) passes through the origin (the command line's 'line' is Line(0.5)); Sinusoid()
+    is y = sin x; Circle(R) is centred on the origin."""
+    line = Line(0.5)
+    assert line.intercept == 0.0 and line.slope == 0.5
+    assert sp.expand(line.expr - (y - x / 2)) == 0
+    assert line.phi(0.0, 0.0) == 0.0 and line.phi(2.0, 1.0) == 0.0
+    assert paths.path_from_spec("line").phi(0.0, 0.0) == 0.0
+    assert paths.path_from_spec("line").intercept == 0.0
+    s = Sinusoid()
+    assert (s.amplitude, s.frequency) == (1.0, 1.0)
+    assert s.phi(math.pi / 2, 1.0) == pytest.approx(0.0, abs=1e-15)
+    c = Circle(2.0)
+    assert c.center == (0.0, 0.0)
+    assert c.phi(0.0, 0.0) == -4.0 and c.phi(0.0, 2.0) == 0.0
 
 
 @FAST
@@ -406,6 +424,14 @@ def test_distance_to_sinusoid_matches_brute_force():
     assert np.allclose(d, brute, atol=1e-9)
 
 
+def test_distance_counts_only_the_path_inside_the_window():
+    """The x-axis seen through the window x in [5, 6]: the segment from (5, 0) to (6, 0). The
+    Newton polish must not move the foot point onto the part of the path outside the window."""
+    px, py = np.array([0.0, 5.5, 7.0]), np.array([1.0, 1.0, 0.5])
+    d = distance_to_path(Line(0.0), px, py, window=(5.0, 6.0, -1.0, 2.0))
+    np.testing.assert_allclose(d, [math.hypot(5.0, 1.0), 1.0, math.hypot(1.0, 0.5)], rtol=1e-9)
+
+
 def test_distance_bad_input():
     with pytest.raises(ValueError, match="no point inside window"):
         distance_to_path(Circle(1.0), 0.0, 0.0, window=(5, 6, 5, 6))
@@ -459,3 +485,453 @@ def test_derivative_errors_become_value_errors(monkeypatch):
     monkeypatch.setattr(paths_mod.sp, "diff", deep)
     with pytest.raises(ValueError, match="derivatives could not be built"):
         Path.from_expression("y - sin(x)")
+
+
+# --- named paths for the command line and the explorer (path_from_spec) -----------------------
+
+@pytest.mark.parametrize("spec, want", [
+    ("sinusoid", "Sinusoid(amplitude=1.0, frequency=1.0)"),
+    (" Sinusoid ", "Sinusoid(amplitude=1.0, frequency=1.0)"),
+    ("sinusoid:2,3", "Sinusoid(amplitude=2.0, frequency=3.0)"),
+    ("line", "Line(slope=0.5, intercept=0.0)"),
+    ("line:2", "Line(slope=2.0, intercept=0.0)"),
+    ("line:1,2", "Line(slope=1.0, intercept=2.0)"),
+    ("circle", "Circle(radius=2.0, center=(0.0, 0.0))"),
+    ("circle:3", "Circle(radius=3.0, center=(0.0, 0.0))"),
+    ("circle:3,1,2", "Circle(radius=3.0, center=(1.0, 2.0))"),
+    ("y - x", "Path('-x + y')"),
+])
+def test_path_from_spec_builds_the_named_path(spec, want):
+    assert repr(paths.path_from_spec(spec)) == want
+
+
+def test_path_from_spec_returns_a_path_as_it_is():
+    p = Sinusoid()
+    assert paths.path_from_spec(p) is p
+
+
+@pytest.mark.parametrize("spec, error, message", [
+    ("line:a", ValueError, r"^path 'line:a': the numbers after ':' must be comma-separated "
+                           r"reals, e.g\. line:1,1$"),
+    ("circle:x", ValueError, r"^path 'circle:x': the numbers after ':' must be comma-separated "
+                             r"reals, e\.g\. circle:2$"),
+    ("sinusoid:1", ValueError, r"^path 'sinusoid:1': sinusoid takes 0 or 2 numbers after ':' "
+                               r"\(the paper's y = sin x"),
+    ("sinusoid:1,2,3", ValueError, r"^path 'sinusoid:1,2,3': sinusoid takes 0 or 2 numbers"),
+    ("line:1,2,3", ValueError, r"^path 'line:1,2,3': line takes 0 or 1 or 2 numbers after ':' "
+                               r"\(the line y = 0\.5 x \(line:a,b for y = a x \+ b\)\)$"),
+    ("circle:1,2", ValueError, r"^path 'circle:1,2': circle takes 0 or 1 or 3 numbers"),
+    ("circle:1,2,3,4", ValueError, r"^path 'circle:1,2,3,4': circle takes 0 or 1 or 3 numbers"),
+    (3, TypeError, r"^path must be a string \(sinusoid, line, circle or an expression in x and y\) "
+                   r"or a Path, got int$"),
+])
+def test_path_from_spec_refusals_say_what_is_accepted(spec, error, message):
+    with pytest.raises(error, match=message):
+        paths.path_from_spec(spec)
+
+
+def test_names_and_reprs():
+    assert Line(2.0, 1.5).name == "line y = 2 x + 1.5"
+    assert Circle(2.5).name == "circle R = 2.5"
+    assert Sinusoid(0.5, 2.0).name == "sinusoid y = 0.5 sin(2 x)"
+    assert Sinusoid().name == "sinusoid y = sin x"
+    assert repr(Path(y - x)) == "Path('-x + y')"
+    assert repr(Line(1.0)) == "Line(slope=1.0, intercept=0.0)"
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: Line("a"), TypeError, r"^slope must be a real number"),
+    (lambda: Line(1.0, np.nan), ValueError, r"^intercept must be finite"),
+    (lambda: Circle(-1.0), ValueError, r"^radius must be > 0"),
+    (lambda: Circle(1.0, (np.nan, 0.0)), ValueError, r"^center\[0\] must be finite"),
+    (lambda: Circle(1.0, (0.0, np.inf)), ValueError, r"^center\[1\] must be finite"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a"), ca.MX.sym("b")), TypeError,
+     r"^x and y must both be SX or both MX \(CasADi cannot mix them\)$"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a", 3), ca.SX.sym("b", 2)), ValueError,
+     r"^x and y must have the same shape, got \(3, 1\) and \(2, 1\)$"),
+    (lambda: Sinusoid().phi(np.nan, ca.SX.sym("b")), ValueError, r"^x must be finite"),
+    (lambda: Sinusoid().phi(ca.SX.sym("a"), np.nan), ValueError, r"^y must be finite"),
+])
+def test_refusals_name_the_parameter(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
+
+
+@pytest.mark.parametrize("kind", [ca.SX, ca.MX])
+def test_casadi_mixed_with_numbers_of_every_shape(kind):
+    """A symbol with a number, a list or a DM on either side; a scalar symbol against a
+    vector and a vector against a scalar: the result has the vector's shape and the values
+    of the numeric evaluation."""
+    path = Circle(1.5, center=(0.5, -0.25))
+    xs, ys = np.array([0.3, -1.0, 2.0]), np.array([0.7, 0.1, -0.4])
+    X, Y, s = kind.sym("X", 3), kind.sym("Y", 3), kind.sym("s")
+
+    def value(expr, sym, val):
+        return np.asarray(ca.Function("f", [sym], [expr])(val)).ravel()
+
+    for numeric in (ys, list(ys), ca.DM(ys)):
+        out = path.phi(X, numeric)
+        assert isinstance(out, kind) and out.shape == (3, 1)
+        np.testing.assert_allclose(value(out, X, xs), path.phi(xs, ys), rtol=1e-14)
+    for numeric in (xs, ca.DM(xs)):
+        out = path.phi(numeric, Y)
+        assert isinstance(out, kind) and out.shape == (3, 1)
+        np.testing.assert_allclose(value(out, Y, ys), path.phi(xs, ys), rtol=1e-14)
+    out = path.phi(s, ys)                                  # scalar symbol, vector number
+    assert out.shape == (3, 1)
+    np.testing.assert_allclose(value(out, s, 0.3), path.phi(0.3, ys), rtol=1e-14)
+    out = path.phi(X, 0.7)                                 # vector symbol, scalar number
+    assert out.shape == (3, 1)
+    np.testing.assert_allclose(value(out, X, xs), path.phi(xs, 0.7), rtol=1e-14)
+    gx, gy = path.grad(s, ys)                              # derivatives broadcast alike
+    assert gx.shape == gy.shape == (3, 1)
+    (hxx, _), _ = Line(0.5).hessian(X, Y)                  # a constant of the symbols' kind
+    assert isinstance(hxx, kind) and hxx.shape == (3, 1)
+
+
+def _circle_points():
+    """Points outside and inside the unit circle in every direction, and their distances."""
+    angle = np.linspace(0.1, 6.2, 25)
+    r = np.r_[np.full(13, 2.0), np.full(12, 0.4)]
+    return r * np.cos(angle), r * np.sin(angle), np.abs(r - 1.0)
+
+
+def test_distance_traced_polyline_alone_is_as_fine_as_the_grid():
+    """newton_steps = 0: the distance to the traced zero set itself, accurate to about the
+    square of the grid spacing (6 mm here, so to 2e-5 m), and no better than that."""
+    px, py, true = _circle_points()
+    d = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=1000,
+                         newton_steps=0)
+    assert np.max(np.abs(d - true)) < 2e-5
+    assert np.max(np.abs(d - true)) > 1e-9               # the polish did not run
+    coarse = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=10,
+                              newton_steps=0)            # the smallest grid allowed
+    assert np.max(np.abs(coarse - true)) < 0.2
+
+
+def test_distance_newton_polish_converges_quadratically():
+    """From the polyline of a 100-point grid (error ~1e-3), three Newton steps on the
+    optimality conditions reach machine precision; two do not yet, and are then rejected."""
+    px, py, true = _circle_points()
+    d3 = distance_to_path(Circle(1.0), px, py, window=(-3, 3, -3, 3), resolution=100,
+                          newton_steps=3)
+    np.testing.assert_allclose(d3, true, rtol=0, atol=1e-14)
+    sx, sy = np.array([0.3, -1.1, 2.0, 0.1]), np.array([1.5, -0.9, 0.2, 0.05])
+    # a mixed second derivative, and a gradient of norm below 1 (a scaled, tilted ellipse)
+    for path in (Sinusoid(0.7, 1.3), Path.from_expression("0.3*(x**2 + x*y + 2*y**2 - 1)")):
+        fine = distance_to_path(path, sx, sy, window=(-5, 5, -5, 5))
+        np.testing.assert_allclose(distance_to_path(path, sx, sy, window=(-5, 5, -5, 5),
+                                                    resolution=200, newton_steps=4),
+                                   fine, rtol=0, atol=1e-13, err_msg=path.name)
+
+
+def test_distance_keeps_the_broadcast_shape_and_names_bad_input():
+    d = distance_to_path(Circle(1.0), np.zeros((2, 1)), np.array([0.5, 2.0, 3.0]),
+                         window=(-4, 4, -4, 4))
+    assert d.shape == (2, 3)
+    np.testing.assert_allclose(d, [[0.5, 1.0, 2.0]] * 2, atol=1e-12)
+    for bad, message in [
+        (dict(window=(0, 1, 0)), r"^window must be \(x_min, x_max, y_min, y_max\) of finite "
+                                 r"numbers: "),
+        (dict(window=(0, 1, 0, np.nan)), r"^window must be \(x_min, x_max, y_min, y_max\) of "
+                                         r"finite numbers: window must be finite"),
+        (dict(window=(0, 0, 0, 1)), r"^window must have x_min < x_max and y_min < y_max"),
+        (dict(window=(0, 1, 1, 1)), r"^window must have x_min < x_max and y_min < y_max"),
+        (dict(window=(-3, 3, -3, 3), resolution=9), r"^resolution must be an integer >= 10"),
+        (dict(window=(-3, 3, -3, 3), resolution=12.0), r"^resolution must be an integer >= 10"),
+        (dict(window=(-3, 3, -3, 3), resolution=True), r"^resolution must be an integer >= 10"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            distance_to_path(Circle(1.0), 0.0, 0.0, **bad)
+    assert distance_to_path(Circle(1.0), 2.0, 0.0, window=(-3, 3, -3, 3), resolution=10) \
+        == pytest.approx(1.0, abs=1e-12)
+    with pytest.raises(ValueError, match=r"^x must be finite"):
+        distance_to_path(Circle(1.0), np.nan, 0.0, window=(-3, 3, -3, 3))
+    with pytest.raises(ValueError, match=r"^y must be finite"):
+        distance_to_path(Circle(1.0), 0.0, np.inf, window=(-3, 3, -3, 3))
+
+
+# --- the parser's refusals, in full, and its limits at their boundaries ---------------------
+
+ALLOWED = ("Allowed: numbers, the variables x and y, the constants pi and e, + - * / ** and "
+           "parentheses, and the functions sin(), cos(), tan(), exp(), log(), sqrt(), sinh(), "
+           "cosh(), tanh(), asin(), acos(), atan(), atan2().")
+
+
+def _uses(what):
+    return f"expression refused: it uses {what}, which is not allowed. {ALLOWED}"
+
+
+NOT_FINITE = ("expression refused: a purely numeric part of it is not finite or larger than "
+              "1e+300 in magnitude (such as 1/0, log(0) or exp(10**15): inf when evaluated)")
+NOT_REAL = ("expression refused: a purely numeric part of it is not a real number (such as "
+            "acos(2) or log(-1))")
+BIG_EXPONENT = _uses("a numeric exponent larger than 100 in absolute value")
+ONE_EXPRESSION = ("expression refused: it has several lines or statements; a potential is one "
+                  "expression, e.g. y - sin(x)")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("x" * 501, "expression refused: it is 501 characters long; at most 500 are allowed"),
+    ("x # c", "expression refused: it contains '#', a comment; a potential is one expression, "
+              "e.g. y - sin(x)"),
+    ("x; y", ONE_EXPRESSION), ("x\ny", ONE_EXPRESSION), ("x\r+ y", ONE_EXPRESSION),
+    ("  ", "expression refused: it is empty. Type a potential such as y - sin(x)"),
+    ("x +", "expression refused: it does not parse (invalid syntax). Write it in Python "
+            "syntax, e.g. y - 0.5*sin(1.5*x), with ** for powers"),
+    ("__x + y", _uses("the name '__x' (double-underscore names are internals)")),
+    ("x.y", _uses("attribute access (a dot, as in a.b)")),
+    ("x + 1000000000000001", _uses("an integer literal larger than 1e+15")),
+    ("True", _uses("the constant True")), ("None", _uses("the constant None")),
+    ("...", _uses("the constant Ellipsis")), ("'s'", _uses("a string")),
+    ("b's'", _uses("a string")), ("1j", _uses("a complex number (such as 1j)")),
+    ("1e999", _uses("a non-finite number (such as 1e999)")),
+    ("sin", _uses("the function name 'sin' without a call")),
+    ("z", _uses("the name 'z' (a potential is a function of x and y only)")),
+    ("not x", _uses("the operator 'not'")), ("~x", _uses("the operator '~'")),
+    ("x // y", _uses("the operator //")), ("x % y", _uses("the operator %")),
+    ("x @ y", _uses("the operator @")), ("x & y", _uses("the operator &")),
+    ("x | y", _uses("the operator |")), ("x ^ y", _uses("the operator ^ (use ** for powers)")),
+    ("x << y", _uses("the operator <<")), ("x >> y", _uses("the operator >>")),
+    ("sin(x)(y)", _uses("a call of something other than a function name (such as sin(x))")),
+    ("foo(x)", _uses("the function 'foo'")),
+    ("sin(x, k=1)", _uses("keyword arguments")), ("sin(*x)", _uses("starred arguments")),
+    ("atan2(x)", "expression refused: atan2() takes 2 arguments, got 1"),
+    ("sin(x, y)", "expression refused: sin() takes 1 argument, got 2"),
+    ("[x]", _uses("a list")), ("(x, y)", _uses("a tuple (a comma)")), ("{x}", _uses("a set")),
+    ("{x: y}", _uses("a dictionary")), ("x[0]", _uses("indexing or slicing (brackets)")),
+    ("x if y else 1", _uses("a conditional expression (if/else)")),
+    ("x < y", _uses("a comparison")), ("x and y", _uses("and/or")),
+    ("(z := 1)", _uses("an assignment expression (:=)")), ("lambda: 1", _uses("a lambda function")),
+    ("[a for a in b]", _uses("a comprehension")), ("{a for a in b}", _uses("a comprehension")),
+    ("{a: a for a in b}", _uses("a comprehension")),
+    ("(a for a in b)", _uses("a generator expression")), ("f'{x}'", _uses("a string")),
+    ("x**100.5", BIG_EXPONENT), ("x**-101", BIG_EXPONENT), ("x**(-(-101))", BIG_EXPONENT),
+    ("x**(pi*32)", BIG_EXPONENT), ("x**(e*37)", BIG_EXPONENT), ("x**(E*37)", BIG_EXPONENT),
+    ("x**(50+51)", BIG_EXPONENT), ("x**(150-49)", BIG_EXPONENT), ("x**(202/2)", BIG_EXPONENT),
+    ("x**(1/0)", BIG_EXPONENT), ("x**(2**7)", BIG_EXPONENT), ("x**((-2)**7)", BIG_EXPONENT),
+    ("x**exp(5)", BIG_EXPONENT), ("x**log(0)", BIG_EXPONENT), ("x**exp(1000)", BIG_EXPONENT),
+    ("x**acos(2)", BIG_EXPONENT), ("x**(0**-1)", BIG_EXPONENT),
+    ("x**(1e200**2)", _uses("a power of numbers whose value exceeds 1e300")),
+    ("1e10**31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("(-1e10)**31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("1e-10**-31 + x", _uses("a power of numbers whose value exceeds 1e300")),   # 1e310
+    ("0**-1 + x", NOT_FINITE), ("x + 1e301", NOT_FINITE), ("x - 1e301", NOT_FINITE),
+    ("1e300*10 + x", NOT_FINITE), ("-1e300*10 + x", NOT_FINITE), ("x + +1e301", NOT_FINITE),
+    ("y + 1e299 * 10 - 1e300 * 10", NOT_FINITE), ("1/0 + x", NOT_FINITE),
+    ("log(0) + x", NOT_FINITE), ("x - exp(1000)", NOT_FINITE), ("1e300 + 1e300 + x", NOT_FINITE),
+    ("2e300 - 1e299 + x", NOT_FINITE), ("x + 1e200 * 1e101", NOT_FINITE),
+    ("x*(1e300 + 1e300)", NOT_FINITE),
+    ("(1/0)*x + 2**2", NOT_FINITE),          # a good numeric part does not end the search
+    ("1e4**75.1 + x", _uses("a power of numbers whose value exceeds 1e300")),   # 10**300.4
+    ("1e10**+31 + x", _uses("a power of numbers whose value exceeds 1e300")),
+    ("x**(20/0.1)", BIG_EXPONENT), ("x**(101*1**2)", BIG_EXPONENT),
+    ("x**(101*0**0)", BIG_EXPONENT),          # 0**0 is 1
+    ("acos(2) + x", NOT_REAL), ("x + log(-1)", NOT_REAL), ("asin(-2) + x", NOT_REAL),
+    ("sqrt(-1) + x", NOT_REAL),
+    ("-" * 23 + "x", "expression refused: it is nested more than 24 levels deep"),
+    ("sin(cos(exp(tan(x))))", "expression refused: it nests functions more than 3 deep (as in "
+                              "sin(cos(exp(tan(x)))) and deeper), which makes its second "
+                              "derivatives too large"),
+    ("+".join(["sin(x)"] * 11), "expression refused: it calls 11 functions; at most 10 are "
+                                "allowed, so that its derivatives stay quick to compute"),
+    ("+".join(["x"] * 31), "expression refused: it has 61 parts (numbers, names, operators, "
+                           "calls); at most 60 are allowed, so that its derivatives stay quick "
+                           "to compute"),
+])
+def test_parser_refusals_in_full(text, message):
+    with pytest.raises(ValueError) as err:
+        parse_expression(text)
+    assert str(err.value) == message
+
+
+NOT_SMOOTH = {
+    "abs": "abs(.) has a kink at 0", "Abs": "Abs(.) has a kink at 0",
+    "sign": "sign(.) jumps at 0", "sgn": "sign(.) jumps at 0",
+    "floor": "floor(.) jumps at every integer", "ceil": "ceil(.) jumps at every integer",
+    "ceiling": "ceiling(.) jumps at every integer", "round": "round(.) jumps",
+    "min": "min(.) has a kink where its arguments are equal",
+    "max": "max(.) has a kink where its arguments are equal",
+    "Min": "Min(.) has a kink where its arguments are equal",
+    "Max": "Max(.) has a kink where its arguments are equal",
+    "Heaviside": "Heaviside(.) jumps at 0", "heaviside": "Heaviside(.) jumps at 0",
+    "mod": "mod(.) jumps",
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOT_SMOOTH))
+def test_non_smooth_functions_refused_saying_why(name):
+    with pytest.raises(ValueError) as err:
+        parse_expression(f"y - {name}(x)")
+    assert str(err.value) == (
+        f"expression refused: {NOT_SMOOTH[name]}, so the potential would not be twice "
+        "continuously differentiable (the paper's (6) asks for a C^2 potential: the guidance "
+        "field (9) needs its gradient everywhere). Use a smooth function instead, e.g. "
+        f"sqrt(x**2 + 0.01) for a rounded |x|. {ALLOWED}")
+
+
+def test_parser_limits_are_inclusive():
+    """Each limit admits its boundary value: 500 characters, 10**15, |exponent| 100, numbers up
+    to 1e300, 60 parts, 10 calls, functions 3 deep, 24 levels."""
+    assert parse_expression("x +" + " " * 496 + "y") == x + y              # 500 characters
+    assert parse_expression("x + 1000000000000000") == x + 10**15
+    assert parse_expression("x**100") == x**100 and parse_expression("x**-100") == x**-100
+    assert parse_expression("x**(pi*31)") == x ** (31 * sp.pi)
+    assert parse_expression("x**(e*36)") == x ** (36 * sp.E)
+    assert parse_expression("1e10**30 + x") == x + sp.Float(1e300)
+    # the sign of the exponent counts: 0.1**-31 is 1e31, 1e10**-31 is 1e-310 (both allowed)
+    assert parse_expression("0.1**(-31) + x") == x + sp.Float(0.1) ** -31
+    assert parse_expression("1e10**-31 + x") == x + sp.Float(1e10) ** -31
+    assert parse_expression("0**50 + x") == x and parse_expression("(-0.0)**99 + x") == x
+    assert parse_expression("0**0 + x") == x + 1
+    # the numeric exponents are evaluated as written: 150 - 100, 1/2, 5/1, 0**2 = 0**0.5 = 0,
+    # 60 * 0**0 = 60
+    assert parse_expression("x**(150-100)") == x**50
+    assert parse_expression("x**(1/2)") == sp.sqrt(x)
+    assert parse_expression("x**(5/1)") == x**5
+    assert parse_expression("x**(101*0**2)") == 1 and parse_expression("x**(0**0.5)") == 1
+    assert parse_expression("x**(60*0**0)") == x**60
+    assert parse_expression("1e300*1.0 + x") == x + sp.Float(1e300)
+    assert parse_expression("x - 1e300") == x - sp.Float(1e300)
+    sixty = "(-x+x+x+x+x)+" + "+".join(["(x+x+x+x+x)"] * 5)                # 60 parts
+    assert parse_expression(sixty) == 28 * x
+    with pytest.raises(ValueError, match="it has 61 parts"):
+        parse_expression("-" + sixty)
+    assert parse_expression("+".join(["sin(x)"] * 10)) == 10 * sp.sin(x)
+    assert parse_expression("sin(cos(exp(x)))") == sp.sin(sp.cos(sp.exp(x)))
+    assert parse_expression("-" * 22 + "x") == x                         # 24 levels with x
+    assert parse_expression("(" * 150 + "x" + ")" * 150) == x            # parentheses: no level
+
+
+def test_parser_builds_the_expression_node_by_node():
+    """Integers stay exact, floats are floats, every operator and name means what it says."""
+    assert parse_expression("x/2 + 3*y - 1.5") == x / 2 + 3 * y - sp.Float(1.5)
+    assert parse_expression("x/2").args == (sp.Rational(1, 2), x)
+    assert parse_expression("x - y") == x - y and parse_expression("x*y") == x * y
+    assert parse_expression("x**y") == x**y and parse_expression("x/y") == x / y
+    assert parse_expression("+x - (-y)") == x + y
+    assert parse_expression("pi*x + e*y + E") == sp.pi * x + sp.E * y + sp.E
+    for name, (arity, twin) in expressions.ALLOWED_FUNCTIONS.items():
+        args = "x" if arity == 1 else "y, x"
+        want = twin(x) if arity == 1 else twin(y, x)
+        assert parse_expression(f"{name}({args})") == want, name
+    assert parse_expression("sin(1e300*10) + x") == x + sp.sin(sp.Float(1e301))
+
+
+def test_non_string_refused_in_full():
+    with pytest.raises(TypeError) as err:
+        parse_expression(3)
+    assert str(err.value) == "text must be a string, got int"
+
+
+def test_parser_refuses_outside_the_real_domain_without_warnings():
+    """acos(2), asin(-2), log(0): refused in words, and numpy's own RuntimeWarnings silenced."""
+    import warnings
+
+    for text, message in (("acos(2) + x", NOT_REAL), ("asin(-2) + x", NOT_REAL),
+                          ("log(0) + x", NOT_FINITE), ("sqrt(-1) + x", NOT_REAL)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(ValueError) as err:
+                parse_expression(text)
+        assert str(err.value) == message, text
+
+
+# --- more from mutation testing -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("window, point", [
+    ((-1, 1, -2, 2), (-0.5, 0.0)), ((-1, 1, -2, 2), (0.5, 0.0)),     # foot on x_min, x_max
+    ((-2, 2, -1, 1), (0.0, -0.5)), ((-2, 2, -1, 1), (0.0, 0.5)),     # foot on y_min, y_max
+])
+def test_distance_foot_point_on_the_window_edge_counts_as_inside(window, point):
+    """The window is closed: a foot point exactly on its edge is inside, so the Newton-polished
+    distance is kept (the traced polyline alone is off by about 1e-5 here)."""
+    d = distance_to_path(Circle(1.0), *point, window=window)
+    assert d == pytest.approx(0.5, abs=1e-13)
+    assert abs(distance_to_path(Circle(1.0), *point, window=window, newton_steps=0) - 0.5) > 1e-7
+
+
+def test_distance_window_test_uses_each_coordinate():
+    """A foot point (2, -1) inside x in [0.5, 3.5], y in [-3, 3]: its y below x_min is no
+    reason to drop it."""
+    d = distance_to_path(Circle(1.0, center=(2.0, 0.0)), 2.0, -0.5, window=(0.5, 3.5, -3, 3))
+    assert d == pytest.approx(0.5, abs=1e-13)
+
+
+def test_distance_of_many_points_at_once():
+    """More points than one chunk of the point-to-segment search: every one is answered."""
+    a = np.linspace(0.0, 2 * np.pi, 7000, endpoint=False)
+    d = distance_to_path(Circle(1.0), 1.5 * np.cos(a), 1.5 * np.sin(a), window=(-2, 2, -2, 2))
+    assert d.shape == (7000,)
+    np.testing.assert_allclose(d, 0.5, rtol=0, atol=1e-12)
+
+
+def test_path_names_and_refusals_in_full():
+    assert Sinusoid().name == "sinusoid y = sin x"
+    assert Sinusoid(amplitude=1.0, frequency=2.0).name == "sinusoid y = 1 sin(2 x)"
+    assert Sinusoid(amplitude=2.0, frequency=1.0).name == "sinusoid y = 2 sin(1 x)"
+    assert Path.from_expression("y - x", name="mine").name == "mine"
+    for call, error, message in [
+        (lambda: Sinusoid(amplitude=np.nan), ValueError, "amplitude must be finite, got nan"),
+        (lambda: Sinusoid(frequency=0.0), ValueError, "frequency must be > 0, got 0.0"),
+        (lambda: Path("y - x"), TypeError,
+         "expr must be a sympy expression; to build a path from text use "
+         "Path.from_expression(text), which parses it safely"),
+        (lambda: Path.from_expression("y + acos(x**2 + 2)"), ValueError,
+         "expression refused: y + acos(x**2 + 2) is not a finite real number anywhere on the "
+         "sample x, y in [-10, 10] (e.g. acos of a number larger than 1, or an exp that "
+         "overflows), so it defines no path"),
+        (lambda: Line(0.0).phi(-2e9, 0.0), ValueError,
+         "x must be at most 1e+09 in magnitude, got -2e+09"),
+    ]:
+        with pytest.raises(error) as err:
+            call()
+        assert str(err.value) == message
+    assert Line(0.0).phi(1e9, -1e9) == -1e9 and Line(1.0).phi(-1e9, 0.0) == 1e9   # inclusive
+
+
+def test_path_refuses_symbolic_infinities_and_other_symbols_in_full():
+    """A sympy potential built by hand (not parsed) is checked too: every kind of infinity, nan
+    and I is refused in words, and extra symbols are named, sorted."""
+    z, a = sp.symbols("z a")
+    with pytest.raises(ValueError) as err:
+        Path(x + y + z + a)
+    assert str(err.value) == ("expr must be an expression in x and y only (the real symbols "
+                              "snaketutor.paths.x, snaketutor.paths.y); it also uses a, z")
+    for expr in (y + sp.zoo * x, y + sp.oo * x, y - sp.oo * x, y + sp.nan * x, y + sp.I * x,
+                 y + sp.zoo, x + sp.oo, x - sp.oo):
+        with pytest.raises(ValueError) as err:
+            Path(expr)
+        assert str(err.value) == ("expression refused: it is not finite and real (division by "
+                                  "zero, log(0) or a complex number)"), expr
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: Path(sp.Abs(x) - y), ValueError,
+     "expression refused: Abs(x) is not differentiable everywhere, and the potential must be "
+     "C^2 ((6) in the paper). (sympy writes sqrt(x**2) as Abs(x) for a real x.)"),
+    (lambda: Path(sp.Integer(3)), ValueError,
+     "expression refused: 3 does not depend on x or y, so its zero set is empty or the whole "
+     "plane: it defines no path"),
+    (lambda: check_path("circle"), TypeError,
+     "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
+     "Path.from_expression('y - sin(x)')), got str"),
+    (lambda: Line(0.0).phi(1j, 0.0), TypeError, "x must be real numbers, got complex values"),
+    (lambda: Line(0.0).phi(0.0, np.array([1j])), TypeError,
+     "y must be real numbers, got complex values"),
+    (lambda: Line(0.0).phi("a", 0.0), TypeError,
+     "x must be a real number, a numpy array or a CasADi SX/MX expression, got str"),
+    (lambda: Line(0.0).phi(0.0, [[1.0], [1.0, 2.0]]), TypeError,
+     "y must be a real number, a numpy array or a CasADi SX/MX expression, got list"),
+])
+def test_potential_and_point_refusals_in_full(call, error, message):
+    with pytest.raises(error) as err:
+        call()
+    assert str(err.value) == message
+
+
+def test_integer_points_are_evaluated_as_floats():
+    assert Line(0.5, intercept=1).phi(2, 3) == 1.0
+    value = Circle(1.0).phi(np.array([2, 0]), np.array([0, 3]))
+    assert value.dtype == float and list(value) == [3.0, 8.0]

@@ -145,6 +145,42 @@ def test_areas_of_straight_robots_on_lines(slope, intercept, heading, px, py, n,
                                atol=1e-9)
 
 
+def test_a_vertical_link_centred_on_the_x_axis_has_area_l_squared():
+    """Phi = y through the centre of a vertical link, which is an interior scan point (s = 0):
+    the distance |s| has its kink there, and the area is exactly l^2 (two triangles)."""
+    l = 0.5
+    q = np.array([0.0, l, math.pi / 2, math.pi / 2])      # link 1 centred on the origin
+    np.testing.assert_allclose(link_positions(q, l)[1], [0.0, 2 * l], rtol=0, atol=0)
+    areas = link_areas(Line(0.0), q, l)
+    assert areas[0] == pytest.approx(l**2, rel=1e-14)      # integral_{-l}^{l} |s| ds
+    assert areas[1] == pytest.approx(4 * l**2, rel=1e-14)  # a rectangle: 2 l times 2 l
+
+
+@pytest.mark.parametrize("where", ["scan", "near_end"])
+def test_crossings_at_scan_points_and_near_the_ends_of_a_link(where):
+    """A vertical link and a horizontal line y = b crossing it exactly at a scan point (the first
+    and last interior ones, the middle one) or inside the first or last scan interval: the kink
+    of the distance is found exactly, so the area is the two triangles' to rounding."""
+    l, scan = 0.5, 65            # dyadic numbers throughout, so that Phi is exactly 0 there
+    q = np.array([0.3, -0.25, math.pi / 2, math.pi / 2])
+    (_, yt), (_, yh) = link_ends(q, l)
+    s = np.linspace(-l, l, scan)
+    Yc = link_positions(q, l)[1][0]
+    if where == "scan":
+        offsets = [s[1], s[2], s[scan // 2 + 1], s[-3], s[-2]]
+    else:
+        step = s[1] - s[0]
+        offsets = [-l + 0.01 * step, -l + 0.37 * step, l - 0.41 * step, l - 0.02 * step]
+    for offset in offsets:
+        b = Yc + offset                                      # y = b crosses link 1 at s = offset
+        path = Line(0.0, intercept=b)
+        if where == "scan":
+            assert path.phi(0.3, Yc + offset) == 0.0         # an exact zero of Phi at a scan point
+        expected = [area_linear(ya - b, yb - b, l) for ya, yb in zip(yt, yh, strict=True)]
+        np.testing.assert_allclose(link_areas(path, q, l, scan=scan), expected,
+                                   rtol=1e-13, atol=1e-15, err_msg=f"crossing at s = {offset}")
+
+
 def test_zigzag_with_every_centre_on_the_path():
     """theta_i = +-alpha alternately: all link centres lie on y = 0, every link crosses it.
 
@@ -290,6 +326,21 @@ def test_chord_configuration_puts_every_joint_on_the_path(path, start, h):
     assert np.dot(tangent, [math.cos(q[2]), math.sin(q[2])]) > 0
 
 
+def test_chord_configuration_travels_in_direction_minus_one_by_default():
+    """The default h is -1, which on the paper's sinusoid is +x: the head is ahead in x."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    path, start = Sinusoid(), (0.0, 0.0)
+    q = chord_configuration(path, start, N, L_HALF)
+    np.testing.assert_array_equal(q, chord_configuration(path, start, N, L_HALF, h=-1))
+    assert not np.allclose(q, chord_configuration(path, start, N, L_HALF, h=1))
+    X, _ = link_positions(q, L_HALF)
+    assert np.all(np.diff(X) > 0)                       # tail to head along +x
+    assert np.all(np.cos(q[2:]) > 0)
+    # the first link leaves the origin along the tangent h R(pi/2) grad Phi = -(-1, -1)
+    assert q[2] == pytest.approx(math.pi / 4, abs=0.2)
+
+
 def test_chord_configuration_on_a_circle_is_the_regular_polygon():
     from snaketutor.shape_metrics import chord_configuration
 
@@ -311,3 +362,256 @@ def test_chord_configuration_refuses_impossible_requests():
         chord_configuration(Sinusoid(), (0.0, 0.0), N, L_HALF, h=0)
     with pytest.raises(ValueError, match="n_links"):
         chord_configuration(Sinusoid(), (0.0, 0.0), 1, L_HALF)
+
+
+def _roots_around(path, joint, l, centre):
+    """Every link angle psi in centre +- 90 deg at which Phi(joint + 2 l (cos, sin)(psi)) = 0,
+    by a dense brute-force scan (to about 1e-5 rad)."""
+    psi = centre + np.linspace(-np.pi / 2, np.pi / 2, 200_001)
+    f = path.phi(joint[0] + 2 * l * np.cos(psi), joint[1] + 2 * l * np.sin(psi))
+    k = np.nonzero(f[:-1] * f[1:] <= 0.0)[0]
+    return 0.5 * (psi[k] + psi[k + 1])
+
+
+@pytest.mark.parametrize("path, start, h", [
+    (Sinusoid(0.05, 20.0), (0.0, 0.0), -1),              # many candidate joints per link
+    (Path.from_expression("y - 0.5*x - 0.05*sin(20*x)"), (0.0, 0.0), 1),
+    (Sinusoid(), (math.pi / 2 - 0.01, math.sin(math.pi / 2 - 0.01)), -1),   # at a crest
+])
+def test_chord_configuration_takes_the_root_closest_to_the_previous_angle(path, start, h):
+    """Each joint is the path point 2 l ahead whose angle is closest to the previous link's
+    (the first link's: the tangent h R(pi/2) grad Phi), among all within +- 90 deg."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    n, l = 4, 0.2
+    q = chord_configuration(path, start, n, l, h=h)
+    (xt, yt), _ = link_ends(q, l)
+    _, gx, gy = path.phi_and_grad(xt[0], yt[0])
+    previous = math.atan2(h * float(gx), -h * float(gy))
+    for i in range(n):
+        roots = _roots_around(path, (xt[i], yt[i]), l, previous)
+        assert len(roots) >= 1
+        nearest = roots[np.argmin(np.abs(roots - previous))]
+        assert q[2 + i] == pytest.approx(nearest, abs=1e-4), f"link {i + 1}"
+        previous = q[2 + i]
+
+
+@pytest.mark.parametrize("h", [1, -1])
+def test_chord_configuration_follows_a_turn_of_70_degrees_per_link(h):
+    """A circle on which consecutive chords turn by 2 beta = 70 deg: within the +- 90 deg that
+    each joint searches, so every link is found."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    beta = math.radians(35.0)
+    radius = L_HALF / math.sin(beta)
+    q = chord_configuration(Circle(radius), (radius, 0.0), N, L_HALF, h=h)
+    np.testing.assert_allclose(np.diff(q[2:]), h * 2 * beta, atol=1e-12)
+
+
+def test_chord_configuration_projects_the_start_onto_the_path():
+    """The tail end is the start itself when it is on the path, the radial projection on a
+    circle, and some point of the path (Newton steps) on the sinusoid."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    for path, start, tail in [(Line(0.0), (0.5, 0.0), (0.5, 0.0)),
+                              (Circle(1.0), (2.0, 0.0), (1.0, 0.0)),
+                              (Circle(1.0), (0.0, -0.25), (0.0, -1.0))]:
+        q = chord_configuration(path, start, 2, L_HALF)
+        (xt, yt), _ = link_ends(q, L_HALF)
+        assert (xt[0], yt[0]) == pytest.approx(tail, abs=1e-12)
+    q = chord_configuration(Sinusoid(), (0.5, 0.2), 3, L_HALF)
+    (xt, yt), _ = link_ends(q, L_HALF)
+    assert abs(float(Sinusoid().phi(xt[0], yt[0]))) <= 1e-12
+    assert math.hypot(xt[0] - 0.5, yt[0] - 0.2) < 0.3
+
+
+def test_chord_configuration_options_at_their_limits():
+    from snaketutor.shape_metrics import chord_configuration
+
+    line = Line(0.0)
+    q2 = chord_configuration(line, (0.5, 0.0), 2, L_HALF)             # N = 2 is allowed
+    np.testing.assert_allclose(q2, [0.5 + 2 * L_HALF, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(chord_configuration(line, (0.5, 0.0), 2, L_HALF, scan=3), q2,
+                               atol=1e-12)                            # scan = 3 is allowed
+
+
+@pytest.mark.parametrize("args, kwargs, error, message", [
+    ((Sinusoid(), (0.0, 0.0), 1, L_HALF), {}, ValueError, r"^n_links must be an integer >= 2"),
+    ((Sinusoid(), (0.0, 0.0), N, 0.0), {}, ValueError, r"^l must be > 0, got 0.0"),
+    ((Sinusoid(), (0.0, 0.0), N, -0.2), {}, ValueError, r"^l must be > 0"),
+    ((Sinusoid(), (0.0, np.nan), N, L_HALF), {}, ValueError, r"^start must contain only finite"),
+    ((Sinusoid(), (0.0, 0.0), N, L_HALF), {"scan": 2}, ValueError,
+     r"^scan must be an integer >= 3, got 2"),
+    ((Circle(1.0), (0.0, 0.0), N, L_HALF), {}, ValueError,
+     r"^grad Phi vanishes at \(.*0\.0\), .*0\.0\)\): cannot project start onto the path$"),
+    ((Path.from_expression("x**2 + y**2 + 1"), (1.0, 1.0), N, L_HALF), {}, ValueError,
+     r"^start \(.*1\.0\), .*1\.0\)\) could not be projected onto the path$"),
+    ((Circle(0.123456), (0.123456, 0.0), N, L_HALF), {}, ValueError,
+     r"^no point of the path at distance 2 l = 0\.4 m ahead of joint 0 "
+     r"\(at \(.*0\.1235\), .*0\.0\)\)\): the path ends or turns too sharply there$"),
+])
+def test_chord_configuration_refusals_say_what_and_where(args, kwargs, error, message):
+    from snaketutor.shape_metrics import chord_configuration
+
+    with pytest.raises(error, match=message):
+        chord_configuration(*args, **kwargs)
+
+
+def test_scan_decides_whether_two_close_crossings_are_found():
+    """A link that crosses a small circle twice: scanned at 65 points both kinks are found and
+    the area is exact; scanned at its two ends only (scan = 2, allowed) neither is."""
+    from scipy.integrate import quad
+
+    q = np.array([0.05, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])   # link 2 through x = 0.05
+    l = 0.25
+    c = math.sqrt(0.1**2 - 0.05**2)                                     # the crossings, s = +-c
+    exact = quad(lambda s: abs(0.1 - math.hypot(0.05, s)), -l, l, points=[-c, c],
+                 epsabs=1e-15, epsrel=1e-14)[0]
+    assert link_areas(Circle(0.1), q, l)[1] == pytest.approx(exact, abs=1e-10)
+    assert abs(link_areas(Circle(0.1), q, l, scan=2)[1] - exact) > 1e-5
+    # one node per piece (samples = 1) is exact for a straight path
+    q_line = straight(3, 0.3, (0.1, 0.05))
+    np.testing.assert_allclose(link_areas(Line(0.0), q_line, L_HALF, samples=1),
+                               link_areas(Line(0.0), q_line, L_HALF), rtol=1e-13)
+
+
+def test_the_window_limits_the_path_points_that_count():
+    """Only path points inside the window count: the x-axis seen through x in [5, 6] is the
+    segment from (5, 0) to (6, 0), whose nearest point to a link centre is (5, 0)."""
+    q = straight(2, 0.0, (0.0, 1.0))
+    X, Y = link_positions(q, L_HALF)
+    window = (5.0, 6.0, -1.0, 2.0)
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF, window=window),
+                               np.hypot(5.0 - X, Y), rtol=1e-9)
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF), Y, atol=1e-12)
+    # resolution = 10, the smallest allowed grid, still gives the exact distance
+    np.testing.assert_allclose(link_distances(Line(0.0), q, L_HALF, resolution=10), Y,
+                               atol=1e-12)
+    areas = link_areas(Line(0.0), q, L_HALF, window=window)
+    assert np.all(areas > 2 * L_HALF * 4.0)                  # every node is over 4 m away
+
+
+def test_metrics_take_a_casadi_dm_as_numbers():
+    q = straight(3, 0.4, (0.2, -0.1))
+    np.testing.assert_array_equal(link_errors(Line(0.5), ca.DM(q), L_HALF),
+                                  link_errors(Line(0.5), q, L_HALF))
+
+
+def test_casadi_normalized_errors_on_a_circle():
+    """Phi / ||grad Phi|| through CasADi where grad Phi has both components (on the sinusoid
+    dPhi/dy = 1 hides a wrong square)."""
+    q = np.array([0.3, 1.2, 0.4, -0.3, 0.2])
+    qs = ca.SX.sym("q", 5)
+    f = ca.Function("f", [qs], [normalized_link_errors(Circle(1.0), qs, L_HALF)])
+    np.testing.assert_allclose(np.asarray(f(q)).ravel(),
+                               normalized_link_errors(Circle(1.0), q, L_HALF), rtol=1e-13)
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: link_distances(Line(0.0), ca.SX.sym("q", 4), L_HALF), TypeError,
+     r"^q must be a numpy configuration here: this metric has no closed form, so it cannot be "
+     r"a CasADi expression \(Remark 1 in the paper\)$"),
+    (lambda: link_errors(Line(0.0), 3.0, L_HALF), ValueError,
+     r"^q must be a configuration \(p_x, p_y, theta_1\.\.theta_N\), got a scalar$"),
+    (lambda: link_errors(Line(0.0), ca.SX.sym("q", 5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_distances(Line(0.0), np.zeros(5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_areas(Line(0.0), np.zeros(5), L_HALF, 2), ValueError,
+     r"^q must have length n_links \+ 2 = 4"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window="abcd"), ValueError,
+     r"^window must be None or \(x_min, x_max, y_min, y_max\) in metres, got 'abcd'$"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 1, 0, np.inf)),
+     ValueError, r"^window must be None or four finite numbers \(x_min, x_max, y_min, y_max\), "),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 0, 0, 1)), ValueError,
+     r"^window must have x_min < x_max and y_min < y_max, got \(0, 0, 0, 1\)$"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(0, 1, 1, 1)), ValueError,
+     r"^window must have x_min < x_max"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, window=(1, 0, 0, 1)), ValueError,
+     r"^window must have x_min < x_max"),
+    (lambda: link_distances(Line(0.0), np.zeros(4), L_HALF, resolution=9), ValueError,
+     r"^resolution must be an integer >= 10, got 9$"),
+    (lambda: normalized_link_errors(Circle(1.0), np.r_[0.5, 0.0, 0.0, 0.0], 0.5), ValueError,
+     r"^grad Phi vanishes at a link centre: Phi / \|\|grad Phi\|\| is undefined there$"),
+    (lambda: link_distances(Path.from_expression("x**2 + y**2 + 1"),
+                            np.r_[3.0, 0.0, np.zeros(6)], 0.2), ValueError,
+     r"^the path has no point within 256 m of the robot \(searched a window grown 8 times\); "
+     r"pass window=\(x_min, x_max, y_min, y_max\) to say where to look$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), L_HALF, samples=0), ValueError,
+     r"^samples must be an integer >= 1, got 0$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), L_HALF, scan=1), ValueError,
+     r"^scan must be an integer >= 2, got 1$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), 0.0), ValueError, r"^l must be > 0, got 0.0$"),
+])
+def test_refusals_of_the_metrics_say_what_they_got(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
+
+
+def test_distances_grow_the_window_until_the_path_is_inside(monkeypatch):
+    """With window=None the search window is the link centres' bounding box grown by a margin
+    of max(1 m, the box's extent), doubled until the path is inside and no farther than the
+    window's edge; a given window and the resolution are handed to distance_to_path as they
+    are."""
+    from snaketutor import shape_metrics
+    from snaketutor.paths import distance_to_path
+
+    calls = []
+
+    def spy(path, x, y, *, window, resolution=400, newton_steps=30):
+        calls.append((tuple(float(w) for w in window), resolution))
+        return distance_to_path(path, x, y, window=window, resolution=resolution,
+                                newton_steps=newton_steps)
+
+    monkeypatch.setattr(shape_metrics, "distance_to_path", spy)
+    q = np.r_[3.0, -1.0, 0.0, 0.0, 0.0]           # centres (2.5, 3, 3.5) at y = -1: extent 1 m
+    far = Line(0.0, intercept=9.0)
+    np.testing.assert_allclose(link_distances(far, q, 0.25, resolution=50), -10.0, atol=1e-9)
+    assert [c[1] for c in calls] == [50] * 5
+    np.testing.assert_allclose([c[0] for c in calls],
+                               [(2.5 - m, 3.5 + m, -1.0 - m, -1.0 + m) for m in (1, 2, 4, 8, 16)])
+    calls.clear()
+    np.testing.assert_allclose(link_areas(far, q, 0.25, window=(0, 5, 0, 10), resolution=30),
+                               0.5 * 10.0, atol=1e-9)
+    assert set(calls) == {((0.0, 5.0, 0.0, 10.0), 30)}
+    calls.clear()
+    q_wide = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # centres -2..2 at y = 0: extent 4 m
+    np.testing.assert_allclose(link_distances(far, q_wide, 0.5), -9.0, atol=1e-9)
+    np.testing.assert_allclose([c[0] for c in calls],
+                               [(-2.0 - m, 2.0 + m, -m, m) for m in (4, 8, 16)])
+    assert [c[1] for c in calls] == [400] * 3
+
+
+def test_resolution_must_be_an_integer():
+    with pytest.raises(ValueError) as err:
+        link_distances(Line(0.0), np.zeros(4), L_HALF, resolution=20.0)
+    assert str(err.value) == "resolution must be an integer >= 10, got 20.0"
+    with pytest.raises(ValueError) as err:
+        link_areas(Line(0.0), np.zeros(4), L_HALF, resolution=True)
+    assert str(err.value) == "resolution must be an integer >= 10, got True"
+
+
+def test_chord_configuration_takes_the_nearest_of_two_roots_on_two_lines():
+    """Two parallel lines 0.27 m apart: from a joint on the first, the circle of radius 2 l
+    meets the second line 0.735 rad below the first one's direction too; the chord stays on the
+    first line (the root nearest the previous angle, not the smallest or the first found)."""
+    from snaketutor.shape_metrics import chord_configuration
+
+    path = Path.from_expression("(y - 0.5*x)*(y - 0.5*x + 0.3)")
+    l = 0.2
+    q = chord_configuration(path, (0.0, 0.0), 4, l)
+    np.testing.assert_allclose(q[2:], math.atan(0.5), atol=1e-12)
+    (xt, yt), _ = link_ends(q, l)
+    for i in range(4):   # the other root is really there, ahead within +-90 degrees
+        roots = _roots_around(path, (xt[i], yt[i]), l, q[2 + i])
+        np.testing.assert_allclose(roots[[0, -1]], [math.atan(0.5) - math.asin(0.3 / 1.25**0.5
+                                                     / (2 * l)), math.atan(0.5)], atol=1e-4)
+
+
+def test_link_areas_documented_defaults():
+    """samples = 16, scan = 65 and resolution = 400 unless said otherwise (bit for bit)."""
+    q = np.r_[0.3, 0.2, 0.4, -0.3, 0.9, 0.1]
+    default = link_areas(Sinusoid(), q, 0.5)
+    assert np.array_equal(default, link_areas(Sinusoid(), q, 0.5, samples=16, scan=65,
+                                              resolution=400))
+    assert not np.array_equal(default, link_areas(Sinusoid(), q, 0.5, samples=17))
