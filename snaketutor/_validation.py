@@ -16,6 +16,13 @@ import numpy as np
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
 
 
+
+def _beyond(value, maximum) -> str:
+    """``value`` as a message shows it: short (``:g``), unless that would read as the limit
+    itself (1.0000001e9 is not "1e+09")."""
+    short = f"{float(value):g}"
+    return repr(float(value)) if short in (f"{maximum:g}", f"{-maximum:g}") else short
+
 def is_symbolic(*values) -> bool:
     """True when any of ``values`` is a CasADi SX or MX expression."""
     return any(isinstance(v, SYMBOLIC_TYPES) for v in values)
@@ -50,7 +57,8 @@ def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = 
     if nonnegative and value < 0:
         raise ValueError(f"{name} must be >= 0, got {value}")
     if abs(value) > maximum:
-        raise ValueError(f"{name} must be at most {maximum:g} in magnitude, got {value:g}")
+        raise ValueError(f"{name} must be at most {maximum:g} in magnitude, got "
+                         f"{_beyond(value, maximum)}")
     return value
 
 
@@ -84,7 +92,7 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
         raise ValueError(f"{name} must contain only finite values (no nan or inf)")
     if arr.size and np.abs(arr).max() > maximum:
         raise ValueError(f"{name} must contain values of at most {maximum:g} in magnitude, got "
-                         f"{np.abs(arr).max():g}")
+                         f"{_beyond(np.abs(arr).max(), maximum)}")
     return arr
 
 

@@ -60,3 +60,15 @@ def test_bad_input_is_refused_by_name(label, call, name, kind):
     assert msg.startswith(name) or f" {name} " in msg or f"{name}'" in msg or \
         f"({name}" in msg, f"{label} with {kind} input: the message does not name {name!r}: {msg}"
     assert "inhomogeneous" not in msg and "broadcast together" not in msg, msg
+
+
+def test_a_number_just_beyond_the_limit_is_not_shown_as_the_limit():
+    from snaketutor._validation import as_finite_array, check_real
+
+    with pytest.raises(ValueError, match=r"at most 1e\+09 in magnitude, got 1000000100\.0$"):
+        check_real("x", 1.0000001e9)
+    with pytest.raises(ValueError, match=r"at most 1e\+09 in magnitude, got 1000000100\.0$"):
+        as_finite_array("y", [0.0, -1.0000001e9])
+    with pytest.raises(ValueError, match=r"at most 1e\+09 in magnitude, got -2e\+09$"):
+        check_real("x", -2e9)
+
