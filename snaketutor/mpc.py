@@ -45,6 +45,12 @@ from ._validation import (
 from .guidance import guidance_vector
 from .kinematics import head_position, head_velocity, relative_angles
 from .model import kinematic_model, rk4_step
+from .obstacles import (
+    OBSTACLE_MARGIN,
+    check_obstacles,
+    clearance_constraints,
+    link_clearances,
+)
 from .paths import Path, check_path
 from .shape_metrics import link_errors
 from .solvers import BACKENDS, DEFAULT_SOLVER, SolveRequest, SolverOptions, SolveStatus
@@ -56,6 +62,17 @@ __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError
 def _paper_weights(n_links: int) -> tuple[float, ...]:
     """(13a)/(13b): ones for the body links and 15 for the head (the last link)."""
     return (1.0,) * (n_links - 1) + (15.0,)
+
+
+def _head_weights(n_links: int) -> tuple[float, ...]:
+    """The head-only baseline (beyond the paper): the paper's head weight of (13a)/(13b), zero
+    for every body link, so only the head's error and velocity are in the cost."""
+    return (0.0,) * (n_links - 1) + _paper_weights(n_links)[-1:]
+
+
+LINK_WEIGHTS = {"paper": _paper_weights, "head": _head_weights}
+"""The named choices of ``ShapeMPC(..., link_weights=...)``: the diagonals of Q (12a) and
+F (12b)."""
 
 
 @dataclass(frozen=True)
@@ -191,6 +208,14 @@ class ConstraintReport:
         Joint limits within ``active_tol`` of the limit (joints numbered 1..N-1, joint i
         between links i and i+1).
     active_inputs : list of (step, input name)
+    obstacles : ndarray, shape (M, n_obstacles, N), optional
+        ``margin - clearance`` clipped at 0 [m], for steps j = 1..M: how far link i comes
+        inside the margin of obstacle k (beyond the paper; None without obstacles).
+    obstacle_labels : tuple of str
+        The obstacles in words, for :meth:`describe`.
+    active_obstacles : list of (step, obstacle, link)
+        Obstacle constraints within ``active_tol`` of their margin (obstacles numbered from 0,
+        links 1..N).
     """
 
     initial_state: float
@@ -201,11 +226,15 @@ class ConstraintReport:
     active_inputs: list
     dt: float
     n_links: int
+    obstacles: np.ndarray | None = None
+    obstacle_labels: tuple = ()
+    active_obstacles: list = field(default_factory=list)
 
     @property
     def max_violation(self) -> float:
+        obstacles = 0.0 if self.obstacles is None else self.obstacles.max(initial=0.0)
         return float(max(self.initial_state, self.dynamics, self.joint.max(initial=0.0),
-                         self.inputs.max(initial=0.0)))
+                         self.inputs.max(initial=0.0), obstacles))
 
     def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
         """Sentences naming each violated constraint (largest first), at most ``limit``."""
@@ -227,6 +256,12 @@ class ConstraintReport:
             shown = v if i < 2 else math.degrees(v)
             items.append((v, f"input {names[i]} at step {j} (t = {j * self.dt:.2f} s) exceeds its "
                              f"limit by {shown:.3g} {unit} (11d)"))
+        if self.obstacles is not None:
+            for j, k, i in zip(*np.nonzero(self.obstacles > tol), strict=True):
+                v = self.obstacles[j, k, i]
+                items.append((v, f"link {i + 1} at step {j + 1} (t = {(j + 1) * self.dt:.2f} s) "
+                                 f"comes {v:.3g} m inside the margin of obstacle {k} "
+                                 f"({self.obstacle_labels[k]})"))
         items.sort(key=lambda it: -it[0])
         out = [text for _, text in items[:limit]]
         if len(items) > limit:
@@ -330,6 +365,19 @@ class ShapeMPC:
         :class:`snaketutor.solvers.JITUnavailableWarning` is issued and the interpreter is
         used), ``False`` never, ``None`` (default) for the back-ends whose code compiles in
         about a second (``"ipm"``, ``"rti"``) where a compiler works.
+    obstacles : sequence of snaketutor.obstacles.Disc
+        Obstacles to avoid (beyond the paper): every link, as the segment between its joints,
+        must clear every disc by ``obstacle_margin`` at every predicted step j = 1..M, the
+        constraint :func:`snaketutor.obstacles.clearance_constraints` (squared segment distance
+        to the centre minus ``(r + margin)^2``, >= 0). Default none: the paper's OCP.
+    obstacle_margin : float
+        [m] the clearance the plan keeps from every disc (>= 0; default
+        :data:`snaketutor.obstacles.OBSTACLE_MARGIN`).
+    link_weights : {"paper", "head"}
+        The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
+        ``"head"``, the classical head-only following the paper argues against (the head's
+        weight 15, every body link 0: only the head's error and velocity in the cost). Not
+        with ``Q`` or ``F`` given.
     **settings
         Any other field of :class:`MPCSettings` (``Q``, ``F``, ``R``, ``w_N``, ``k``, ``h``,
         ``joint_limit``, ``angular_rate_limit``, ``linear_rate_limit``, ``solver_options``),
@@ -355,12 +403,33 @@ class ShapeMPC:
 
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,
-                 jit: bool | None = None, **settings):
+                 jit: bool | None = None, obstacles=(), obstacle_margin: float = OBSTACLE_MARGIN,
+                 link_weights: str = "paper", **settings):
         check_path(path)
         self.path = path
+        if not isinstance(link_weights, str) or link_weights not in LINK_WEIGHTS:
+            raise ValueError(f"link_weights must be one of {sorted(LINK_WEIGHTS)}, got "
+                             f"{link_weights!r}")
+        if link_weights != "paper":
+            given = [name for name in ("Q", "F") if settings.get(name) is not None]
+            if given:
+                raise ValueError(f"link_weights={link_weights!r} sets Q and F; do not give "
+                                 f"{' and '.join(given)} as well")
+            weights = LINK_WEIGHTS[link_weights](check_int("n_links", n_links, minimum=2))
+            settings = dict(settings, Q=weights, F=weights)
+        self.link_weights = link_weights
+        """The name of the link weights (Q, F): ``"paper"`` or ``"head"``."""
+        self.obstacles = check_obstacles("obstacles", obstacles)
+        """The obstacles of the OCP's constraints (a tuple of Disc; empty: the paper's OCP)."""
+        self.obstacle_margin = check_real("obstacle_margin", obstacle_margin, nonnegative=True)
+        """[m] the clearance every planned link keeps from every obstacle."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
         spec = BACKENDS.check(solver)
+        if self.obstacles and not spec.obstacles:
+            raise ValueError(f"solver {solver!r} does not handle obstacle constraints; with "
+                             f"obstacles use one of "
+                             f"{sorted(k for k, v in BACKENDS.items() if v.obstacles)}")
         self.solver_name = solver
         spec.resolve_jit(jit)                  # a wrong jit is refused before anything is built
         self.jit = jit
@@ -403,7 +472,9 @@ class ShapeMPC:
         """The OCP's pieces as CasADi functions of one stage: ``stage_cost`` (12a),
         ``stage_terms``, ``stage_residual`` (the same cost as a sum of squares),
         ``terminal_cost`` (12b), ``terminal_residual``, ``dynamics`` (11b), ``link_errors``
-        (8a) and ``joint_angles`` (11c)."""
+        (8a) and ``joint_angles`` (11c); with obstacles also ``obstacle_constraints``, the
+        column ``c(q) >= 0`` of :func:`snaketutor.obstacles.clearance_constraints` (obstacle by
+        obstacle, links tail to head)."""
         return dict(self._functions)
 
     @property
@@ -444,7 +515,7 @@ class ShapeMPC:
         terminal_residual = ca.sqrt(F) * e_p
         q_next = rk4_step(kinematic_model, q, u, s.dt, vc)    # (11b), one RK4 step
         phi = relative_angles(q[2:])                      # D theta (11c)
-        return {
+        functions = {
             "stage_cost": ca.Function("L", [q, u, vc], [link_term + input_term + head_term],
                                       ["q", "u", "vc"], ["L"]),
             "stage_terms": ca.Function("L_terms", [q, u, vc], [link_term, input_term, head_term],
@@ -457,6 +528,10 @@ class ShapeMPC:
             "link_errors": ca.Function("e_p", [q], [e_p], ["q"], ["e_p"]),
             "joint_angles": ca.Function("phi", [q], [phi], ["q"], ["phi"]),
         }
+        if self.obstacles:                               # beyond the paper: c(q_j) >= 0
+            c = clearance_constraints(q, self.obstacles, l, self.obstacle_margin)
+            functions["obstacle_constraints"] = ca.Function("c_obs", [q], [c], ["q"], ["c"])
+        return functions
 
     def _plan_evaluators(self):
         """e_p (8a) and phi (11c) along a plan: the mapped functions with zero-copy buffers."""
@@ -597,12 +672,20 @@ class ShapeMPC:
         active_inputs = [(int(j), names[i])
                          for j, i in zip(*np.nonzero(u_abs >= u_max[None, :] - active_tol),
                                          strict=True)]
+        extra = {}
+        if self.obstacles:                                # beyond the paper
+            gap = self.obstacle_margin - link_clearances(plan.q[1:], self.obstacles,
+                                                         s.half_length)     # (M, n_obs, N)
+            extra = dict(obstacles=np.clip(gap, 0.0, None),
+                         obstacle_labels=tuple(o.describe() for o in self.obstacles),
+                         active_obstacles=[(int(j) + 1, int(k), int(i) + 1) for j, k, i in
+                                           zip(*np.nonzero(gap >= -active_tol), strict=True)])
         return ConstraintReport(
             initial_state=float(np.abs(plan.q[0] - q0).max()), dynamics=dyn,
             joint=np.clip(joint_abs - s.joint_limit, 0.0, None),
             inputs=np.clip(u_abs - u_max[None, :], 0.0, None),
             active_joint=active_joint, active_inputs=active_inputs,
-            dt=s.dt, n_links=s.n_links,
+            dt=s.dt, n_links=s.n_links, **extra,
         )
 
     def cost_terms(self, plan: MPCPlan) -> dict[str, float]:
@@ -638,4 +721,19 @@ class ShapeMPC:
                 f"{s.dt} s, so it cannot be back within the joint limit "
                 f"{math.degrees(s.joint_limit):.3g} deg at t = {s.dt} s as (11c) demands."
             )
+        if self.obstacles:
+            lines.extend(self._explain_obstacles(q))
         return "\n".join(lines)
+
+    def _explain_obstacles(self, q) -> list[str]:
+        """Why the measured state can make the obstacle constraints infeasible, in words."""
+        s = self.settings
+        d = link_clearances(q, self.obstacles, s.half_length)        # (n_obs, N)
+        lines = []
+        for k, i in zip(*np.nonzero(d < self.obstacle_margin), strict=True):
+            where = (f"overlaps it by {-d[k, i]:.3g} m" if d[k, i] < 0 else
+                     f"is {d[k, i]:.3g} m from it, inside the margin {self.obstacle_margin:g} m")
+            lines.append(f"  The measured link {i + 1} {where}: obstacle {k} "
+                         f"({self.obstacles[k].describe()}) must be cleared by the margin "
+                         f"already at step 1 (t = {s.dt} s), which may be out of reach.")
+        return lines

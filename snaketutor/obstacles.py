@@ -44,9 +44,14 @@ import numpy as np
 from ._validation import as_finite_array, check_real, is_symbolic
 from .kinematics import link_ends
 
-__all__ = ["Disc", "check_obstacles", "segment_distance_squared", "link_clearances",
-           "clearance", "clearance_constraints", "check_start_clear", "load_obstacles",
-           "obstacles_from_json"]
+__all__ = ["Disc", "OBSTACLE_MARGIN", "check_obstacles", "segment_distance_squared",
+           "link_clearances", "clearance", "clearance_constraints", "check_start_clear",
+           "load_obstacles", "obstacles_from_json"]
+
+
+OBSTACLE_MARGIN = 0.05
+"""[m] the clearance the shape MPC keeps from every obstacle by default (ours: the paper has no
+obstacles): small against a link (2 l = 0.4 m), large against the solver's tolerance."""
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
 from .loop import ClosedLoop, Estimator, input_after_failure
 from .mpc import ShapeMPC
+from .obstacles import check_obstacles, check_start_clear, clearance
 from .plants import KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
@@ -269,7 +270,7 @@ def _json_safe(value):
 
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
-             estimate="known", seed: int = 0, progress=None) -> SimulationResult:
+             estimate="known", seed: int = 0, progress=None, obstacles=None) -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4.
 
     Parameters
@@ -291,6 +292,13 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         Seed of the stochastic estimate (the same seed gives identical results).
     progress : callable, optional
         Called as ``progress(k, K)`` after every sample (e.g. to drive a progress bar).
+    obstacles : sequence of snaketutor.obstacles.Disc, optional
+        The obstacle field the run's clearance is measured against (beyond the paper); default
+        the MPC's own ``mpc.obstacles``. Give it to measure a controller that does not know
+        the obstacles (the head-only or the unconstrained shape MPC) in the same field. With
+        obstacles, ``metrics`` has ``min_clearance`` [m] (the exact
+        :func:`snaketutor.obstacles.clearance` over all samples) and ``collision_samples``
+        (samples with clearance < 0); ``q0`` must be clear of every obstacle.
 
     Returns
     -------
@@ -313,6 +321,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     K = whole_multiple("duration", duration, s.dt)
     true_current = check_current("current", current)
     seed = check_int("seed", seed, minimum=0)
+    field_ = mpc.obstacles if obstacles is None else check_obstacles("obstacles", obstacles)
+    check_start_clear("q0", q, field_, s.half_length)
     if isinstance(estimate, str):
         estimator, estimate_name = make_estimator(estimate, true_current, seed), estimate
     elif isinstance(estimate, Estimator):
@@ -343,11 +353,20 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
+    if field_:                                       # beyond the paper: Fig. 1's clearance
+        gap = clearance(qs, field_, s.half_length)
+        metrics["min_clearance"] = float(gap.min())
+        metrics["collision_samples"] = int(np.sum(gap < 0))
     info = {
         "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
         "current": true_current.tolist(), "estimate": estimate_name, "seed": seed,
         "solver": mpc.solver_name,
     }
+    if field_:
+        info["obstacles"] = [o.to_dict() for o in field_]
+        info["obstacle_margin"] = mpc.obstacle_margin if mpc.obstacles else None
+    if mpc.link_weights != "paper":
+        info["link_weights"] = mpc.link_weights
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,

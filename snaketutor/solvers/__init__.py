@@ -50,13 +50,13 @@ BACKENDS = Registry()
 """The back-ends by name (``name -> BackendSpec``), in the order of the book's ladder."""
 
 BACKENDS.register("ipm", IpmBackend, "interior point written for this OCP: banded Newton "
-                  "systems, warm start (default)", jit_default=True)
+                  "systems, warm start (default)", jit_default=True, obstacles=True)
 BACKENDS.register("ipopt", IpoptBackend, "nlpsol + ipopt on SX, stage-interleaved, primal-dual "
-                  "warm start")
+                  "warm start", obstacles=True)
 BACKENDS.register("fatrop", FatropBackend, "fatrop (structure-exploiting interior point), "
-                  "stage-wise, primal-dual warm start")
+                  "stage-wise, primal-dual warm start", obstacles=True)
 BACKENDS.register("sqp", SQPBackend, "SQP (sqpmethod), exact Hessian, qrqp QPs, primal warm "
-                  "start")
+                  "start", obstacles=True)
 BACKENDS.register("rti", RTIBackend, "real-time iteration: one Gauss-Newton QP per sample "
                   "(banded IPM), not converged", jit_default=True, converged=False)
 BACKENDS.register("rti-hpipm", RTIBackend, "real-time iteration, the QP solved by HPIPM, not "

@@ -130,6 +130,7 @@ class BandedOCP:
         self._xp = np.zeros(self.nx + nq + 2)
         self._calls = {}
         self._constraints(s)
+        self._obstacle_rows(functions.get("obstacle_constraints"), triE)
 
     # -------------------------------------------------------------- scatter maps
     def _index_maps(self, tri, triE):
@@ -194,6 +195,93 @@ class BandedOCP:
         self._G, self._Gt = csr_matrix(G), csr_matrix(G.T)
         self._Hp = np.vstack([self._D, -self._D])
         self._h0 = np.concatenate([-self.lo, self.hi])
+
+    def _obstacle_rows(self, obstacles, triE):
+        """Beyond the paper: the nonlinear constraints ``c(q_j) >= 0`` of steps j = 1..M.
+
+        Each row depends on ONE configuration q_j, so its Jacobian is block-diagonal (one
+        ``m_o x (N+2)`` block per step) and so are ``J^T Sigma J`` and the Hessian of
+        ``z^T c``: they add to the diagonal blocks of the band and keep its width.
+        """
+        self.m_obstacle = 0 if obstacles is None else int(obstacles.size1_out(0))
+        """Obstacle rows per step (0 without obstacles)."""
+        if not self.m_obstacle:
+            return
+        nq, M, mo = self.nq, self.M, self.m_obstacle
+        q, zc = ca.SX.sym("q", nq), ca.SX.sym("z", mo)
+        c = obstacles(q)
+        lag = ca.dot(zc, c)
+        Hz = ca.densify(ca.hessian(lag, q)[0])
+        low = ca.vertcat(*[Hz[i, j] for i, j in zip(*triE, strict=True)])
+        stage = ca.Function("ipm_obstacle_stage", [q, zc],
+                            [ca.vertcat(c, ca.vec(ca.densify(ca.jacobian(c, q))), low)])
+        X, Z = ca.MX.sym("x", self.nx), ca.MX.sym("z", mo * M)
+        out = stage.map(M)(ca.reshape(X, nq, M), ca.reshape(Z, mo, M))
+        self._builders["obstacles"] = lambda: ca.Function(
+            "ipm_obstacles", [ca.vertcat(X, Z)], [ca.vec(ca.densify(out))], self._opts)
+        self._xz = np.zeros(self.nx + mo * M)
+        offsets = np.arange(M)[:, None] * nq
+        self._o_bidx = ((triE[0] - triE[1])[None, :]
+                        + (self.kd + 1) * (offsets + triE[1][None, :])).ravel()
+        self._o_tri = triE
+
+    def obstacle_terms(self, x, z, timings=None):
+        """The obstacle rows at ``x`` with their multipliers ``z`` (shape (M m_o,)):
+        ``c`` (M m_o,), the Jacobian blocks (M, m_o, N+2) and the lower triangles of
+        ``sum_k z_k Hess c_k`` per step (M, (N+2)(N+3)/2)."""
+        if "obstacles" not in self._calls:
+            self._prepare_obstacles()
+        fun, buf, trigger, out = self._calls["obstacles"]
+        nx, mo, nq, M = self.nx, self.m_obstacle, self.nq, self.M
+        self._xz[:nx] = x
+        self._xz[nx:] = z
+        if timings is None:
+            trigger()
+        else:
+            start = time.perf_counter()
+            trigger()
+            timings["casadi"] = timings.get("casadi", 0.0) + time.perf_counter() - start
+        per = out.reshape(M, -1)
+        c = per[:, :mo].ravel()
+        J = per[:, mo:mo + mo * nq].reshape(M, nq, mo).transpose(0, 2, 1)
+        return c, J, per[:, mo + mo * nq:]
+
+    def _prepare_obstacles(self):
+        try:
+            with generated_code_here(self._opts):
+                fun = self._builders["obstacles"]()
+        except RuntimeError as err:
+            if not self._opts:
+                raise
+            warnings.warn(f"JIT compilation failed ({str(err).splitlines()[-1][:200]}); "
+                          "the obstacle rows are interpreted instead (same results, slower)",
+                          JITUnavailableWarning, stacklevel=3)
+            self._opts = {}
+            fun = self._builders["obstacles"]()
+        out = np.zeros(fun.size1_out(0))
+        buf, trigger = fun.buffer()
+        buf.set_arg(0, memoryview(self._xz))
+        buf.set_res(0, memoryview(out))
+        self._calls["obstacles"] = (fun, buf, trigger, out)
+
+    def obstacle_band(self, J, sigma, Hz) -> np.ndarray:
+        """``J^T diag(sigma) J - sum_k z_k Hess c_k`` of the obstacle rows, block by block, as
+        values at :attr:`obstacle_band_index` of the lower band."""
+        JSJ = np.einsum("jka,jk,jkb->jab", J, sigma.reshape(J.shape[:2]), J)
+        return (JSJ[:, self._o_tri[0], self._o_tri[1]] - Hz).ravel()
+
+    @property
+    def obstacle_band_index(self) -> np.ndarray:
+        """Positions in the lower band of the diagonal blocks' lower triangles, step by step."""
+        return self._o_bidx
+
+    def obstacle_matvec(self, J, v) -> np.ndarray:
+        """``J v`` of the block-diagonal obstacle Jacobian (v of length nx)."""
+        return np.einsum("jka,ja->jk", J, v.reshape(self.M, self.nq)).ravel()
+
+    def obstacle_rmatvec(self, J, w) -> np.ndarray:
+        """``J^T w`` of the block-diagonal obstacle Jacobian (w of length M m_o)."""
+        return np.einsum("jka,jk->ja", J, w.reshape(self.M, -1)).ravel()
 
     # -------------------------------------------------------------- evaluation
     def offsets(self, q0, vc) -> np.ndarray:
@@ -300,13 +388,17 @@ class BandedOCP:
         return qs, us
 
     def shift_duals(self, z):
-        """Shift multipliers (lower limits, then upper) one stage forward, like the plan."""
+        """Shift multipliers (lower limits, then upper, then the obstacle rows) one stage
+        forward, like the plan."""
         m = self.lo.size
         z = np.array(z, dtype=float)
         nj, nq, n1 = self.n_joint, self.nq, self.n - 1
-        for half in (z[:m], z[m:]):                      # views: shifted in place
+        for half in (z[:m], z[m:2 * m]):                 # views: shifted in place
             half[:nj - n1] = half[n1:nj].copy()
             half[nj:-nq] = half[nj + nq:].copy()
+        if self.m_obstacle:
+            obs = z[2 * m:]
+            obs[:-self.m_obstacle] = obs[self.m_obstacle:].copy()
         return z
 
     def multipliers_from_nlp(self, nlp, multipliers: NLPMultipliers) -> LimitMultipliers:
@@ -317,4 +409,8 @@ class BandedOCP:
         nq, M = self.nq, self.M
         inputs = np.asarray(multipliers.lam_x)[: 2 * M * nq].reshape(M, 2, nq)[:, 1].ravel()
         lam = np.r_[joint, inputs]
-        return LimitMultipliers(np.r_[np.maximum(-lam, 0.0), np.maximum(lam, 0.0)])
+        z = np.r_[np.maximum(-lam, 0.0), np.maximum(lam, 0.0)]
+        if self.m_obstacle:        # c >= 0 active at its lower bound: lam_g <= 0
+            obstacle = np.concatenate([multipliers.lam_g[idx] for idx in nlp.obstacle_idx])
+            z = np.r_[z, np.maximum(-obstacle, 0.0)]
+        return LimitMultipliers(z)

@@ -287,6 +287,9 @@ class BackendSpec:
         False for the real-time iteration (one QP per sample, not the optimum of (11)).
     preset : mapping
         Fixed keyword arguments of the factory (e.g. the QP solver of ``"rti-hpipm"``).
+    obstacles : bool
+        Whether it solves the OCP with obstacle constraints (beyond the paper: the nonlinear
+        ``c(q_j) >= 0`` of the OCP function ``"obstacle_constraints"``).
     """
 
     name: str
@@ -296,6 +299,7 @@ class BackendSpec:
     compiles: bool = True
     converged: bool = True
     preset: Mapping = field(default_factory=dict)
+    obstacles: bool = False
 
     def resolve_jit(self, jit: bool | None) -> bool:
         """Whether to compile: ``True``/``False`` as asked (never for a back-end that does not

@@ -129,11 +129,17 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
     timed = timings is not None
     clock = time.perf_counter
     G, Gt = ocp.G, ocp.Gt
-    m2 = ocp.n_limits
+    m_lin = ocp.n_limits
+    n_obs = ocp.m_obstacle * ocp.M                 # beyond the paper: obstacle rows c(x) >= 0
+    m2 = m_lin + n_obs
     kd, nx = ocp.kd, ocp.nx
     h = ocp.limit_offsets(q0, vc)
     x = np.array(x, dtype=float)
-    s = np.maximum(G @ x + h, slack_min)
+    if n_obs:
+        c_obs = ocp.obstacle_terms(x, np.zeros(n_obs), timings)[0]
+        s = np.maximum(np.r_[G @ x + h, c_obs], slack_min)
+    else:
+        s = np.maximum(G @ x + h, slack_min)
     z = np.maximum(z, 1e-10) if z is not None else 1e-4 / s
     if mu_floor:
         z = np.maximum(z, mu_floor / s)
@@ -148,8 +154,20 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         else:
             g0, band_h, x_lin = model
             grad = g0 + ocp.band_matvec(band_h, x - x_lin)
-        r_p = G @ x + h - s                                       # primal residual
-        r_d = grad - Gt @ z                                       # dual residual
+        if n_obs:     # the obstacle rows' values, Jacobian blocks and Hessian of z^T c
+            c_obs, J_obs, Hz_obs = ocp.obstacle_terms(x, z[m_lin:], timings)
+
+            def Jv(v, J=J_obs):
+                return np.r_[G @ v, ocp.obstacle_matvec(J, v)]
+
+            def JTw(w, J=J_obs):
+                return Gt @ w[:m_lin] + ocp.obstacle_rmatvec(J, w[m_lin:])
+
+            r_p = np.r_[G @ x + h, c_obs] - s                     # primal residual
+        else:
+            Jv, JTw = G.__matmul__, Gt.__matmul__
+            r_p = G @ x + h - s                                   # primal residual
+        r_d = grad - JTw(z)                                       # dual residual
         sz = s * z
         mu = sz.sum() / m2
         # the dual residual relative to the gradient's size (its rounding floor scales so)
@@ -168,8 +186,10 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
             break
         sig = z / s
         t0 = clock() if timed else 0.0
-        K = (band_h + ocp.barrier_band(sig[:m2 // 2] + sig[m2 // 2:])).reshape(
-            kd + 1, nx, order="F")
+        K = band_h + ocp.barrier_band(sig[:m_lin // 2] + sig[m_lin // 2:m_lin])
+        if n_obs:     # J^T Sigma J - sum z Hess c: in the diagonal blocks of the band
+            K[ocp.obstacle_band_index] += ocp.obstacle_band(J_obs, sig[m_lin:], Hz_obs)
+        K = K.reshape(kd + 1, nx, order="F")
         if timed:
             _add(timings, "assembly", t0)
         # inertia correction: a failed Cholesky means K is not positive definite
@@ -194,10 +214,10 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         base = -z - sig * r_p
         # predictor (affine direction, target complementarity 0)
         t0 = clock() if timed else 0.0
-        dx, _ = dpbtrs(chol, Gt @ base - r_d, lower=1)
+        dx, _ = dpbtrs(chol, JTw(base) - r_d, lower=1)
         if timed:
             _add(timings, "dpbtrs", t0)
-        ds = G @ dx + r_p
+        ds = Jv(dx) + r_p
         dz = -(sz + z * ds) / s
         ap = _step(s, ds, 1.0)
         ad = _step(z, dz, 1.0)
@@ -206,10 +226,10 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         # corrector: Mehrotra's target sigma mu - ds_aff dz_aff
         t = smu - ds * dz
         t0 = clock() if timed else 0.0
-        dx, _ = dpbtrs(chol, Gt @ (t / s + base) - r_d, lower=1)
+        dx, _ = dpbtrs(chol, JTw(t / s + base) - r_d, lower=1)
         if timed:
             _add(timings, "dpbtrs", t0)
-        ds = G @ dx + r_p
+        ds = Jv(dx) + r_p
         dz = (t - sz - z * ds) / s
         tau = min(max(0.99, 1.0 - mu), tau_max)
         ap = _step(s, ds, tau)

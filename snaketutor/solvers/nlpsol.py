@@ -109,10 +109,11 @@ class StagedNLP:
 
     ``w = (q_0, u_0, q_1, u_1, ..., q_{M-1}, u_{M-1}, q_M)``; the constraints are declared stage
     by stage: the dynamics gap (11b) of stage j, then (stage 0) the initial state (11e) or
-    (stage j >= 1) the joint limits (11c) on q_j, then -- when ``bounds_in_g`` -- the input
-    limits (11d) on u_j; last the joint limits on q_M. Without ``bounds_in_g`` the input limits
-    are simple bounds on w. This is the layout structure-exploiting solvers need (fatrop
-    requires each stage's gap first).
+    (stage j >= 1) the joint limits (11c) on q_j and, with obstacles, the obstacle constraints
+    ``c(q_j) >= 0`` (beyond the paper), then -- when ``bounds_in_g`` -- the input
+    limits (11d) on u_j; last the joint limits (and obstacles) on q_M. Without ``bounds_in_g``
+    the input limits are simple bounds on w. This is the layout structure-exploiting solvers
+    need (fatrop requires each stage's gap first).
     """
 
     nlp: dict
@@ -127,6 +128,9 @@ class StagedNLP:
     input_idx: list
     n: int
     M: int
+    obstacle_idx: list = None
+    """Rows of the obstacle constraints ``c(q_j) >= 0`` of steps j = 1..M (beyond the paper;
+    empty without obstacles)."""
 
     @classmethod
     def build(cls, functions, settings, *, bounds_in_g: bool = False) -> StagedNLP:
@@ -138,7 +142,8 @@ class StagedNLP:
         Q = [ca.SX.sym(f"q_{j}", nq) for j in range(M + 1)]
         U = [ca.SX.sym(f"u_{j}", nq) for j in range(M)]
         w, g, lbg, ubg, equality = [], [], [], [], []
-        gap_idx, joint_idx, input_idx = [], [], []
+        gap_idx, joint_idx, input_idx, obstacle_idx = [], [], [], []
+        obstacles = f.get("obstacle_constraints")
         pos, J = 0, 0
         phi_max = s.joint_limit
         u_max = s.input_limits
@@ -161,11 +166,15 @@ class StagedNLP:
                 init_idx = add(Q[0] - q_meas, 0.0, 0.0, True)                              # (11e)
             else:
                 joint_idx.append(add(f["joint_angles"](Q[j]), -phi_max, phi_max))         # (11c)
+                if obstacles is not None:
+                    obstacle_idx.append(add(obstacles(Q[j]), 0.0, np.inf))           # c >= 0
             if bounds_in_g:
                 input_idx.append(add(U[j], -u_max, u_max))                                # (11d)
             J += s.dt * f["stage_cost"](Q[j], U[j], vc)                                   # (11a)
         w.append(Q[M])
         joint_idx.append(add(f["joint_angles"](Q[M]), -phi_max, phi_max))                # (11c)
+        if obstacles is not None:
+            obstacle_idx.append(add(obstacles(Q[M]), 0.0, np.inf))                       # c >= 0
         J += f["terminal_cost"](Q[M])                                                     # (11a), E
         free = np.full(nq, np.inf)
         if bounds_in_g:
@@ -174,7 +183,7 @@ class StagedNLP:
             ubx = np.concatenate([np.r_[free, u_max] for _ in range(M)] + [free])         # (11d)
         nlp = {"x": ca.vertcat(*w), "p": ca.vertcat(q_meas, vc), "f": J, "g": ca.vertcat(*g)}
         return cls(nlp, -ubx, ubx, np.array(lbg), np.array(ubg), equality, gap_idx, joint_idx,
-                   init_idx, input_idx, n, M)
+                   init_idx, input_idx, n, M, obstacle_idx)
 
     # interleaved <-> (q, u)
     def pack(self, qs, us) -> np.ndarray:
@@ -203,7 +212,7 @@ class StagedNLP:
         lam_g = np.array(multipliers.lam_g, dtype=float).ravel()
         lam_x = np.array(multipliers.lam_x, dtype=float).ravel()
         new_g = lam_g.copy()
-        for idx in (self.gap_idx, self.joint_idx, self.input_idx):
+        for idx in (self.gap_idx, self.joint_idx, self.input_idx, self.obstacle_idx or []):
             for j in range(len(idx) - 1):
                 new_g[idx[j]] = lam_g[idx[j + 1]]
         nq, M = self.n + 2, self.M
