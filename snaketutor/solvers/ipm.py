@@ -194,7 +194,10 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
             _add(timings, "assembly", t0)
         # inertia correction: a failed Cholesky means K is not positive definite
         # (sized to the matrix: with nearly active limits its diagonal spans many decades)
-        reg_min = 1e-8 * max(1.0, float(K[0].max()))
+        if n_obs:     # sized to the Lagrangian's Hessian, not to the barrier's huge terms
+            reg_min = 1e-8 * max(1.0, float(np.abs(band_h[::kd + 1]).max()))
+        else:
+            reg_min = 1e-8 * max(1.0, float(K[0].max()))
         reg = 0.0 if reg == 0.0 else max(reg / 3.0, reg_min)
         K0 = K
         for _ in range(12):
