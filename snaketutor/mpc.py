@@ -626,8 +626,8 @@ class ShapeMPC:
         if not plan.success:
             self._previous = None
             report = self.constraint_report(plan, q)
-            raise MPCSolveError(self._explain(plan.status, report, q), plan.status, report,
-                                plan)
+            raise MPCSolveError(self._explain(plan.status, report, q, plan), plan.status,
+                                report, plan)
         self._previous = plan
         return plan
 
@@ -698,7 +698,7 @@ class ShapeMPC:
         return {"link_errors": link, "inputs": inp, "head_velocity": head,
                 "terminal": float(f["terminal_cost"](plan.q[-1]))}
 
-    def _explain(self, status: SolveStatus, report, q) -> str:
+    def _explain(self, status: SolveStatus, report, q, plan=None) -> str:
         s = self.settings
         words = status.message
         if status.fallback:
@@ -722,18 +722,37 @@ class ShapeMPC:
                 f"{math.degrees(s.joint_limit):.3g} deg at t = {s.dt} s as (11c) demands."
             )
         if self.obstacles:
-            lines.extend(self._explain_obstacles(q))
+            lines.extend(self._explain_obstacles(q, plan))
         return "\n".join(lines)
 
-    def _explain_obstacles(self, q) -> list[str]:
-        """Why the measured state can make the obstacle constraints infeasible, in words."""
+    def _explain_obstacles(self, q, plan) -> list[str]:
+        """The obstacles in a failed solve, in words: which obstacle, which link, which step.
+
+        Besides the violations at the solver's last iterate (in ``report``), the iterate's
+        inputs, clipped to (11d), are rolled out from the measured state through (11b): the
+        first step at which that motion comes inside an obstacle's margin is named, as is a
+        measured link already inside one.
+        """
         s = self.settings
-        d = link_clearances(q, self.obstacles, s.half_length)        # (n_obs, N)
         lines = []
+        d = link_clearances(q, self.obstacles, s.half_length)        # (n_obs, N)
         for k, i in zip(*np.nonzero(d < self.obstacle_margin), strict=True):
             where = (f"overlaps it by {-d[k, i]:.3g} m" if d[k, i] < 0 else
                      f"is {d[k, i]:.3g} m from it, inside the margin {self.obstacle_margin:g} m")
             lines.append(f"  The measured link {i + 1} {where}: obstacle {k} "
                          f"({self.obstacles[k].describe()}) must be cleared by the margin "
                          f"already at step 1 (t = {s.dt} s), which may be out of reach.")
+        if plan is not None:
+            u = np.clip(plan.u, -s.input_limits, s.input_limits)
+            drift = np.r_[plan.current, np.zeros(s.n_links)]
+            rolled = q + s.dt * np.cumsum(u + drift, axis=0)        # q_1..q_M by (11b)
+            gap = self.obstacle_margin - link_clearances(rolled, self.obstacles, s.half_length)
+            hit = np.argwhere(gap > 1e-6)
+            if hit.size:
+                j, k, i = hit[0]
+                lines.append(f"  Applying the last iterate's inputs (within (11d)) from the "
+                             f"measured state, link {i + 1} would come {gap[j, k, i]:.3g} m "
+                             f"inside the margin of obstacle {k} "
+                             f"({self.obstacles[k].describe()}) at step {j + 1} "
+                             f"(t = {(j + 1) * s.dt:.2f} s).")
         return lines
