@@ -13,6 +13,7 @@ Examples
 
     python -m snaketutor simulate --horizon 1 --duration 10 --out run.npz --plot figures/
     python -m snaketutor simulate --path "y - 0.5*sin(1.5*x)" --estimate unknown
+    python -m snaketutor simulate --obstacles field.json --duration 15
     python -m snaketutor table1 --csv table1.csv
 """
 
@@ -123,6 +124,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="initial configuration (p_x, p_y [m], theta_1..theta_N [rad]), "
                         "comma-separated; write --q0=-1,-1,0,... when it starts with a minus; "
                         "default the paper's p = (-1, -1), all angles 0")
+    ob = sim.add_argument_group("obstacles (beyond the paper: its Fig. 1 in closed loop)")
+    ob.add_argument("--obstacles", default=None, metavar="FILE.json",
+                    help='discs to avoid, a JSON list of {"center": [x, y], "radius": r} [m]: '
+                         "constraints of the MPC, and the run's clearance measured")
+    ob.add_argument("--obstacle-margin", type=_float, default=None, metavar="M",
+                    help="[m] the clearance the MPC keeps from every disc "
+                         "(default: snaketutor.obstacles.OBSTACLE_MARGIN)")
+    ob.add_argument("--measure-only", action="store_true",
+                    help="measure the clearance from --obstacles without constraining the MPC")
+    ob.add_argument("--link-weights", choices=("paper", "head"), default="paper",
+                    help="Q and F: the paper's (13a)/(13b), or head-only following")
     m = sim.add_argument_group("MPC settings (MPCSettings fields; (13) and Section 4)")
     m.add_argument("--n-links", type=int, default=d.n_links, help="N, the number of links")
     m.add_argument("--half-length", type=_float, default=d.half_length,
@@ -208,6 +220,9 @@ def _print_metrics(metrics: dict, stream) -> None:
             ("largest joint-angle violation [rad]", f"{metrics['max_joint_violation']:.2e}"),
             ("largest input violation", f"{metrics['max_input_violation']:.2e}"),
             ("failed solves", f"{metrics.get('failures', 0)}"),
+            *([("smallest clearance from the obstacles [m]", f"{metrics['min_clearance']:.4f}"),
+               ("samples overlapping an obstacle", f"{metrics['collision_samples']}")]
+              if "min_clearance" in metrics else []),
             ("wall time [s]", f"{metrics.get('wall_time', float('nan')):.1f}")]
     width = max(len(r[0]) for r in rows)
     for name, value in rows:
@@ -218,6 +233,7 @@ def _simulate(args, parser, stdout, stderr) -> int:
     import numpy as np
 
     from .mpc import ShapeMPC
+    from .obstacles import load_obstacles
     from .paths import path_from_spec
     from .progress import TextProgress
     from .simulation import simulate
@@ -238,15 +254,32 @@ def _simulate(args, parser, stdout, stderr) -> int:
         path = path_from_spec(args.path)
     except (ValueError, TypeError) as exc:
         sim_parser.error(f"argument --path: {exc}")
+    field, extra = (), {}
+    if args.obstacles is not None:
+        try:
+            field = load_obstacles(args.obstacles)
+        except FileNotFoundError:
+            sim_parser.error(f"argument --obstacles: no such file {args.obstacles!r}")
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            sim_parser.error(f"argument --obstacles: {exc}")
+        if not args.measure_only:
+            extra["obstacles"] = field
+    elif args.measure_only or args.obstacle_margin is not None:
+        sim_parser.error("arguments --measure-only and --obstacle-margin need --obstacles FILE")
+    if args.obstacle_margin is not None:
+        extra["obstacle_margin"] = args.obstacle_margin
+    if args.link_weights != "paper":
+        extra["link_weights"] = args.link_weights
     try:
         jit = {"auto": None, "on": True, "off": False}[args.jit]
-        mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args))
+        mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
         q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
         progress = None if args.quiet else TextProgress("simulate", stream=stderr)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
             result = simulate(mpc, q0, args.duration, tuple(args.current),
-                              estimate=args.estimate, seed=args.seed, progress=progress)
+                              estimate=args.estimate, seed=args.seed, progress=progress,
+                              obstacles=field or None)
     except (ValueError, TypeError) as exc:
         sim_parser.error(str(exc))
     for w in caught:

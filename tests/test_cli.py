@@ -205,3 +205,50 @@ def test_the_joint_limit_flag_speaks_degrees():
 def test_a_negative_seed_is_refused_by_name():
     code, _, err = run(["simulate", *FAST, "--seed", "-1"])
     assert code == 2 and "seed must be an integer >= 0" in err
+
+
+# ------------------------------------------------------------------------ obstacles
+def _field(tmp_path, discs):
+    f = tmp_path / "field.json"
+    f.write_text(json.dumps(discs))
+    return str(f)
+
+
+def test_obstacles_flag_constrains_the_mpc_and_measures_clearance(tmp_path):
+    from snaketutor.obstacles import Disc, clearance
+    discs = [{"center": [-0.3, -0.75], "radius": 0.1}]
+    out_file = tmp_path / "run.npz"
+    code, out, err = run(["simulate", *FAST, "--obstacles", _field(tmp_path, discs),
+                          "--solver", "ipopt", "--out", str(out_file)])
+    assert code == 0, err
+    r = SimulationResult.load(out_file)
+    exact = clearance(r.q, [Disc((-0.3, -0.75), 0.1)], 0.2).min()
+    assert r.metrics["min_clearance"] == exact >= 0.05 - 1e-6
+    assert f"smallest clearance from the obstacles [m]  {exact:.4f}" in out
+    assert r.info["obstacles"] == discs and r.info["obstacle_margin"] == 0.05
+    code, out, err = run(["simulate", *FAST, "--obstacles", _field(tmp_path, discs),
+                          "--measure-only", "--link-weights", "head", "--json"])
+    assert code == 0, err
+    assert json.loads(out)["collision_samples"] >= 0
+
+
+@pytest.mark.parametrize("content, message", [
+    ("{", "argument --obstacles: .*field.json: not valid JSON"),
+    ('{"center": [0, 0], "radius": 1}', "must be a JSON list of discs"),
+    ('[{"center": [0, 0], "radius": 0}]', "radius must be > 0"),
+    ('[{"center": [0, "a"], "radius": 1}]', "center must be"),
+    ('[{"center": [-2.0, -1.0], "radius": 0.1}]', "q0 overlaps obstacle 0"),
+])
+def test_malformed_obstacle_files_are_refused(tmp_path, content, message):
+    f = tmp_path / "field.json"
+    f.write_text(content)
+    code, out, err = run(["simulate", *FAST, "--obstacles", str(f)])
+    assert code == 2 and "usage:" in err
+    assert __import__("re").search(message, err), err
+
+
+def test_obstacle_flags_need_a_file(tmp_path):
+    code, _, err = run(["simulate", *FAST, "--measure-only"])
+    assert code == 2 and "need --obstacles FILE" in err
+    code, _, err = run(["simulate", *FAST, "--obstacles", str(tmp_path / "none.json")])
+    assert code == 2 and "no such file" in err
