@@ -53,7 +53,15 @@ from .obstacles import (
 )
 from .paths import Path, check_path
 from .shape_metrics import link_errors
-from .solvers import BACKENDS, DEFAULT_SOLVER, SolveRequest, SolverOptions, SolveStatus
+from .solvers import (
+    BACKENDS,
+    DEFAULT_SOLVER,
+    LimitMultipliers,
+    NLPMultipliers,
+    SolveRequest,
+    SolverOptions,
+    SolveStatus,
+)
 
 __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError",
            "ConstraintReport", "SolveStatus"]
@@ -687,6 +695,31 @@ class ShapeMPC:
             active_joint=active_joint, active_inputs=active_inputs,
             dt=s.dt, n_links=s.n_links, **extra,
         )
+
+    def obstacle_multipliers(self, plan: MPCPlan) -> np.ndarray:
+        """The multipliers of the obstacle constraints in a plan, >= 0 (beyond the paper).
+
+        Entry ``[j - 1, k, i]`` belongs to "link i + 1 clears obstacle k by the margin at step
+        j" (j = 1..M): zero where the constraint is inactive, positive where the body pushes
+        against the disc (the cost's rate of decrease per unit of ``c``, the squared distance
+        [1/m^2]). From the default back-end's multipliers or an nlpsol solve's.
+
+        Returns
+        -------
+        ndarray, shape (M, n_obstacles, N)
+        """
+        if not self.obstacles:
+            raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
+        M, n, k = self.steps, self.n_links, len(self.obstacles)
+        mult = plan.multipliers
+        if isinstance(mult, LimitMultipliers):
+            z = np.asarray(mult.z)[-M * n * k:]
+        elif isinstance(mult, NLPMultipliers):
+            nlp = self._backend.nlp          # the nlpsol back-ends: their StagedNLP
+            z = np.maximum(-np.concatenate([mult.lam_g[idx] for idx in nlp.obstacle_idx]), 0.0)
+        else:
+            raise ValueError("the plan carries no multipliers of its back-end")
+        return np.asarray(z, dtype=float).reshape(M, k, n)
 
     def cost_terms(self, plan: MPCPlan) -> dict[str, float]:
         """The value of each term of (11a) along a plan: the three parts of the summed stage

@@ -37,17 +37,25 @@ __all__ = ["corridor_field", "PAPER_FIELD", "VARIANTS", "run_variants", "compari
 
 
 def corridor_field(gap: float = 0.15, inner_radius: float = 0.25,
-                   outer_radius: float = 0.2) -> tuple[Disc, ...]:
-    """Discs on both sides of ``y = sin x`` at its first crest (x = pi/2) and trough
-    (x = 3 pi/2): each disc's edge ``gap`` [m] from the path, the inner one (inside the bend,
-    where a body that cuts the corner goes) of radius ``inner_radius``, the outer one of
-    ``outer_radius``."""
+                   outer_radius: float = 0.2, path: Sinusoid | None = None,
+                   bends: int = 2) -> tuple[Disc, ...]:
+    """Discs on both sides of the sinusoid ``y = A sin(w x)`` (default the paper's, A = w = 1)
+    at its first crest (x = pi / (2 w)) and, with ``bends=2``, its first trough: each disc's
+    edge ``gap`` [m] from the path along the vertical, the inner one (inside the bend, where a
+    body that cuts the corner goes) of radius ``inner_radius``, the outer one of
+    ``outer_radius``. Inner then outer disc, crest first."""
     gap = check_real("gap", gap, positive=True)
     ri = check_real("inner_radius", inner_radius, positive=True)
     ro = check_real("outer_radius", outer_radius, positive=True)
+    path = Sinusoid() if path is None else path
+    if not isinstance(path, Sinusoid):
+        raise TypeError(f"path must be a Sinusoid, got {type(path).__name__}")
+    if bends not in (1, 2):
+        raise ValueError(f"bends must be 1 or 2, got {bends!r}")
+    A, w = path.amplitude, path.frequency
     out = []
-    for x, side in ((math.pi / 2, 1.0), (3 * math.pi / 2, -1.0)):
-        y = side                                         # the crest (+1) or the trough (-1)
+    for x, side in ((math.pi / (2 * w), 1.0), (3 * math.pi / (2 * w), -1.0))[:bends]:
+        y = side * A                                      # the crest or the trough
         out.append(Disc((x, y - side * (gap + ri)), ri))  # inside the bend
         out.append(Disc((x, y + side * (gap + ro)), ro))  # outside
     return tuple(out)
