@@ -12,6 +12,8 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - :mod:`snaketutor.guidance`       -- the guidance vector field (9) and (10)
 - :mod:`snaketutor.model`          -- the kinematic model with currents (3) and RK4
 - :mod:`snaketutor.shape_metrics`  -- link errors e_p and Remark 1's alternatives
+- :mod:`snaketutor.obstacles`      -- obstacles (discs) and the exact clearance of the links
+  from them (beyond the paper: its Fig. 1)
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
@@ -22,7 +24,7 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - :mod:`snaketutor.simulation`     -- the closed loop of Section 4 run and recorded, Table 1's
   metrics
 - :mod:`snaketutor.studies`        -- Table 1, readings of its error, the sensitivity study,
-  bounds, the solvers compared, the paper's conjecture
+  bounds, the solvers compared, the paper's conjecture, the obstacle corridor
 - :mod:`snaketutor.profiling`      -- where a solve's time goes
 - :mod:`snaketutor.tables`         -- Table 1 beside the paper's, HTML tables
 - :mod:`snaketutor.figures`, :mod:`snaketutor.widgets`, :mod:`snaketutor.progress` -- figures

@@ -15,6 +15,8 @@
 - :mod:`snaketutor.figures.realtime`    -- solve-time profiles, the ladder, the horizon sweep
 - :mod:`snaketutor.figures.mpc_intro`   -- the receding horizon, a transcription's sparsity,
   the multipliers of the limits, what the snake's MPC trades off
+- :mod:`snaketutor.figures.obstacles`   -- the obstacle study: discs, the robots in the field,
+  clearance over time, the constraints' multipliers, its static explorer
 
 Every public name of these modules is importable from here, e.g.
 ``from snaketutor.figures import draw_robot, figure4_angles_velocities``. All lengths are in
@@ -26,6 +28,7 @@ from . import (
     diagrams,
     fields,
     mpc_intro,
+    obstacles,
     plans,
     player,
     realtime,
@@ -36,7 +39,7 @@ from . import (
 )
 
 _MODULES = (robot, diagrams, sketches, fields, plans, mpc_intro, closed_loop, player,
-            static_explorer, studies, realtime)
+            static_explorer, studies, realtime, obstacles)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 

@@ -7,7 +7,9 @@
   unknown current's penalty against the fit;
 - :mod:`snaketutor.studies.bounds`: bounds that hold for every controller;
 - :mod:`snaketutor.studies.realtime`: the back-ends compared, the solve time against the horizon;
-- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling.
+- :mod:`snaketutor.studies.sampling`: the paper's conjecture on shorter horizons, finer sampling;
+- :mod:`snaketutor.studies.obstacles`: the paper's Fig. 1 in closed loop, a corridor of discs
+  threaded by head-only following, the shape MPC, and the shape MPC with obstacle constraints.
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
 :mod:`snaketutor.figures`.

@@ -1,0 +1,206 @@
+"""Figures of the obstacle study (beyond the paper: its Fig. 1 in closed loop).
+
+- :func:`draw_discs`: obstacles (and their margins) on an axes;
+- :func:`corridor_snapshots`: one panel per controller, the robot at a few times in the field,
+  the links that overlap a disc drawn black;
+- :func:`clearance_over_time`: each run's exact clearance (:func:`snaketutor.obstacles.clearance`)
+  against time, the overlaps shaded;
+- :func:`multiplier_map`: the obstacle constraints' multipliers per link over time;
+- :func:`obstacle_static_explorer`: the static companion of
+  :func:`snaketutor.widgets.obstacle_explorer`, interactive without a kernel.
+
+Like every figure they read recorded results and never solve an MPC.
+
+References
+----------
+Fig. 1 of the paper.
+"""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Circle as CirclePatch
+
+from ..kinematics import head_position, link_ends
+from ..obstacles import check_obstacles, link_clearances
+from ..paths import Sinusoid
+from .closed_loop import _check_result
+from .robot import draw_robot, robot_axes
+from .static_explorer import Control, StaticView, static_explorer
+
+__all__ = ["draw_discs", "corridor_snapshots", "clearance_over_time", "multiplier_map",
+           "obstacle_static_explorer"]
+
+_DISC, _MARGIN = "0.55", "0.8"
+
+
+def draw_discs(ax, obstacles, *, margin: float | None = None, color=_DISC, label="obstacle"):
+    """Fill every disc; with ``margin``, its margin as a dashed ring. Returns ``ax``."""
+    for i, o in enumerate(check_obstacles("obstacles", obstacles)):
+        ax.add_patch(CirclePatch(o.center, o.radius, color=color, zorder=1,
+                                 label=label if i == 0 else None))
+        if margin:
+            ax.add_patch(CirclePatch(o.center, o.radius + margin, fill=False, ls="--",
+                                     color=_MARGIN, lw=1.0, zorder=1))
+    return ax
+
+
+def _draw_path(ax, path, x0, x1):
+    xs = np.linspace(x0, x1, 400)
+    if isinstance(path, Sinusoid):
+        ax.plot(xs, path.amplitude * np.sin(path.frequency * xs), "k--", lw=1.0, label="path")
+
+
+def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, window=None,
+                       margin: float | None = None, figsize=(7.0, 6.6), path=None):
+    """One panel per run (``results``: name -> SimulationResult): the path, the discs and the
+    robot at ``times`` [s]; links that overlap a disc are drawn black and thick.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    obstacles = check_obstacles("obstacles", obstacles)
+    path = Sinusoid() if path is None else path
+    window = (0.3, 3.0, -0.2, 1.5) if window is None else window
+    fig, axes = plt.subplots(len(results), 1, figsize=figsize, layout="constrained",
+                             sharex=True, squeeze=False)
+    for ax, (name, r) in zip(axes[:, 0], results.items(), strict=True):
+        r = _check_result(r)
+        l = r.info["settings"]["half_length"]
+        robot_axes(ax)
+        _draw_path(ax, path, window[0] - 1, window[1] + 1)
+        draw_discs(ax, obstacles, margin=margin)
+        shades = np.linspace(0.35, 1.0, len(times))
+        for t, alpha in zip(times, shades, strict=True):
+            k = int(np.argmin(np.abs(r.t - t)))
+            draw_robot(ax, r.q[k], l, alpha=alpha, mark_com=False, linewidth=2.5)
+            d = link_clearances(r.q[k], obstacles, l).min(axis=0)
+            (xt, yt), (xh, yh) = link_ends(r.q[k], l)
+            for i in np.nonzero(d < 0)[0]:
+                ax.plot([xt[i], xh[i]], [yt[i], yh[i]], "k-", lw=4.5, zorder=5)
+            hx, hy = head_position(r.q[k], l)
+            ax.annotate(f"{r.t[k]:g} s", (hx, hy), xytext=(4, 4), textcoords="offset points",
+                        fontsize=9)
+        m = r.metrics
+        ax.set_title(f"{name}: min clearance {m['min_clearance']:+.3f} m, "
+                     f"{m['collision_samples']} samples overlapping", fontsize=10)
+        ax.set_xlim(window[0], window[1])
+        ax.set_ylim(window[2], window[3])
+    return fig
+
+
+def clearance_over_time(results: dict, *, ax=None, margin: float | None = None):
+    """Each run's exact clearance ``metrics``-consistent (the smallest over links and discs)
+    against time; below zero a link overlaps a disc. Returns ``ax``."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
+    field = None
+    for name, r in results.items():
+        r = _check_result(r)
+        field = check_obstacles("obstacles", r.info["obstacles"])
+        c = link_clearances(r.q, field, r.info["settings"]["half_length"]).min(axis=(-2, -1))
+        ax.plot(r.t, c, lw=1.8, label=name)
+    ax.axhspan(-10, 0, color="tab:red", alpha=0.08, lw=0)
+    ax.axhline(0.0, color="tab:red", lw=1.0)
+    if margin:
+        ax.axhline(margin, color="0.4", lw=0.8, ls="--", label=f"margin {margin:g} m")
+    lo = min(float(np.min(line.get_ydata())) for line in ax.lines if len(line.get_ydata()) > 2)
+    ax.set_ylim(min(lo * 1.1, -0.05), 1.0)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("clearance [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=9, loc="upper right")
+    return ax
+
+
+def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
+    """The obstacle constraints' multipliers of the first planned step, per link (rows) over
+    time (columns): where the body pushes against a disc.
+
+    Parameters
+    ----------
+    t : ndarray, shape (K,)
+    multipliers : ndarray, shape (K, n_obstacles, N)
+        Per sample, the multipliers of step 1 (:meth:`ShapeMPC.obstacle_multipliers`).
+
+    Returns
+    -------
+    ax
+    """
+    multipliers = np.asarray(multipliers, dtype=float)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 2.8), layout="constrained")
+    per_link = multipliers.max(axis=1).T                 # (N, K): the largest over discs
+    n = per_link.shape[0]
+    im = ax.imshow(per_link, aspect="auto", origin="lower", cmap="magma_r",
+                   extent=(t[0], t[-1], 0.5, n + 0.5), interpolation="nearest")
+    ax.set_yticks(range(1, n + 1))
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("link (1 = tail)")
+    ax.figure.colorbar(im, ax=ax, label=r"multiplier [1/m$^2$]")
+    return ax
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def obstacle_static_explorer(cases, *, uid: str | None = None) -> str:
+    """Static companion of :func:`snaketutor.widgets.obstacle_explorer`: precomputed runs
+    chosen by sliders, without a kernel.
+
+    Parameters
+    ----------
+    cases : sequence of (dict, SimulationResult, SimulationResult)
+        ``({"x": .., "gap": .., "radius": .., "margin": ..}, constrained run, the same field's
+        unconstrained run)`` (:func:`snaketutor.widgets.obstacle_static_runs`).
+
+    Returns
+    -------
+    str
+        HTML (:func:`snaketutor.figures.static_explorer.static_explorer`).
+    """
+    cases = list(cases)
+    if not cases:
+        raise ValueError("cases must hold at least one (case, constrained, free) triple")
+    names = ("x", "gap", "radius", "margin")
+    labels = {"x": ("disc position x", " m"), "gap": ("gap to the path", " m"),
+              "radius": ("disc radius", " m"), "margin": ("margin", " m")}
+    ctrls = [Control(n, labels[n][0], tuple(sorted({c[0][n] for c in cases})), unit=labels[n][1])
+             for n in names]
+    by_case = {tuple(c[0][n] for n in names): c for c in cases}
+
+    def render(**case):
+        _, constrained, free = by_case[tuple(case[n] for n in names)]
+        field = check_obstacles("obstacles", constrained.info["obstacles"])
+        runs = {"shape MPC + obstacles": constrained, "shape MPC": free}
+        fig = corridor_snapshots(runs, field, times=(5.5, 6.5, 7.5), margin=case["margin"],
+                                 figsize=(6.4, 4.6), window=(0.2, 3.0, -0.3, 1.6))
+        plane = _png(fig)
+        fig, ax = plt.subplots(figsize=(6.4, 2.4), layout="constrained")
+        clearance_over_time(runs, ax=ax, margin=case["margin"])
+        clear = _png(fig)
+        mc, mf = constrained.metrics, free.metrics
+        what = ", ".join(f"{labels[n][0]} {case[n]:g} m" for n in names)
+        alt_plane = (f"Two panels, the robot at 5.5, 6.5 and 7.5 s at the sinusoid's crest "
+                     f"between grey discs ({what}): above with the obstacle constraints "
+                     f"(clearance at least {mc['min_clearance']:.3f} m), below without them "
+                     f"({mf['collision_samples']} samples overlapping).")
+        alt_clear = (f"The clearance of both runs over time: with the constraints it stays at "
+                     f"or above {mc['min_clearance']:.3f} m, without them its minimum is "
+                     f"{mf['min_clearance']:.3f} m.")
+        note = (f"{what}: with constraints min clearance {mc['min_clearance']:+.3f} m, "
+                f"{mc['failures']} failed solve(s); without {mf['min_clearance']:+.3f} m, "
+                f"{mf['collision_samples']} overlapping samples.")
+        return StaticView((plane, clear), (alt_plane, alt_clear), note)
+
+    return static_explorer([dict(zip(names, k, strict=True)) for k in by_case], ctrls, render,
+                           uid=uid, max_width_px=680,
+                           title="Obstacles at the first crest, precomputed runs")
