@@ -23,7 +23,9 @@ import numpy as np
 
 from ._validation import as_finite_array, check_int, check_real
 from .figures import (
+    clearance_over_time,
     closed_loop_summary,
+    corridor_snapshots,
     draw_guidance_case,
     draw_robot,
     robot_axes,
@@ -32,13 +34,14 @@ from .figures import (
 from .guidance import check_direction, check_gain
 from .kinematics import head_position, relative_angles
 from .mpc import MPCSettings, ShapeMPC
+from .obstacles import OBSTACLE_MARGIN, Disc
 from .paths import Circle, Line, Path, Sinusoid, path_from_spec
 from .scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
 from .simulation import ESTIMATES, SimulationResult, simulate
 
 __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output", "kinematics_explorer",
            "guidance_explorer", "GUIDANCE_PATHS", "closed_loop_explorer", "CLOSED_LOOP_PATHS",
-           "closed_loop_static_runs"]
+           "closed_loop_static_runs", "crest_field", "obstacle_explorer", "obstacle_static_runs"]
 
 _PAPER = MPCSettings()   # the paper's values (13) and Section 4, defined in MPCSettings
 
@@ -593,3 +596,147 @@ def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
                 if progress is not None:
                     progress(len(runs), total)
     return runs
+
+
+def crest_field(x: float = math.pi / 2, gap: float = 0.15, radius: float = 0.25):
+    """Two discs at the paper's sinusoid near its first crest, for the obstacle explorers: one
+    inside the bend at ``x`` [m] whose edge is ``gap`` [m] below the path there, and one of the
+    same radius as far above it."""
+    x = check_real("x", x)
+    gap = check_real("gap", gap, positive=True)
+    radius = check_real("radius", radius, positive=True)
+    y = math.sin(x)
+    return (Disc((x, y - gap - radius), radius), Disc((x, y + gap + radius), radius))
+
+
+def _obstacle_runs(x, gap, radius, margin, duration):
+    """The constrained shape MPC and the paper's (unconstrained) one through one crest field."""
+    field = crest_field(x, gap, radius)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)       # failures are recorded
+        constrained = simulate(ShapeMPC(Sinusoid(), obstacles=field, obstacle_margin=margin),
+                               duration=duration, obstacles=field)
+        free = simulate(ShapeMPC(Sinusoid()), duration=duration, obstacles=field)
+    return constrained, free
+
+
+def obstacle_explorer(initial=None, *, duration: float = 9.0):
+    """Obstacle position, gap, radius and margin -> the constrained and the paper's shape MPC
+    through the field, on a Run button (beyond the paper: its Fig. 1 in closed loop).
+
+    Two discs at the first crest of the paper's sinusoid (:func:`crest_field`); **Run** runs
+    the shape MPC with the discs as constraints and without them for ``duration`` seconds and
+    draws both (:func:`snaketutor.figures.corridor_snapshots`) and their clearance over time
+    (:func:`snaketutor.figures.clearance_over_time`). The static companion is
+    :func:`snaketutor.figures.obstacle_static_explorer` of :func:`obstacle_static_runs`.
+
+    Parameters
+    ----------
+    initial : (SimulationResult, SimulationResult), optional
+        A constrained and an unconstrained run to show before the first Run.
+    duration : float
+        [s] 5 to 15.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        ``box.run()`` runs it from code; ``box.results`` holds the runs shown.
+    """
+    duration = check_real("duration", duration, positive=True)
+    if not 5.0 <= duration <= 15.0:
+        raise ValueError(f"duration must be between 5 and 15 s in the explorer, got {duration}")
+    if initial is not None and (len(initial) != 2 or not all(
+            isinstance(r, SimulationResult) for r in initial)):
+        raise TypeError("initial must be None or a pair of SimulationResults")
+    style = {"description_width": _LABEL}
+    common = dict(continuous_update=False, style=style, layout=_fill())
+    c = {
+        "x": widgets.FloatSlider(value=round(math.pi / 2, 2), min=0.8, max=2.4, step=0.05,
+                                 description="disc position x [m]", **common),
+        "gap": widgets.FloatSlider(value=0.15, min=0.06, max=0.5, step=0.01,
+                                   description="gap to path [m]", **common),
+        "radius": widgets.FloatSlider(value=0.25, min=0.05, max=0.5, step=0.05,
+                                      description="disc radius [m]", **common),
+        "margin": widgets.FloatSlider(value=OBSTACLE_MARGIN, min=0.0, max=0.15, step=0.01,
+                                      description="margin [m]", **common),
+    }
+    button = widgets.Button(description="Run", button_style="primary", icon="play")
+    status = widgets.HTML()
+    out = widgets.Output()
+    box = widgets.VBox()
+
+    def show(constrained, free, margin):
+        runs = {"shape MPC + obstacles": constrained, "shape MPC": free}
+        field = constrained.info["obstacles"]
+
+        def draw():
+            fig = corridor_snapshots(runs, field, times=(5.5, 6.5, 7.5), margin=margin,
+                                     figsize=(7.0, 4.8), window=(0.2, 3.0, -0.3, 1.6))
+            plt.show()
+            fig, ax = plt.subplots(figsize=(7.0, 2.6), layout="constrained")
+            clearance_over_time(runs, ax=ax, margin=margin)
+            plt.show()
+
+        mc, mf = constrained.metrics, free.metrics
+        render_into(out, draw, alt=(
+            f"Above, the robot at the crest between two grey discs with the obstacle "
+            f"constraints (min clearance {mc['min_clearance']:.3f} m) and without them "
+            f"({mf['collision_samples']} samples overlapping); below, both clearances over "
+            f"time."))
+        box.results = (constrained, free)
+
+    def run(_=None):
+        v = {name: w.value for name, w in c.items()}
+        status.value = "running ..."
+        try:
+            constrained, free = _obstacle_runs(v["x"], v["gap"], v["radius"], v["margin"],
+                                               duration)
+        except (ValueError, TypeError) as exc:
+            status.value = (f"<span style='color:#b00'><b>Cannot run:</b> "
+                            f"{html.escape(str(exc))}</span>")
+            return None
+        m = constrained.metrics
+        status.value = (f"with constraints: {m['failures']} failed solve(s), "
+                        f"{1e3 * m['median_solve_time']:.1f} ms median solve")
+        show(constrained, free, v["margin"])
+        return constrained, free
+
+    button.on_click(run)
+    box.children = [_wrap([_column([c["x"], c["gap"]]), _column([c["radius"], c["margin"]])]),
+                    _wrap([button, status], "center"), out]
+    box.results = None
+    box.run = run
+    box.controls = c
+    if initial is not None:
+        status.value = "showing recorded runs; press Run"
+        show(*initial, initial[0].info.get("obstacle_margin") or OBSTACLE_MARGIN)
+    return box
+
+
+def obstacle_static_runs(x=(1.3, 1.57), gap=(0.1, 0.2), radius=(0.25,),
+                         margin=(0.02, 0.08), *, duration: float = 9.0, progress=None):
+    """The grid of :func:`obstacle_explorer`'s runs for its static companion
+    (:func:`snaketutor.figures.obstacle_static_explorer`): for every combination, the
+    constrained and the unconstrained shape MPC through :func:`crest_field`.
+
+    Returns
+    -------
+    list of (dict, SimulationResult, SimulationResult)
+    """
+    duration = check_real("duration", duration, positive=True)
+    combos = [(a, b, c_, d) for a in x for b in gap for c_ in radius for d in margin]
+    out, free_runs = [], {}
+    for i, (a, b, c_, d) in enumerate(combos):
+        field = crest_field(a, b, c_)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            constrained = simulate(ShapeMPC(Sinusoid(), obstacles=field, obstacle_margin=d),
+                                   duration=duration, obstacles=field)
+            if (a, b, c_) not in free_runs:          # the margin does not change it
+                free_runs[(a, b, c_)] = simulate(ShapeMPC(Sinusoid()), duration=duration,
+                                                 obstacles=field)
+        out.append(({"x": float(a), "gap": float(b), "radius": float(c_), "margin": float(d)},
+                    constrained, free_runs[(a, b, c_)]))
+        if progress is not None:
+            progress(i + 1, len(combos))
+    return out

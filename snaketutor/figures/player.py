@@ -28,6 +28,7 @@ from matplotlib.animation import FuncAnimation
 
 from .._validation import check_int, check_real
 from ..kinematics import head_position, link_ends, link_positions
+from ..obstacles import check_obstacles
 from .closed_loop import _check_result, _result_path, _result_window
 from .fields import draw_path
 from .robot import CENTRE_COLOR, LINK_COLOR, robot_axes
@@ -118,7 +119,8 @@ def closed_loop_animation_html(result, *, max_frames: int = 40, **kwargs) -> str
 
 
 def closed_loop_player_html(result, *, max_frames: int = 200, fps: float = 10.0, path=None,
-                            width_px: int = 760, uid: str | None = None) -> str:
+                            width_px: int = 760, uid: str | None = None,
+                            obstacles=()) -> str:
     """A small self-contained HTML player (SVG and JavaScript) of a recorded run.
 
     The alternative to :func:`closed_loop_animation_html` for the web page: instead of one
@@ -141,6 +143,8 @@ def closed_loop_player_html(result, *, max_frames: int = 200, fps: float = 10.0,
     uid : str, optional
         The id of the HTML element (default derived from the data), for several players on one
         page.
+    obstacles : sequence of snaketutor.obstacles.Disc
+        Discs drawn (grey) in the field (beyond the paper); default none.
 
     Returns
     -------
@@ -179,7 +183,10 @@ def closed_loop_player_html(result, *, max_frames: int = 200, fps: float = 10.0,
     payload = json.dumps(data, separators=(",", ":"))
     uid = uid or "snaketutor-player-" + hashlib.sha1(payload.encode()).hexdigest()[:10]
     stroke = 0.02 * (x1 - x0) / 10
-    path_svg = "".join(
+    discs_svg = "".join(
+        f'<circle cx="{o.center[0]:.3f}" cy="{-o.center[1]:.3f}" r="{o.radius:.3f}" '
+        f'fill="#bbb" stroke="none"/>' for o in check_obstacles("obstacles", obstacles))
+    path_svg = discs_svg + "".join(
         f'<polyline points="{" ".join(f"{px:.3f},{-py:.3f}" for px, py in ln)}" fill="none" '
         f'stroke="black" stroke-width="{stroke:.4f}"/>' for ln in lines if len(ln) > 1)
     grid = []
