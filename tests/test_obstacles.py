@@ -150,3 +150,25 @@ def test_obstacle_files(tmp_path):
             obstacles_from_json(text, "field.json")
     with pytest.raises(FileNotFoundError):
         load_obstacles(tmp_path / "missing.json")
+
+
+def test_segment_distance_self_check_recognises_the_usual_slips():
+    from snaketutor.exercises import ExerciseError, check_segment_distance
+
+    def right(a, b, c):
+        t = np.clip((c - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        return float(np.linalg.norm(c - (a + t * (b - a))))
+
+    def line(a, b, c):
+        t = (c - a) @ (b - a) / ((b - a) @ (b - a))
+        return float(np.linalg.norm(c - (a + t * (b - a))))
+
+    assert check_segment_distance(right).startswith("Correct")
+    for wrong, words in [(line, "infinite line"),
+                         (lambda a, b, c: min(np.linalg.norm(c - a), np.linalg.norm(c - b)),
+                          "nearer end point"),
+                         (lambda a, b, c: np.linalg.norm(c - (a + b) / 2), "midpoint"),
+                         (lambda a, b, c: right(a, b, c) ** 2, "squared distance"),
+                         (lambda a, b, c: 1.0, "the exact distance is")]:
+        with pytest.raises(ExerciseError, match=words):
+            check_segment_distance(wrong)

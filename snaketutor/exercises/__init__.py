@@ -22,6 +22,7 @@ The checks live in one module per topic; import them from here:
 - ``snaketutor.exercises.kinematics`` -- ``check_k_matrix`` and ``check_link_positions``
 - ``snaketutor.exercises.guidance``   -- ``check_guidance_vector`` and ``check_lyapunov_rate``
 - ``snaketutor.exercises.model``      -- ``check_rk4_step``
+- ``snaketutor.exercises.obstacles``  -- ``check_segment_distance`` (beyond the paper)
 - ``snaketutor.exercises._common``    -- ``ExerciseError``, ``CheckPassed`` and the shared helpers
 
 References
@@ -34,6 +35,7 @@ from ._common import CheckPassed, ExerciseError
 from .guidance import check_guidance_vector, check_lyapunov_rate
 from .kinematics import check_k_matrix, check_link_positions
 from .model import check_rk4_step
+from .obstacles import check_segment_distance
 
 __all__ = [
     "ExerciseError",
@@ -43,4 +45,5 @@ __all__ = [
     "check_guidance_vector",
     "check_lyapunov_rate",
     "check_rk4_step",
+    "check_segment_distance",
 ]
