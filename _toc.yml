@@ -23,6 +23,7 @@ parts:
     numbered: true
     chapters:
       - file: book/closed_loop
+      - file: book/obstacles
       - file: book/table1
       - file: book/realtime
   - caption: Back matter

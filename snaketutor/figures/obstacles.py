@@ -57,7 +57,8 @@ def _draw_path(ax, path, x0, x1):
 def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, window=None,
                        margin: float | None = None, figsize=(7.0, 6.6), path=None):
     """One panel per run (``results``: name -> SimulationResult): the path, the discs and the
-    robot at ``times`` [s]; links that overlap a disc are drawn black and thick.
+    robot at ``times`` [s] (one sequence for all runs, or a dict name -> sequence); links that
+    overlap a disc are drawn black and thick.
 
     Returns
     -------
@@ -74,8 +75,9 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
         robot_axes(ax)
         _draw_path(ax, path, window[0] - 1, window[1] + 1)
         draw_discs(ax, obstacles, margin=margin)
-        shades = np.linspace(0.35, 1.0, len(times))
-        for t, alpha in zip(times, shades, strict=True):
+        these = times[name] if isinstance(times, dict) else times
+        shades = np.linspace(0.35, 1.0, len(these))
+        for t, alpha in zip(these, shades, strict=True):
             k = int(np.argmin(np.abs(r.t - t)))
             draw_robot(ax, r.q[k], l, alpha=alpha, mark_com=False, linewidth=2.5)
             d = link_clearances(r.q[k], obstacles, l).min(axis=0)
