@@ -138,7 +138,7 @@ def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
         _, ax = plt.subplots(figsize=(7.0, 2.8), layout="constrained")
     per_link = multipliers.max(axis=1).T                 # (N, K): the largest over discs
     n = per_link.shape[0]
-    im = ax.imshow(per_link, aspect="auto", origin="lower", cmap="magma_r",
+    im = ax.imshow(per_link, aspect="auto", origin="lower", cmap="Purples", vmin=0.0,
                    extent=(t[0], t[-1], 0.5, n + 0.5), interpolation="nearest")
     ax.set_yticks(range(1, n + 1))
     ax.set_xlabel("time t [s]")
