@@ -1,0 +1,160 @@
+"""The obstacle study's figures, explorers and the structured solver's obstacle rows."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from snaketutor.figures import (  # noqa: E402
+    clearance_over_time,
+    closed_loop_player_html,
+    corridor_snapshots,
+    multiplier_map,
+    obstacle_static_explorer,
+)
+from snaketutor.mpc import ShapeMPC  # noqa: E402
+from snaketutor.obstacles import Disc, clearance, link_clearances  # noqa: E402
+from snaketutor.paths import Sinusoid  # noqa: E402
+from snaketutor.simulation import simulate  # noqa: E402
+from snaketutor.solvers.banded import BandedOCP  # noqa: E402
+from snaketutor.studies.obstacles import (  # noqa: E402
+    PAPER_FIELD,
+    compare_backends,
+    corridor_field,
+)
+from snaketutor.widgets import crest_field, obstacle_explorer  # noqa: E402
+
+FIELD = crest_field(x=math.pi / 2, gap=0.1, radius=0.25)
+
+
+@pytest.fixture(scope="module")
+def pair():
+    """A short constrained run and the unconstrained one through the crest field."""
+    constrained = simulate(ShapeMPC(Sinusoid(), obstacles=FIELD), duration=7.5,
+                           obstacles=FIELD)
+    free = simulate(ShapeMPC(Sinusoid()), duration=7.5, obstacles=FIELD)
+    return constrained, free
+
+
+def test_fields_are_where_they_are_said_to_be():
+    inner, outer = crest_field(x=1.2, gap=0.1, radius=0.2)
+    assert inner.center == pytest.approx((1.2, math.sin(1.2) - 0.3))
+    assert outer.center == pytest.approx((1.2, math.sin(1.2) + 0.3))
+    discs = corridor_field(gap=0.15, path=Sinusoid(2.0, 0.5))
+    assert len(discs) == 4
+    assert discs[0].center == pytest.approx((math.pi, 2.0 - 0.4))     # inside the crest
+    assert discs[3].center == pytest.approx((3 * math.pi, -2.0 - 0.35))
+    assert PAPER_FIELD == corridor_field()
+    with pytest.raises(ValueError, match="bends must be 1 or 2"):
+        corridor_field(bends=3)
+
+
+def test_snapshots_mark_the_overlapping_links(pair):
+    constrained, free = pair
+    fig = corridor_snapshots({"c": constrained, "b": free}, FIELD, times=(6.6, 7.0))
+    ax_c, ax_b = fig.axes
+
+    def black(ax):                               # the thick black overlapping links
+        return [ln for ln in ax.lines if ln.get_color() == "k" and ln.get_linewidth() == 4.5]
+
+    overlapping = int(sum((link_clearances(free.q[k], FIELD, 0.2).min(axis=0) < 0).sum()
+                          for k in (66, 70)))
+    assert overlapping > 0
+    assert len(black(ax_b)) == overlapping and len(black(ax_c)) == 0
+    assert "0 samples overlapping" in ax_c.get_title()
+    plt.close(fig)
+
+
+def test_clearance_curves_are_the_exact_clearance(pair):
+    ax = clearance_over_time({"c": pair[0], "b": pair[1]}, margin=0.05)
+    ys = [ln.get_ydata() for ln in ax.lines[:2]]
+    assert np.allclose(ys[0], clearance(pair[0].q, FIELD, 0.2))
+    assert np.allclose(ys[1], clearance(pair[1].q, FIELD, 0.2))
+    plt.close(ax.figure)
+
+
+def test_multiplier_map_shows_the_largest_over_discs():
+    z = np.zeros((5, 2, 6))
+    z[2, 1, 0] = 0.7
+    z[2, 0, 0] = 0.2
+    ax = multiplier_map(np.arange(5) * 0.1, z)
+    image = ax.images[0].get_array()
+    assert image.shape == (6, 5) and image[0, 2] == 0.7 and image.sum() == pytest.approx(0.7)
+    plt.close(ax.figure)
+
+
+def test_static_explorer_and_live_explorer(pair):
+    constrained, free = pair
+    case = {"x": 1.57, "gap": 0.1, "radius": 0.25, "margin": 0.05}
+    html = obstacle_static_explorer([(case, constrained, free)])
+    assert html.count("data:image/png;base64,") >= 2 and "disc radius" in html
+    box = obstacle_explorer(initial=(constrained, free))
+    assert box.results == (constrained, free)
+    assert set(box.controls) == {"x", "gap", "radius", "margin"}
+    with pytest.raises(ValueError, match="duration must be between 5 and 15 s"):
+        obstacle_explorer(duration=30.0)
+    with pytest.raises(TypeError, match="pair of SimulationResults"):
+        obstacle_explorer(initial=(constrained,))
+    with pytest.raises(ValueError, match="at least one"):
+        obstacle_static_explorer([])
+
+
+def test_player_draws_the_discs(pair):
+    html = closed_loop_player_html(pair[0], max_frames=5, obstacles=FIELD)
+    plain = closed_loop_player_html(pair[0], max_frames=5)
+    assert html.count('fill="#bbb"') == 2 and 'fill="#bbb"' not in plain
+    assert f'r="{FIELD[0].radius:.3f}"' in html
+
+
+def test_banded_obstacle_rows_match_casadi_and_fill_the_diagonal_blocks():
+    mpc = ShapeMPC(Sinusoid(), obstacles=PAPER_FIELD, horizon=0.5, solver="ipopt")
+    ocp = BandedOCP(mpc.functions, mpc.settings)
+    M, nq, mo = ocp.M, ocp.nq, ocp.m_obstacle
+    assert mo == len(PAPER_FIELD) * 6
+    rng = np.random.default_rng(0)
+    x = np.tile(np.r_[1.2, 0.6, rng.uniform(-0.3, 0.3, 6)], M) + 0.05 * rng.standard_normal(
+        M * nq)
+    z = rng.uniform(0.0, 1.0, M * mo)
+    c, J, Hlow = ocp.obstacle_terms(x, z)
+    f = mpc.functions["obstacle_constraints"]
+    qs = ca.SX.sym("q", nq)
+    jac = ca.Function("J", [qs], [ca.jacobian(f(qs), qs)])
+    zs = ca.SX.sym("z", mo)
+    hess = ca.Function("H", [qs, zs], [ca.hessian(ca.dot(zs, f(qs)), qs)[0]])
+    for j in range(M):
+        q = x[j * nq:(j + 1) * nq]
+        assert np.allclose(c[j * mo:(j + 1) * mo], np.asarray(f(q)).ravel(), atol=1e-13)
+        assert np.allclose(J[j], np.asarray(jac(q)), atol=1e-12)
+        H = np.asarray(hess(q, z[j * mo:(j + 1) * mo]))
+        assert np.allclose(Hlow[j], H[np.tril_indices(nq)], atol=1e-12)
+    # J^T Sigma J - Hess(z^T c) into the band equals the dense block-diagonal matrix
+    sigma = rng.uniform(0.5, 2.0, M * mo)
+    band = np.zeros(ocp._band_size)
+    band[ocp.obstacle_band_index] += ocp.obstacle_band(J, sigma, Hlow)
+    v = rng.standard_normal(M * nq)
+    dense = np.zeros((M * nq, M * nq))
+    for j in range(M):
+        Jj, Sj = J[j], np.diag(sigma[j * mo:(j + 1) * mo])
+        H = np.asarray(hess(x[j * nq:(j + 1) * nq], z[j * mo:(j + 1) * mo]))
+        dense[j * nq:(j + 1) * nq, j * nq:(j + 1) * nq] = Jj.T @ Sj @ Jj - H
+    assert np.allclose(ocp.band_matvec(band, v), dense @ v, atol=1e-10)
+    assert np.allclose(ocp.obstacle_matvec(J, v),
+                       np.concatenate([J[j] @ v[j * nq:(j + 1) * nq] for j in range(M)]))
+    w = rng.standard_normal(M * mo)
+    assert np.allclose(ocp.obstacle_rmatvec(J, w),
+                       np.concatenate([J[j].T @ w[j * mo:(j + 1) * mo] for j in range(M)]))
+
+
+def test_compare_backends_on_the_same_states():
+    out = compare_backends(steps=3, field=(Disc((5.0, 5.0), 0.1),))
+    assert out["steps"] == 3 and out["reference"] == "ipopt"
+    assert out["max_plan_difference"] < 1e-5 and out["collision_samples"] == 0
+    assert out["speed_ratio"] > 0
