@@ -16,6 +16,8 @@ measured too.
 
 from __future__ import annotations
 
+import functools
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -27,6 +29,7 @@ from matplotlib.text import Text  # noqa: E402
 
 from snaketutor import figures, widgets  # noqa: E402
 from snaketutor.mpc import ShapeMPC  # noqa: E402
+from snaketutor.obstacles import Disc  # noqa: E402
 from snaketutor.paths import Sinusoid  # noqa: E402
 from snaketutor.profiling import SolveProfile  # noqa: E402
 from snaketutor.simulation import simulate  # noqa: E402
@@ -196,7 +199,26 @@ FIGURES = {
         np.array([0.5, 0.0, 0.0, 0.2]), np.array([0.0, 0.0, 0.4, 0.0]), steps=True)),
     "draw_shape_tradeoff": _draw_into(lambda ax, run: figures.draw_shape_tradeoff(
         ax, Sinusoid(), *_snake_plan(), L, k=2.7, h=-1), height=4.0),
+    "draw_discs": _draw_into(lambda ax, run: (figures.draw_discs(
+        figures.robot_axes(ax), [Disc((0.0, 0.0), 0.3)], margin=0.05), ax.legend())),
+    "corridor_snapshots": lambda run: figures.corridor_snapshots(
+        _obstacle_runs()[0], _obstacle_runs()[1], times=(0.5, 1.5), margin=0.05,
+        window=(-2.5, 0.5, -1.5, 0.5)),
+    "clearance_over_time": lambda run: figures.clearance_over_time(
+        _obstacle_runs()[0], margin=0.05).figure,
+    "multiplier_map": lambda run: figures.multiplier_map(
+        np.arange(6) * 0.1, np.random.default_rng(0).uniform(0, 1, (6, 2, 6))).figure,
+    "obstacle_static_explorer_views": lambda run: _static_view_figure(),
 }
+
+
+@functools.cache
+def _obstacle_runs():
+    """A short run measured in a field of two discs, and its head-only twin."""
+    field = (Disc((-0.2, -0.5), 0.1), Disc((0.3, -0.2), 0.1))
+    return {name: simulate(ShapeMPC(Sinusoid(), horizon=0.5, **kw), duration=2.0,
+                           obstacles=field)
+            for name, kw in (("shape MPC", {}), ("head-only", {"link_weights": "head"}))}, field
 
 
 def _random_plans(n_s=7, M=4):
@@ -239,6 +261,18 @@ EXPLORERS = {
                                    k=2.7, h=-1, x0=-1.0, y0=-1.0, duration=2.0),
 }
 FIGURES.update(EXPLORERS)   # closed_loop_explorer draws closed_loop_summary (measured above)
+#: figures measured that are not functions of snaketutor.figures themselves
+EXTRA = {"obstacle_static_explorer_views"}
+
+
+def _static_view_figure():
+    """The obstacle static explorer's snapshot panel at its own size, shown at 100 % (its PNG
+    of 6.4 in at 100 dpi fits the explorer's 680 px): the fonts as the figure at dpi 100."""
+    runs, field = _obstacle_runs()
+    fig = figures.corridor_snapshots(runs, field, times=(0.5, 1.5), margin=0.05,
+                                     figsize=(6.4, 4.6), window=(-2.5, 0.5, -1.5, 0.5))
+    fig.set_dpi(100)
+    return fig
 
 #: the functions of snaketutor.figures that draw no matplotlib figure of their own: the SVG
 #: player draws in the browser (its text styled by the page), closed_loop_animation_html is
@@ -250,16 +284,19 @@ NOT_MATPLOTLIB = {"closed_loop_player_html", "closed_loop_animation_html", "wave
                   "Control", "StaticView", "static_explorer", "robot_svg", "guidance_plane_svg",
                   "guidance_error_svg", "closed_loop_plane_svg", "closed_loop_errors_svg",
                   "kinematics_static_explorer", "guidance_static_explorer",
-                  "closed_loop_static_explorer"}
+                  "closed_loop_static_explorer",
+                  # PNG images of corridor_snapshots and clearance_over_time (measured above
+                  # at the explorer's sizes and dpi: obstacle_static_explorer_views)
+                  "obstacle_static_explorer"}
 
 
 def test_every_figure_function_is_measured():
     functions = {name for name in figures.__all__ if callable(getattr(figures, name))}
-    assert functions - NOT_MATPLOTLIB == set(FIGURES) - set(EXPLORERS), (
+    assert functions - NOT_MATPLOTLIB == set(FIGURES) - set(EXPLORERS) - EXTRA, (
         "figure functions without a font test here: "
         f"{sorted(functions - NOT_MATPLOTLIB - set(FIGURES))}; "
         "tested but no longer in snaketutor.figures: "
-        f"{sorted(set(FIGURES) - set(EXPLORERS) - functions)}")
+        f"{sorted(set(FIGURES) - set(EXPLORERS) - EXTRA - functions)}")
 
 
 def displayed_scale(fig) -> tuple[float, float]:

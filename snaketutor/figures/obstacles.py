@@ -149,7 +149,7 @@ def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
 
 def _png(fig) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
+    fig.savefig(buf, format="png", dpi=100)    # 9 pt text at >= 12 px
     plt.close(fig)
     return buf.getvalue()
 
