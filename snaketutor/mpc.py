@@ -13,6 +13,11 @@ stage cost (12a) ``L = e_p^T Q e_p + u^T R u + w_N ||pdot_N - v_g,N||^2`` and th
 the head's velocity (5) for ``qdot = u + V_c_hat`` (3), and ``v_g,N`` the guidance vector (9) at
 the head.
 
+Beyond the paper, ``ShapeMPC(path, obstacles=[Disc(...), ...])`` adds for every step j = 1..M,
+link and disc the constraint that the link's segment clears the disc by ``obstacle_margin``
+(:func:`snaketutor.obstacles.clearance_constraints`), and ``link_weights="head"`` is the
+head-only baseline (only the head's error and velocity in the cost).
+
 The problem is built once, symbolically (CasADi SX functions of one stage, composed over the
 horizon), handed to one of the back-ends of :mod:`snaketutor.solvers` (by default the
 structure-exploiting interior-point method of :mod:`snaketutor.solvers.ipm`; ipopt, fatrop,

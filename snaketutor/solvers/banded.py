@@ -18,6 +18,12 @@ Hence the Hessian of the cost, and the barrier terms ``C^T Sigma C`` of the line
 are block-tridiagonal with (N+2) x (N+2) blocks: a band matrix of half-bandwidth 2(N+2) - 1,
 which :mod:`snaketutor.solvers.ipm` factorises with LAPACK's banded Cholesky.
 
+Beyond the paper, obstacle constraints ``c(q_j) >= 0`` (the OCP function
+``"obstacle_constraints"`` of :class:`~snaketutor.mpc.ShapeMPC`, one row per link, disc and
+step) are nonlinear but each depends on ONE configuration: their Jacobian is block-diagonal, and
+``J^T Sigma J`` and the Hessian of ``z^T c`` add to the band's diagonal blocks only
+(:meth:`BandedOCP.obstacle_terms`, :meth:`BandedOCP.obstacle_band`).
+
 References
 ----------
 (3), (11), (12) in the paper.

@@ -15,6 +15,10 @@ is meant for warm starts from the shifted previous plan, where Newton's method c
 few steps. :class:`IpmBackend` (``"ipm"``, the default back-end) hands a solve it does not
 finish within ``SolverOptions.ipm_max_iter`` iterations to ipopt.
 
+With obstacles (beyond the paper) the slacks of the nonlinear rows ``c(x) >= 0`` join those of
+the limits: the residuals and steps use their Jacobian ``J(x)`` in place of ``G``, and the
+Newton matrix is ``H - sum z_k Hess c_k + G^T Sigma G + J^T Sigma J``, still banded.
+
 The same machinery solves the Gauss-Newton QPs of the real-time iteration
 (:mod:`snaketutor.solvers.rti`): the QP's Hessian is fixed and its gradient is affine, so an
 iteration costs one banded factorisation and no function evaluation.
