@@ -236,7 +236,7 @@ class BandedOCP:
         ``c`` (M m_o,), the Jacobian blocks (M, m_o, N+2) and the lower triangles of
         ``sum_k z_k Hess c_k`` per step (M, (N+2)(N+3)/2)."""
         if "obstacles" not in self._calls:
-            self._prepare_obstacles()
+            self.prepare_obstacles()
         fun, buf, trigger, out = self._calls["obstacles"]
         nx, mo, nq, M = self.nx, self.m_obstacle, self.nq, self.M
         self._xz[:nx] = x
@@ -252,7 +252,10 @@ class BandedOCP:
         J = per[:, mo:mo + mo * nq].reshape(M, nq, mo).transpose(0, 2, 1)
         return c, J, per[:, mo + mo * nq:]
 
-    def _prepare_obstacles(self):
+    def prepare_obstacles(self) -> None:
+        """Build (and compile, with ``jit``) the evaluation of the obstacle rows."""
+        if "obstacles" in self._calls or not self.m_obstacle:
+            return
         try:
             with generated_code_here(self._opts):
                 fun = self._builders["obstacles"]()

@@ -284,6 +284,7 @@ class IpmBackend(Backend):
         super().__init__(functions, settings, name=name, jit=jit)
         self.ocp = BandedOCP(functions, settings, jit=jit)
         self.ocp.prepare("exact")                     # compiled now, not at the first solve
+        self.ocp.prepare_obstacles()                  # (beyond the paper; none: nothing)
         self._ipopt = ColdIpopt(functions, settings)
 
     @property
