@@ -103,6 +103,7 @@ LEAVES_ITS_FOLDER = re.compile(r"""["'](\.\./[^"']*)["']""")
 # Pages that read a file of the repository on purpose, and what each does without it.
 READS_THE_REPOSITORY = {
     "benchmark": ("../benchmarks/results.json", "No benchmark record found"),
+    "obstacles": ("../benchmarks/obstacles.json", "No benchmark record found"),
 }
 
 
