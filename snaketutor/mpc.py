@@ -13,6 +13,11 @@ stage cost (12a) ``L = e_p^T Q e_p + u^T R u + w_N ||pdot_N - v_g,N||^2`` and th
 the head's velocity (5) for ``qdot = u + V_c_hat`` (3), and ``v_g,N`` the guidance vector (9) at
 the head.
 
+Beyond the paper, ``ShapeMPC(path, obstacles=[Disc(...), ...])`` adds for every step j = 1..M,
+link and disc the constraint that the link's segment clears the disc by ``obstacle_margin``
+(:func:`snaketutor.obstacles.clearance_constraints`), and ``link_weights="head"`` is the
+head-only baseline (only the head's error and velocity in the cost).
+
 The problem is built once, symbolically (CasADi SX functions of one stage, composed over the
 horizon), handed to one of the back-ends of :mod:`snaketutor.solvers` (by default the
 structure-exploiting interior-point method of :mod:`snaketutor.solvers.ipm`; ipopt, fatrop,
@@ -45,9 +50,23 @@ from ._validation import (
 from .guidance import guidance_vector
 from .kinematics import head_position, head_velocity, relative_angles
 from .model import kinematic_model, rk4_step
+from .obstacles import (
+    OBSTACLE_MARGIN,
+    check_obstacles,
+    clearance_constraints,
+    link_clearances,
+)
 from .paths import Path, check_path
 from .shape_metrics import link_errors
-from .solvers import BACKENDS, DEFAULT_SOLVER, SolveRequest, SolverOptions, SolveStatus
+from .solvers import (
+    BACKENDS,
+    DEFAULT_SOLVER,
+    LimitMultipliers,
+    NLPMultipliers,
+    SolveRequest,
+    SolverOptions,
+    SolveStatus,
+)
 
 __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError",
            "ConstraintReport", "SolveStatus"]
@@ -56,6 +75,17 @@ __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError
 def _paper_weights(n_links: int) -> tuple[float, ...]:
     """(13a)/(13b): ones for the body links and 15 for the head (the last link)."""
     return (1.0,) * (n_links - 1) + (15.0,)
+
+
+def _head_weights(n_links: int) -> tuple[float, ...]:
+    """The head-only baseline (beyond the paper): the paper's head weight of (13a)/(13b), zero
+    for every body link, so only the head's error and velocity are in the cost."""
+    return (0.0,) * (n_links - 1) + _paper_weights(n_links)[-1:]
+
+
+LINK_WEIGHTS = {"paper": _paper_weights, "head": _head_weights}
+"""The named choices of ``ShapeMPC(..., link_weights=...)``: the diagonals of Q (12a) and
+F (12b)."""
 
 
 @dataclass(frozen=True)
@@ -191,6 +221,14 @@ class ConstraintReport:
         Joint limits within ``active_tol`` of the limit (joints numbered 1..N-1, joint i
         between links i and i+1).
     active_inputs : list of (step, input name)
+    obstacles : ndarray, shape (M, n_obstacles, N), optional
+        ``margin - clearance`` clipped at 0 [m], for steps j = 1..M: how far link i comes
+        inside the margin of obstacle k (beyond the paper; None without obstacles).
+    obstacle_labels : tuple of str
+        The obstacles in words, for :meth:`describe`.
+    active_obstacles : list of (step, obstacle, link)
+        Obstacle constraints within ``active_tol`` of their margin (obstacles numbered from 0,
+        links 1..N).
     """
 
     initial_state: float
@@ -201,11 +239,15 @@ class ConstraintReport:
     active_inputs: list
     dt: float
     n_links: int
+    obstacles: np.ndarray | None = None
+    obstacle_labels: tuple = ()
+    active_obstacles: list = field(default_factory=list)
 
     @property
     def max_violation(self) -> float:
+        obstacles = 0.0 if self.obstacles is None else self.obstacles.max(initial=0.0)
         return float(max(self.initial_state, self.dynamics, self.joint.max(initial=0.0),
-                         self.inputs.max(initial=0.0)))
+                         self.inputs.max(initial=0.0), obstacles))
 
     def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
         """Sentences naming each violated constraint (largest first), at most ``limit``."""
@@ -227,6 +269,12 @@ class ConstraintReport:
             shown = v if i < 2 else math.degrees(v)
             items.append((v, f"input {names[i]} at step {j} (t = {j * self.dt:.2f} s) exceeds its "
                              f"limit by {shown:.3g} {unit} (11d)"))
+        if self.obstacles is not None:
+            for j, k, i in zip(*np.nonzero(self.obstacles > tol), strict=True):
+                v = self.obstacles[j, k, i]
+                items.append((v, f"link {i + 1} at step {j + 1} (t = {(j + 1) * self.dt:.2f} s) "
+                                 f"comes {v:.3g} m inside the margin of obstacle {k} "
+                                 f"({self.obstacle_labels[k]})"))
         items.sort(key=lambda it: -it[0])
         out = [text for _, text in items[:limit]]
         if len(items) > limit:
@@ -330,6 +378,19 @@ class ShapeMPC:
         :class:`snaketutor.solvers.JITUnavailableWarning` is issued and the interpreter is
         used), ``False`` never, ``None`` (default) for the back-ends whose code compiles in
         about a second (``"ipm"``, ``"rti"``) where a compiler works.
+    obstacles : sequence of snaketutor.obstacles.Disc
+        Obstacles to avoid (beyond the paper): every link, as the segment between its joints,
+        must clear every disc by ``obstacle_margin`` at every predicted step j = 1..M, the
+        constraint :func:`snaketutor.obstacles.clearance_constraints` (squared segment distance
+        to the centre minus ``(r + margin)^2``, >= 0). Default none: the paper's OCP.
+    obstacle_margin : float
+        [m] the clearance the plan keeps from every disc (>= 0; default
+        :data:`snaketutor.obstacles.OBSTACLE_MARGIN`).
+    link_weights : {"paper", "head"}
+        The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
+        ``"head"``, the classical head-only following the paper argues against (the head's
+        weight 15, every body link 0: only the head's error and velocity in the cost). Not
+        with ``Q`` or ``F`` given.
     **settings
         Any other field of :class:`MPCSettings` (``Q``, ``F``, ``R``, ``w_N``, ``k``, ``h``,
         ``joint_limit``, ``angular_rate_limit``, ``linear_rate_limit``, ``solver_options``),
@@ -355,12 +416,33 @@ class ShapeMPC:
 
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,
-                 jit: bool | None = None, **settings):
+                 jit: bool | None = None, obstacles=(), obstacle_margin: float = OBSTACLE_MARGIN,
+                 link_weights: str = "paper", **settings):
         check_path(path)
         self.path = path
+        if not isinstance(link_weights, str) or link_weights not in LINK_WEIGHTS:
+            raise ValueError(f"link_weights must be one of {sorted(LINK_WEIGHTS)}, got "
+                             f"{link_weights!r}")
+        if link_weights != "paper":
+            given = [name for name in ("Q", "F") if settings.get(name) is not None]
+            if given:
+                raise ValueError(f"link_weights={link_weights!r} sets Q and F; do not give "
+                                 f"{' and '.join(given)} as well")
+            weights = LINK_WEIGHTS[link_weights](check_int("n_links", n_links, minimum=2))
+            settings = dict(settings, Q=weights, F=weights)
+        self.link_weights = link_weights
+        """The name of the link weights (Q, F): ``"paper"`` or ``"head"``."""
+        self.obstacles = check_obstacles("obstacles", obstacles)
+        """The obstacles of the OCP's constraints (a tuple of Disc; empty: the paper's OCP)."""
+        self.obstacle_margin = check_real("obstacle_margin", obstacle_margin, nonnegative=True)
+        """[m] the clearance every planned link keeps from every obstacle."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
         spec = BACKENDS.check(solver)
+        if self.obstacles and not spec.obstacles:
+            raise ValueError(f"solver {solver!r} does not handle obstacle constraints; with "
+                             f"obstacles use one of "
+                             f"{sorted(k for k, v in BACKENDS.items() if v.obstacles)}")
         self.solver_name = solver
         spec.resolve_jit(jit)                  # a wrong jit is refused before anything is built
         self.jit = jit
@@ -403,7 +485,9 @@ class ShapeMPC:
         """The OCP's pieces as CasADi functions of one stage: ``stage_cost`` (12a),
         ``stage_terms``, ``stage_residual`` (the same cost as a sum of squares),
         ``terminal_cost`` (12b), ``terminal_residual``, ``dynamics`` (11b), ``link_errors``
-        (8a) and ``joint_angles`` (11c)."""
+        (8a) and ``joint_angles`` (11c); with obstacles also ``obstacle_constraints``, the
+        column ``c(q) >= 0`` of :func:`snaketutor.obstacles.clearance_constraints` (obstacle by
+        obstacle, links tail to head)."""
         return dict(self._functions)
 
     @property
@@ -444,7 +528,7 @@ class ShapeMPC:
         terminal_residual = ca.sqrt(F) * e_p
         q_next = rk4_step(kinematic_model, q, u, s.dt, vc)    # (11b), one RK4 step
         phi = relative_angles(q[2:])                      # D theta (11c)
-        return {
+        functions = {
             "stage_cost": ca.Function("L", [q, u, vc], [link_term + input_term + head_term],
                                       ["q", "u", "vc"], ["L"]),
             "stage_terms": ca.Function("L_terms", [q, u, vc], [link_term, input_term, head_term],
@@ -457,6 +541,10 @@ class ShapeMPC:
             "link_errors": ca.Function("e_p", [q], [e_p], ["q"], ["e_p"]),
             "joint_angles": ca.Function("phi", [q], [phi], ["q"], ["phi"]),
         }
+        if self.obstacles:                               # beyond the paper: c(q_j) >= 0
+            c = clearance_constraints(q, self.obstacles, l, self.obstacle_margin)
+            functions["obstacle_constraints"] = ca.Function("c_obs", [q], [c], ["q"], ["c"])
+        return functions
 
     def _plan_evaluators(self):
         """e_p (8a) and phi (11c) along a plan: the mapped functions with zero-copy buffers."""
@@ -551,8 +639,8 @@ class ShapeMPC:
         if not plan.success:
             self._previous = None
             report = self.constraint_report(plan, q)
-            raise MPCSolveError(self._explain(plan.status, report, q), plan.status, report,
-                                plan)
+            raise MPCSolveError(self._explain(plan.status, report, q, plan), plan.status,
+                                report, plan)
         self._previous = plan
         return plan
 
@@ -597,13 +685,46 @@ class ShapeMPC:
         active_inputs = [(int(j), names[i])
                          for j, i in zip(*np.nonzero(u_abs >= u_max[None, :] - active_tol),
                                          strict=True)]
+        extra = {}
+        if self.obstacles:                                # beyond the paper
+            gap = self.obstacle_margin - link_clearances(plan.q[1:], self.obstacles,
+                                                         s.half_length)     # (M, n_obs, N)
+            extra = dict(obstacles=np.clip(gap, 0.0, None),
+                         obstacle_labels=tuple(o.describe() for o in self.obstacles),
+                         active_obstacles=[(int(j) + 1, int(k), int(i) + 1) for j, k, i in
+                                           zip(*np.nonzero(gap >= -active_tol), strict=True)])
         return ConstraintReport(
             initial_state=float(np.abs(plan.q[0] - q0).max()), dynamics=dyn,
             joint=np.clip(joint_abs - s.joint_limit, 0.0, None),
             inputs=np.clip(u_abs - u_max[None, :], 0.0, None),
             active_joint=active_joint, active_inputs=active_inputs,
-            dt=s.dt, n_links=s.n_links,
+            dt=s.dt, n_links=s.n_links, **extra,
         )
+
+    def obstacle_multipliers(self, plan: MPCPlan) -> np.ndarray:
+        """The multipliers of the obstacle constraints in a plan, >= 0 (beyond the paper).
+
+        Entry ``[j - 1, k, i]`` belongs to "link i + 1 clears obstacle k by the margin at step
+        j" (j = 1..M): zero where the constraint is inactive, positive where the body pushes
+        against the disc (the cost's rate of decrease per unit of ``c``, the squared distance
+        [1/m^2]). From the default back-end's multipliers or an nlpsol solve's.
+
+        Returns
+        -------
+        ndarray, shape (M, n_obstacles, N)
+        """
+        if not self.obstacles:
+            raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
+        M, n, k = self.steps, self.n_links, len(self.obstacles)
+        mult = plan.multipliers
+        if isinstance(mult, LimitMultipliers):
+            z = np.asarray(mult.z)[-M * n * k:]
+        elif isinstance(mult, NLPMultipliers):
+            nlp = self._backend.nlp          # the nlpsol back-ends: their StagedNLP
+            z = np.maximum(-np.concatenate([mult.lam_g[idx] for idx in nlp.obstacle_idx]), 0.0)
+        else:
+            raise ValueError("the plan carries no multipliers of its back-end")
+        return np.asarray(z, dtype=float).reshape(M, k, n)
 
     def cost_terms(self, plan: MPCPlan) -> dict[str, float]:
         """The value of each term of (11a) along a plan: the three parts of the summed stage
@@ -615,7 +736,7 @@ class ShapeMPC:
         return {"link_errors": link, "inputs": inp, "head_velocity": head,
                 "terminal": float(f["terminal_cost"](plan.q[-1]))}
 
-    def _explain(self, status: SolveStatus, report, q) -> str:
+    def _explain(self, status: SolveStatus, report, q, plan=None) -> str:
         s = self.settings
         words = status.message
         if status.fallback:
@@ -638,4 +759,38 @@ class ShapeMPC:
                 f"{s.dt} s, so it cannot be back within the joint limit "
                 f"{math.degrees(s.joint_limit):.3g} deg at t = {s.dt} s as (11c) demands."
             )
+        if self.obstacles:
+            lines.extend(self._explain_obstacles(q, plan))
         return "\n".join(lines)
+
+    def _explain_obstacles(self, q, plan) -> list[str]:
+        """The obstacles in a failed solve, in words: which obstacle, which link, which step.
+
+        Besides the violations at the solver's last iterate (in ``report``), the iterate's
+        inputs, clipped to (11d), are rolled out from the measured state through (11b): the
+        first step at which that motion comes inside an obstacle's margin is named, as is a
+        measured link already inside one.
+        """
+        s = self.settings
+        lines = []
+        d = link_clearances(q, self.obstacles, s.half_length)        # (n_obs, N)
+        for k, i in zip(*np.nonzero(d < self.obstacle_margin), strict=True):
+            where = (f"overlaps it by {-d[k, i]:.3g} m" if d[k, i] < 0 else
+                     f"is {d[k, i]:.3g} m from it, inside the margin {self.obstacle_margin:g} m")
+            lines.append(f"  The measured link {i + 1} {where}: obstacle {k} "
+                         f"({self.obstacles[k].describe()}) must be cleared by the margin "
+                         f"already at step 1 (t = {s.dt} s), which may be out of reach.")
+        if plan is not None:
+            u = np.clip(plan.u, -s.input_limits, s.input_limits)
+            drift = np.r_[plan.current, np.zeros(s.n_links)]
+            rolled = q + s.dt * np.cumsum(u + drift, axis=0)        # q_1..q_M by (11b)
+            gap = self.obstacle_margin - link_clearances(rolled, self.obstacles, s.half_length)
+            hit = np.argwhere(gap > 1e-6)
+            if hit.size:
+                j, k, i = hit[0]
+                lines.append(f"  Applying the last iterate's inputs (within (11d)) from the "
+                             f"measured state, link {i + 1} would come {gap[j, k, i]:.3g} m "
+                             f"inside the margin of obstacle {k} "
+                             f"({self.obstacles[k].describe()}) at step {j + 1} "
+                             f"(t = {(j + 1) * s.dt:.2f} s).")
+        return lines

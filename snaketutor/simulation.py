@@ -35,6 +35,7 @@ from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
+from .obstacles import check_obstacles, check_start_clear, clearance
 from .plants import PLANTS, DynamicPlant, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
@@ -473,7 +474,7 @@ def _json_safe(value):
 
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
-             estimate="known", seed: int = 0, progress=None, *,
+             estimate="known", seed: int = 0, progress=None, obstacles=None, *,
              measurement_noise: float = 0.0, plant="kinematic") -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
     robot's dynamics under a low-level controller, ``plant="dynamic"``).
@@ -502,6 +503,13 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         (the same seed gives identical results).
     progress : callable, optional
         Called as ``progress(k, K)`` after every sample (e.g. to drive a progress bar).
+    obstacles : sequence of snaketutor.obstacles.Disc, optional
+        The obstacle field the run's clearance is measured against (beyond the paper); default
+        the MPC's own ``mpc.obstacles``. Give it to measure a controller that does not know
+        the obstacles (the head-only or the unconstrained shape MPC) in the same field. With
+        obstacles, ``metrics`` has ``min_clearance`` [m] (the exact
+        :func:`snaketutor.obstacles.clearance` over all samples) and ``collision_samples``
+        (samples with clearance < 0); ``q0`` must be clear of every obstacle.
     measurement_noise : float
         sigma [m] >= 0, default 0: the controller measures the centre of mass with Gaussian
         noise of this standard deviation in each coordinate, the joint angles exactly
@@ -540,6 +548,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     true_current = check_current_profile("current", current)
     seed = check_int("seed", seed, minimum=0)
     noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
+    field_ = mpc.obstacles if obstacles is None else check_obstacles("obstacles", obstacles)
+    check_start_clear("q0", q, field_, s.half_length)
     if isinstance(estimate, str):
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
@@ -585,6 +595,10 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
+    if field_:                                       # beyond the paper: Fig. 1's clearance
+        gap = clearance(qs, field_, s.half_length)
+        metrics["min_clearance"] = float(gap.min())
+        metrics["collision_samples"] = int(np.sum(gap < 0))
     info = {
         "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
         "current": (repr(true_current) if callable(true_current)
@@ -610,6 +624,11 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                        [st.saturated for st in steps],
                                        limits=getattr(getattr(plant, "controller", None),
                                                       "limits", None)))
+    if field_:
+        info["obstacles"] = [o.to_dict() for o in field_]
+        info["obstacle_margin"] = mpc.obstacle_margin if mpc.obstacles else None
+    if mpc.link_weights != "paper":
+        info["link_weights"] = mpc.link_weights
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,

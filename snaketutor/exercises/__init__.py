@@ -24,6 +24,7 @@ The checks live in one module per topic; import them from here:
 - ``snaketutor.exercises.model``      -- ``check_rk4_step``
 - ``snaketutor.exercises.estimation`` -- ``check_scalar_gain`` and ``check_filter_tuning``
 - ``snaketutor.exercises.dynamics``   -- ``check_mass_matrix``
+- ``snaketutor.exercises.obstacles``  -- ``check_segment_distance`` (beyond the paper)
 - ``snaketutor.exercises._common``    -- ``ExerciseError``, ``CheckPassed`` and the shared helpers
 
 References
@@ -39,6 +40,7 @@ from .estimation import check_filter_tuning, check_scalar_gain
 from .guidance import check_guidance_vector, check_lyapunov_rate
 from .kinematics import check_k_matrix, check_link_positions
 from .model import check_rk4_step
+from .obstacles import check_segment_distance
 
 __all__ = [
     "ExerciseError",
@@ -51,4 +53,5 @@ __all__ = [
     "check_rk4_step",
     "check_scalar_gain",
     "check_filter_tuning",
+    "check_segment_distance",
 ]

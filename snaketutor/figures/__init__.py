@@ -19,6 +19,8 @@
   the multipliers of the limits, what the snake's MPC trades off
 - :mod:`snaketutor.figures.dynamics`    -- the dynamic closed loop: the plan against the robot,
   the two loops side by side, where the kinematic assumption breaks
+- :mod:`snaketutor.figures.obstacles`   -- the obstacle study: discs, the robots in the field,
+  clearance over time, the constraints' multipliers, its static explorer
 
 Every public name of these modules is importable from here, e.g.
 ``from snaketutor.figures import draw_robot, figure4_angles_velocities``. All lengths are in
@@ -32,6 +34,7 @@ from . import (
     estimation,
     fields,
     mpc_intro,
+    obstacles,
     plans,
     player,
     realtime,
@@ -42,7 +45,7 @@ from . import (
 )
 
 _MODULES = (robot, diagrams, sketches, fields, plans, mpc_intro, closed_loop, player,
-            static_explorer, studies, estimation, realtime, dynamics)
+            static_explorer, studies, estimation, realtime, dynamics, obstacles)
 
 __all__ = [name for module in _MODULES for name in module.__all__]
 

@@ -12,6 +12,8 @@
   beside Table 1's three estimates.
 - :mod:`snaketutor.studies.dynamics`: the dynamic closed loop against the kinematic one, one
   setting varied at a time (when the kinematic assumption breaks).
+- :mod:`snaketutor.studies.obstacles`: the paper's Fig. 1 in closed loop, a corridor of discs
+  threaded by head-only following, the shape MPC, and the shape MPC with obstacle constraints.
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
 :mod:`snaketutor.figures`.
