@@ -32,7 +32,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
-import print_pdf  # noqa: E402
 from bookpages import toc_documents  # noqa: E402
 
 PAGES = toc_documents(ROOT / "_toc.yml")
