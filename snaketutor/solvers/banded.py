@@ -57,6 +57,17 @@ def check_linear_dynamics(dynamics, nq: int, dt: float) -> None:
                          "this model's step differs")
 
 
+
+def _run(trigger, timings) -> None:
+    """Evaluate a compiled CasADi call; with ``timings`` (a dict), add its time to
+    ``timings["casadi"]``."""
+    if timings is None:
+        trigger()
+        return
+    start = time.perf_counter()
+    trigger()
+    timings["casadi"] = timings.get("casadi", 0.0) + time.perf_counter() - start
+
 class BandedOCP:
     """The OCP (11) in the configurations ``x = (q_1, ..., q_M)`` only, with its band structure.
 
@@ -241,12 +252,7 @@ class BandedOCP:
         nx, mo, nq, M = self.nx, self.m_obstacle, self.nq, self.M
         self._xz[:nx] = x
         self._xz[nx:] = z
-        if timings is None:
-            trigger()
-        else:
-            start = time.perf_counter()
-            trigger()
-            timings["casadi"] = timings.get("casadi", 0.0) + time.perf_counter() - start
+        _run(trigger, timings)
         per = out.reshape(M, -1)
         c = per[:, :mo].ravel()
         J = per[:, mo:mo + mo * nq].reshape(M, nq, mo).transpose(0, 2, 1)
@@ -329,12 +335,7 @@ class BandedOCP:
         xp[nx:nx + self.nq] = q0
         xp[nx + self.nq:] = vc
         _, _, trigger, out = self._calls[key]
-        if timings is None:
-            trigger()
-        else:
-            start = time.perf_counter()
-            trigger()
-            timings["casadi"] = timings.get("casadi", 0.0) + time.perf_counter() - start
+        _run(trigger, timings)
         return out
 
     def evaluate(self, x, q0, vc, gauss_newton: bool = False, timings: dict | None = None):
