@@ -885,9 +885,10 @@ def obstacle_explorer(initial=None, *, duration: float = 9.0):
 
     Two discs at the first crest of the paper's sinusoid (:func:`crest_field`); **Run** runs
     the shape MPC with the discs as constraints and without them for ``duration`` seconds and
-    draws both (:func:`snaketutor.figures.corridor_snapshots`) and their clearance over time
-    (:func:`snaketutor.figures.clearance_over_time`). The static companion is
-    :func:`snaketutor.figures.obstacle_static_explorer` of :func:`obstacle_static_runs`.
+    draws both (:func:`snaketutor.figures.obstacles.corridor_snapshots`) and their clearance
+    over time (:func:`snaketutor.figures.obstacles.clearance_over_time`). The static companion
+    is :func:`snaketutor.figures.obstacles.obstacle_static_explorer` of
+    :func:`obstacle_static_runs`.
 
     Parameters
     ----------
@@ -975,7 +976,7 @@ def obstacle_explorer(initial=None, *, duration: float = 9.0):
 def obstacle_static_runs(x=(1.3, 1.57), gap=(0.1, 0.2), radius=(0.25,),
                          margin=(0.02, 0.08), *, duration: float = 9.0, progress=None):
     """The grid of :func:`obstacle_explorer`'s runs for its static companion
-    (:func:`snaketutor.figures.obstacle_static_explorer`): for every combination, the
+    (:func:`snaketutor.figures.obstacles.obstacle_static_explorer`): for every combination, the
     constrained and the unconstrained shape MPC through :func:`crest_field`.
 
     Returns

@@ -127,7 +127,8 @@ def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
     ----------
     t : ndarray, shape (K,)
     multipliers : ndarray, shape (K, n_obstacles, N)
-        Per sample, the multipliers of step 1 (:meth:`ShapeMPC.obstacle_multipliers`).
+        Per sample, the multipliers of step 1
+        (:meth:`snaketutor.mpc.ShapeMPC.obstacle_multipliers`).
 
     Returns
     -------
