@@ -504,6 +504,18 @@ class _Panel:
         return "".join(out)
 
 
+def _plane_panel(window, width_px: int, *, left: int, right: int, bottom_extra: int,
+                 top: int = 8):
+    """The x-y plane of ``window`` (x0, x1, y0, y1) [m] at equal scale in an SVG
+    ``width_px`` wide: its :class:`_Panel` and the SVG's height (the ticks, their labels and
+    ``bottom_extra`` pixels below, e.g. for a legend)."""
+    plot_w = width_px - left - right
+    x0, x1, y0, y1 = (float(v) for v in window)
+    plot_h = plot_w * (y1 - y0) / (x1 - x0)
+    height = int(math.ceil(top + plot_h + 2 * _TICK_PX + 16 + bottom_extra))
+    return _Panel((x0, x1, y0, y1), left, top, plot_w, plot_h), height
+
+
 def _svg_open(width: int, height: int, panel: _Panel) -> str:
     """The SVG element; ``data-window`` records the panel's data window (x0 x1 y0 y1, log10
     of y on a log axis) so that a test, or a reader of the markup, can map pixels back."""
@@ -606,20 +618,15 @@ def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     """
     l = check_real("l", l, positive=True)
     width_px = check_int("width_px", width_px, minimum=200)
-    left, right, top = 52, 10, 8
-    plot_w = width_px - left - right
-    x0, x1, y0, y1 = (float(v) for v in window)
-    plot_h = plot_w * (y1 - y0) / (x1 - x0)
-    bottom = 2 * _TICK_PX + 16 + (24 if legend else 0)
-    height = int(math.ceil(top + plot_h + bottom))
-    panel = _Panel((x0, x1, y0, y1), left, top, plot_w, plot_h)
+    panel, height = _plane_panel(window, width_px, left=52, right=10,
+                                 bottom_extra=24 if legend else 0)
     out = [_svg_open(width_px, height, panel), "<defs>", panel.clip("c"), _robot_defs(),
            "</defs>", panel.axes("x [m]", "y [m]"), "<g clip-path='url(#c)'>",
            _robot_layer(q, l, panel), "</g>"]
     if legend:
         out.append(_legend_row([(_MARK_LINK, "links, link centres"),
                                 (_MARK_COM, "centre of mass p"), (_MARK_HEAD, "head")],
-                               left + 10, height - 12))
+                               panel.left + 10, height - 12))
     out.append("</svg>")
     return "".join(out)
 
@@ -668,19 +675,14 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
     """
     check_path(path)
     xi = np.asarray(xi, dtype=float).reshape(-1, 2)
-    left, right, top = 46, 8, 8
-    plot_w = width_px - left - right
-    x0, x1, y0, y1 = (float(v) for v in window)
-    plot_h = plot_w * (y1 - y0) / (x1 - x0)
-    height = int(math.ceil(top + plot_h + 2 * _TICK_PX + 16 + 24))
-    panel = _Panel((x0, x1, y0, y1), left, top, plot_w, plot_h)
+    panel, height = _plane_panel(window, width_px, left=46, right=8, bottom_extra=24)
     out = [_svg_open(width_px, height, panel), "<defs>", panel.clip("c"), "</defs>",
            panel.axes("x [m]", "y [m]"), "<g clip-path='url(#c)'>"]
     # the field's directions on a coarse grid (the length does not show the speed)
-    step = (x1 - x0) / arrows
-    gx = x0 + step * (np.arange(arrows) + 0.5)
-    ny = max(int(round((y1 - y0) / step)), 1)
-    gy = y0 + (y1 - y0) / ny * (np.arange(ny) + 0.5)
+    step = (panel.x1 - panel.x0) / arrows
+    gx = panel.x0 + step * (np.arange(arrows) + 0.5)
+    ny = max(int(round((panel.y1 - panel.y0) / step)), 1)
+    gy = panel.y0 + (panel.y1 - panel.y0) / ny * (np.arange(ny) + 0.5)
     GX, GY = np.meshgrid(gx, gy)
     with np.errstate(all="ignore"):
         U, V = (np.broadcast_to(np.asarray(a, dtype=float), GX.shape)
@@ -724,7 +726,7 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
           "curve"),
          ("<path d='M-7 0L5 0l-5 -3M5 0l-5 3' stroke='#8a8a8a' fill='none' "
           "stroke-width='1.2'/>", "direction of χ")],
-        left + 8, height - 12))
+        panel.left + 8, height - 12))
     out.append("</svg>")
     return "".join(out)
 
@@ -821,12 +823,7 @@ def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
         window = (xs.min() - 0.4, xs.max() + 0.4, ys.min() - 0.4, ys.max() + 0.4)
     window = tuple(round(float(v), 3) for v in window)
     idx = snapshot_indices(result, _snapshot_times(result, times))
-    left, right, top = 46, 8, 8
-    plot_w = width_px - left - right
-    x0, x1, y0, y1 = (float(v) for v in window)
-    plot_h = plot_w * (y1 - y0) / (x1 - x0)
-    height = int(math.ceil(top + plot_h + 2 * _TICK_PX + 16 + 24))
-    panel = _Panel((x0, x1, y0, y1), left, top, plot_w, plot_h)
+    panel, height = _plane_panel(window, width_px, left=46, right=8, bottom_extra=24)
     hx, hy = head_position(result.q, l)
     out = [_svg_open(width_px, height, panel), "<defs>", panel.clip("c"), _robot_defs(4.0, 5.2),
            "</defs>", panel.axes("x [m]", "y [m]"), "<g clip-path='url(#c)'>",
@@ -845,7 +842,7 @@ def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
     row_px = _TICK_PX + 3
     rows = label_rows(anchors, [7.6 * len(text) for text in labels], row_px, gap=4.0)
     for text, (x, y), r in zip(labels, anchors, rows, strict=True):
-        ty = max(-y - r * row_px, top + _TICK_PX)
+        ty = max(-y - r * row_px, panel.top + _TICK_PX)
         out.append(f"<text class='time' x='{_f(x)}' y='{_f(ty)}' "
                    f"font-size='{_TICK_PX}' text-anchor='middle' fill='{_INK}' "
                    f"stroke='white' stroke-width='3' paint-order='stroke'>{text}</text>")
@@ -855,7 +852,7 @@ def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
          ("<line x1='-7' y1='0' x2='7' y2='0' stroke='#666' stroke-width='1.3' "
           "stroke-dasharray='2 3'/>", "head's trajectory"),
          (_MARK_LINK, "links"), (_MARK_COM, "centre of mass"), (_MARK_HEAD, "head")],
-        left + 8, height - 12))
+        panel.left + 8, height - 12))
     out.append("</svg>")
     return "".join(out)
 
