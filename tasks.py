@@ -11,6 +11,8 @@
     python3 tasks.py export          execute every chapter, write it as a notebook into notebooks/
     python3 tasks.py bench           run the solver benchmark, benchmarks/bench_solvers.py
     python3 tasks.py mutate          mutation testing (mutmut) of the paper-concept modules
+    python3 tasks.py portability     the numerical tests again as other processors and BLAS
+                                     set-ups would run them (tools/portability.py)
 
 Each first creates an isolated virtual environment in .venv from requirements.txt (pinned
 exactly) and installs the package into it with ``pip install -e .``; this happens once, and
@@ -169,6 +171,13 @@ def pdf(args: list[str]) -> None:
     if not shutil.which("chromium"):
         sys.exit("pdf: Chromium is needed to print the book (Debian's chromium).")
     _run(PY, "tools/print_pdf.py", "--html", html, "--out", out, "--edition", edition, *args)
+
+
+def portability(args: list[str]) -> None:
+    """The tests under other SIMD paths, BLAS kernels and thread counts (tools/portability.py:
+    ``--profile NAME`` to pick profiles; other arguments go to pytest)."""
+    ensure_env()
+    _run(PY, "tools/portability.py", *args)
 
 
 def bench(args: list[str]) -> None:
@@ -448,7 +457,8 @@ def clean(args: list[str]) -> None:
 
 
 COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "pdf": pdf,
-            "bench": bench, "mutate": mutate, "clean": clean, "_mutate": _mutate}
+            "bench": bench, "mutate": mutate, "portability": portability, "clean": clean,
+            "_mutate": _mutate}
 
 
 def main(argv: list[str]) -> None:

@@ -64,7 +64,10 @@ def test_link_clearances_batch_shapes_and_link_order():
     batch = np.broadcast_to(q, (3, 4, 8)).copy()
     d = link_clearances(batch, FIELD, L)
     assert d.shape == (3, 4, 3, 6)
-    assert np.array_equal(d[2, 1], link_clearances(q, FIELD, L))
+    # the batch and the single configuration take different numpy loops (SIMD for the batch,
+    # scalar for the single one, by the processor): equal to a few ulp, not bit for bit
+    np.testing.assert_allclose(d[2, 1], link_clearances(q, FIELD, L), rtol=0,
+                               atol=8 * np.finfo(float).eps)
     assert clearance(batch, FIELD, L).shape == (3, 4)
     # a disc at the head's end point: the head (last link) touches it, the tail does not
     (_, _), (bx, by) = link_ends(q, L)
