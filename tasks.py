@@ -29,10 +29,6 @@ benchmark (``python3 tasks.py bench --steps 50``). What runs inside .venv lives 
 requirements.txt), and build the book first otherwise; the student edition is made from those
 executed notebooks without running the chapters again.
 
-``bench`` also installs the benchmark's own requirements (benchmarks/requirements.txt: do-mpc,
-which neither the package nor the book needs) into .venv, constrained by requirements.txt so
-that no pinned version changes; once, and again when either file changes.
-
 ``mutate`` installs mutmut (tools/requirements-mutate.txt, pinned; a developer's tool, not in
 CI: it takes tens of minutes a module) into .venv the same way, then mutates each named module
 (``python3 tasks.py mutate paths shape_metrics``; by default every paper-concept module, see
@@ -63,7 +59,6 @@ VENV = ROOT / ".venv"
 BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 PY = BIN / ("python.exe" if os.name == "nt" else "python")
 STAMP = VENV / ".installed"
-BENCH_STAMP = VENV / ".installed-bench"
 MUTATE_STAMP = VENV / ".installed-mutate"
 MUTATE_REQUIREMENTS = "tools/requirements-mutate.txt"
 
@@ -182,12 +177,6 @@ def portability(args: list[str]) -> None:
 
 def bench(args: list[str]) -> None:
     ensure_env()
-    fingerprint = _fingerprint(("requirements.txt", "benchmarks/requirements.txt"))
-    if not (BENCH_STAMP.exists() and BENCH_STAMP.read_text() == fingerprint):
-        print("Installing the benchmark's requirements into .venv (once) ...", flush=True)
-        _run(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-             "-r", "benchmarks/requirements.txt", "-c", "requirements.txt")
-        BENCH_STAMP.write_text(fingerprint)
     _run(PY, "benchmarks/bench_solvers.py", *args)
 
 

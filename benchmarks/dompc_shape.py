@@ -6,8 +6,8 @@ runs :func:`check_agreement`: the same 150-step closed loop with :class:`DoMPCSh
 :class:`snaketutor.mpc.ShapeMPC`, and prints the largest difference of the applied inputs, both
 closed-loop link errors and do-mpc's solve times.
 
-do-mpc is a BENCHMARK dependency only (``benchmarks/requirements.txt``); neither the package nor
-the book imports it.
+do-mpc is pinned in requirements.txt for this benchmark and its test
+(tests/test_dompc_benchmark.py); neither the package nor the book imports it.
 
 The problem is EXACTLY the one :class:`~snaketutor.mpc.ShapeMPC` solves (its stage-interleaved
 ``StagedNLP`` in :mod:`snaketutor.solvers.nlpsol`). The model and the costs are not written again
@@ -71,9 +71,8 @@ try:
         import do_mpc
 except ImportError as exc:  # pragma: no cover - only without the benchmark requirements
     raise ImportError(
-        "benchmarks/dompc_shape.py needs do-mpc, a benchmark-only dependency: "
-        "pip install -r benchmarks/requirements.txt -c requirements.txt "
-        "(or python3 tasks.py bench)"
+        "benchmarks/dompc_shape.py needs do-mpc (pinned in requirements.txt; "
+        "python3 tasks.py bench sets up the environment)"
     ) from exc
 
 from snaketutor.kinematics import relative_angles

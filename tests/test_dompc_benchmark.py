@@ -1,8 +1,8 @@
 """The do-mpc version of the OCP (benchmarks/dompc_shape.py) solves ShapeMPC's problem.
 
-do-mpc is a benchmark-only dependency (benchmarks/requirements.txt, ``python3 tasks.py bench``
-installs it): the tests that need it are skipped without it. The last test checks, without
-do-mpc, that neither the package nor the book imports it.
+do-mpc is pinned in requirements.txt for the benchmark and these tests, which run in every
+test run (nothing skips them). The last test checks that neither the package nor the book
+imports it.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def dompc_shape():
-    pytest.importorskip("do_mpc")
     spec = importlib.util.spec_from_file_location("dompc_shape",
                                                   ROOT / "benchmarks" / "dompc_shape.py")
     module = importlib.util.module_from_spec(spec)
