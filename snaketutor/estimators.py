@@ -65,10 +65,24 @@ class KnownCurrent(_ExactState):
         The true current V_c [m/s], or a function of time ``current(t)``.
     seed : int
         Unused (no randomness); accepted so that every estimator is built alike.
+    measurement_noise : float
+        sigma [m] >= 0 of the sensor's position noise (default 0): the measurement is handed
+        on as it is, and :attr:`covariance` says how uncertain it is.
     """
 
-    def __init__(self, current, seed: int = 0):
+    def __init__(self, current, seed: int = 0, *, measurement_noise: float = 0.0):
         self.current = check_current_profile("current", current)
+        self.measurement_noise = check_real("measurement_noise", measurement_noise,
+                                            nonnegative=True)
+
+    @property
+    def covariance(self):
+        """The covariance (4, 4) of the error of what is handed on, ``(p_x, p_y, V_cx,
+        V_cy)``: ``diag(sigma^2, sigma^2, 0, 0)`` (the raw position, the exact current); None
+        with an exact sensor."""
+        if self.measurement_noise == 0:
+            return None
+        return np.diag([self.measurement_noise ** 2] * 2 + [0.0, 0.0])
 
     def estimate(self, t: float, measurement):
         return measurement, _current_at(self.current, t)

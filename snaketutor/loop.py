@@ -51,7 +51,9 @@ class Controller(Protocol):
     ``solve(q, current)`` returns a plan with ``u`` (the inputs over the horizon, ``u[0]``
     applied), ``solve_time`` [s] and ``iterations``, or raises
     :class:`~snaketutor.mpc.MPCSolveError` (explained in words) when it fails; ``reset()``
-    forgets the previous plan before a new run.
+    forgets the previous plan before a new run. A controller whose ``solve`` also takes a
+    keyword ``covariance`` (:class:`~snaketutor.mpc.ShapeMPC`, which tightens its obstacle
+    margin by it) is handed the estimator's covariance, when the estimator has one.
     """
 
     def reset(self) -> None: ...
@@ -171,6 +173,16 @@ def _lookup(obj, name):
         return None
 
 
+def _takes_keyword(method, name: str) -> bool:
+    """Whether ``method`` accepts the keyword argument ``name`` (by name, not ``**kwargs``)."""
+    try:
+        params = inspect.signature(method).parameters
+    except (TypeError, ValueError):
+        return False
+    p = params.get(name)
+    return p is not None and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+
+
 def input_after_failure(last_plan, since: int, n_links: int) -> np.ndarray:
     """The input applied when a solve fails: the last successful plan's input ``since``
     samples after it was made (its last input once it runs out), zero without any plan."""
@@ -197,7 +209,8 @@ class ClosedLoop:
         applied); anything else propagates. Default :class:`~snaketutor.mpc.MPCSolveError`.
 
     You may read ``k`` (samples done), ``t``, ``state`` (the plant's), ``last_plan`` and
-    ``controller``, ``plant``, ``estimator``.
+    ``controller``, ``plant``, ``estimator``, and ``hands_covariance``: whether the
+    controller's ``solve`` takes the estimator's ``covariance`` (a keyword of its own).
     """
 
     def __init__(self, controller, plant, estimator, q0, *, failures=(MPCSolveError,)):
@@ -209,6 +222,7 @@ class ClosedLoop:
                                 f"snaketutor.loop ({', '.join(members)}), got "
                                 f"{type(obj).__name__} without {', '.join(missing)}")
         self.controller, self.plant, self.estimator = controller, plant, estimator
+        self.hands_covariance = _takes_keyword(controller.solve, "covariance")
         self._failures = tuple(failures)
         self.reset(q0)
 
@@ -239,9 +253,11 @@ class ClosedLoop:
         y = self.plant.measure()
         q_hat, v_hat = self.estimator.estimate(t, y)
         covariance = getattr(self.estimator, "covariance", None)
+        extra = ({"covariance": covariance}
+                 if self.hands_covariance and covariance is not None else {})
         call = time.perf_counter()
         try:
-            plan = self.controller.solve(q_hat, current=v_hat)
+            plan = self.controller.solve(q_hat, current=v_hat, **extra)
         except self._failures as exc:
             call = time.perf_counter() - call
             plan, failure = None, exc

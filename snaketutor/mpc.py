@@ -13,10 +13,13 @@ stage cost (12a) ``L = e_p^T Q e_p + u^T R u + w_N ||pdot_N - v_g,N||^2`` and th
 the head's velocity (5) for ``qdot = u + V_c_hat`` (3), and ``v_g,N`` the guidance vector (9) at
 the head.
 
-Beyond the paper, ``ShapeMPC(path, obstacles=[Disc(...), ...])`` adds for every step j = 1..M,
-link and disc the constraint that the link's segment clears the disc by ``obstacle_margin``
-(:func:`snaketutor.obstacles.clearance_constraints`), and ``link_weights="head"`` is the
-head-only baseline (only the head's error and velocity in the cost).
+Beyond the paper, ``ShapeMPC(path, obstacles=[Disc(...), ...])`` adds for every interval
+j = 0..M-1, link and disc the constraints that the link's segment clears the disc by
+``obstacle_margin`` at the sample q_{j+1} and along the whole motion from q_j to q_{j+1}
+(:func:`snaketutor.obstacles.motion_constraints`); handed the covariance of the estimated
+position, a solve tightens that margin by ``obstacle_sigmas`` standard deviations
+(:meth:`ShapeMPC.obstacle_tightening`). ``link_weights="head"`` is the head-only baseline
+(only the head's error and velocity in the cost).
 
 The problem is built once, symbolically (CasADi SX functions of one stage, composed over the
 horizon), handed to one of the back-ends of :mod:`snaketutor.solvers` (by default the
@@ -52,9 +55,11 @@ from .kinematics import head_position, head_velocity, relative_angles
 from .model import kinematic_model, rk4_step
 from .obstacles import (
     OBSTACLE_MARGIN,
+    OBSTACLE_SIGMAS,
+    OBSTACLE_SUBDIVISIONS,
     check_obstacles,
-    clearance_constraints,
     link_clearances,
+    motion_constraints,
 )
 from .paths import Path, check_path
 from .shape_metrics import link_errors
@@ -223,12 +228,17 @@ class ConstraintReport:
     active_inputs : list of (step, input name)
     obstacles : ndarray, shape (M, n_obstacles, N), optional
         ``margin - clearance`` clipped at 0 [m], for steps j = 1..M: how far link i comes
-        inside the margin of obstacle k (beyond the paper; None without obstacles).
+        inside the margin of obstacle k (beyond the paper; None without obstacles). The
+        margin is the solve's, with its tightening.
+    obstacle_motion : ndarray, shape (M, n_obstacles, N), optional
+        How far the rows that guarantee the margin along the motion of interval j = 0..M-1
+        (:func:`snaketutor.obstacles.motion_constraints`) are violated [m^2], clipped at 0.
     obstacle_labels : tuple of str
         The obstacles in words, for :meth:`describe`.
     active_obstacles : list of (step, obstacle, link)
-        Obstacle constraints within ``active_tol`` of their margin (obstacles numbered from 0,
-        links 1..N).
+        Obstacle constraints within ``active_tol`` of zero: ``(j, k, i)`` when a row of link i
+        and obstacle k at step j or over the interval that ends there is (steps 1..M,
+        obstacles numbered from 0, links 1..N).
     """
 
     initial_state: float
@@ -242,12 +252,14 @@ class ConstraintReport:
     obstacles: np.ndarray | None = None
     obstacle_labels: tuple = ()
     active_obstacles: list = field(default_factory=list)
+    obstacle_motion: np.ndarray | None = None
 
     @property
     def max_violation(self) -> float:
         obstacles = 0.0 if self.obstacles is None else self.obstacles.max(initial=0.0)
+        motion = 0.0 if self.obstacle_motion is None else self.obstacle_motion.max(initial=0.0)
         return float(max(self.initial_state, self.dynamics, self.joint.max(initial=0.0),
-                         self.inputs.max(initial=0.0), obstacles))
+                         self.inputs.max(initial=0.0), obstacles, motion))
 
     def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
         """Sentences naming each violated constraint (largest first), at most ``limit``."""
@@ -275,6 +287,14 @@ class ConstraintReport:
                 items.append((v, f"link {i + 1} at step {j + 1} (t = {(j + 1) * self.dt:.2f} s) "
                                  f"comes {v:.3g} m inside the margin of obstacle {k} "
                                  f"({self.obstacle_labels[k]})"))
+        if self.obstacle_motion is not None:
+            for j, k, i in zip(*np.nonzero(self.obstacle_motion > tol), strict=True):
+                v = self.obstacle_motion[j, k, i]
+                items.append((v, f"the motion of link {i + 1} from step {j} to {j + 1} "
+                                 f"(t = {j * self.dt:.2f}-{(j + 1) * self.dt:.2f} s) is not "
+                                 f"proven clear of the margin of obstacle {k} "
+                                 f"({self.obstacle_labels[k]}): its rows fall short by "
+                                 f"{v:.3g} m^2"))
         items.sort(key=lambda it: -it[0])
         out = [text for _, text in items[:limit]]
         if len(items) > limit:
@@ -307,6 +327,9 @@ class MPCPlan:
         phi = D theta along the plan [rad].
     multipliers : NLPMultipliers or LimitMultipliers or None
         The solver's multipliers, handed back to warm-start the next solve.
+    obstacle_tightening : float
+        [m] what this solve added to the obstacle margin for the estimate's uncertainty
+        (:meth:`ShapeMPC.obstacle_tightening`; 0 without obstacles or covariance).
     """
 
     t: np.ndarray
@@ -318,6 +341,7 @@ class MPCPlan:
     link_errors: np.ndarray
     joint_angles: np.ndarray
     multipliers: object = field(default=None, repr=False)
+    obstacle_tightening: float = 0.0
 
     @property
     def success(self) -> bool:
@@ -380,12 +404,22 @@ class ShapeMPC:
         about a second (``"ipm"``, ``"rti"``) where a compiler works.
     obstacles : sequence of snaketutor.obstacles.Disc
         Obstacles to avoid (beyond the paper): every link, as the segment between its joints,
-        must clear every disc by ``obstacle_margin`` at every predicted step j = 1..M, the
-        constraint :func:`snaketutor.obstacles.clearance_constraints` (squared segment distance
-        to the centre minus ``(r + margin)^2``, >= 0). Default none: the paper's OCP.
+        must clear every disc by ``obstacle_margin`` at every predicted step j = 1..M and
+        along the straight motion of (3) between consecutive steps, the rows of
+        :func:`snaketutor.obstacles.motion_constraints` (one interval's rows depend on q_j and
+        q_{j+1}). Default none: the paper's OCP.
     obstacle_margin : float
         [m] the clearance the plan keeps from every disc (>= 0; default
         :data:`snaketutor.obstacles.OBSTACLE_MARGIN`).
+    obstacle_sigmas : float
+        k >= 0: a solve handed the covariance of the estimated position
+        (``solve(q, current, covariance=P)``) tightens the margin by k of its standard
+        deviations (:meth:`obstacle_tightening`; default
+        :data:`snaketutor.obstacles.OBSTACLE_SIGMAS`).
+    obstacle_subdivisions : int
+        s >= 1, the pieces into which each interval is cut for the rows along the motion
+        (default :data:`snaketutor.obstacles.OBSTACLE_SUBDIVISIONS`): more pieces, a bound
+        closer to the true clearance and more rows.
     link_weights : {"paper", "head"}
         The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
         ``"head"``, the classical head-only following the paper argues against (the head's
@@ -417,7 +451,8 @@ class ShapeMPC:
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,
                  jit: bool | None = None, obstacles=(), obstacle_margin: float = OBSTACLE_MARGIN,
-                 link_weights: str = "paper", **settings):
+                 link_weights: str = "paper", obstacle_sigmas: float = OBSTACLE_SIGMAS,
+                 obstacle_subdivisions: int = OBSTACLE_SUBDIVISIONS, **settings):
         check_path(path)
         self.path = path
         if not isinstance(link_weights, str) or link_weights not in LINK_WEIGHTS:
@@ -435,7 +470,13 @@ class ShapeMPC:
         self.obstacles = check_obstacles("obstacles", obstacles)
         """The obstacles of the OCP's constraints (a tuple of Disc; empty: the paper's OCP)."""
         self.obstacle_margin = check_real("obstacle_margin", obstacle_margin, nonnegative=True)
-        """[m] the clearance every planned link keeps from every obstacle."""
+        """[m] the clearance every planned link keeps from every obstacle, at the samples and
+        between them (tightened in a solve handed the estimate's covariance)."""
+        self.obstacle_sigmas = check_real("obstacle_sigmas", obstacle_sigmas, nonnegative=True)
+        """k, the standard deviations of the position estimate added to the margin."""
+        self.obstacle_subdivisions = check_int("obstacle_subdivisions", obstacle_subdivisions,
+                                               minimum=1)
+        """s, the pieces of each interval in the rows along the motion."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
         spec = BACKENDS.check(solver)
@@ -486,8 +527,10 @@ class ShapeMPC:
         ``stage_terms``, ``stage_residual`` (the same cost as a sum of squares),
         ``terminal_cost`` (12b), ``terminal_residual``, ``dynamics`` (11b), ``link_errors``
         (8a) and ``joint_angles`` (11c); with obstacles also ``obstacle_constraints``, the
-        column ``c(q) >= 0`` of :func:`snaketutor.obstacles.clearance_constraints` (obstacle by
-        obstacle, links tail to head)."""
+        column ``c(q_j, q_{j+1}, tightening) >= 0`` of one interval
+        (:func:`snaketutor.obstacles.motion_constraints` with the margin plus the tightening
+        [m]: obstacle by obstacle, piece by piece, rows (end sample, tail-side end, head-side
+        end), links tail to head)."""
         return dict(self._functions)
 
     @property
@@ -541,9 +584,12 @@ class ShapeMPC:
             "link_errors": ca.Function("e_p", [q], [e_p], ["q"], ["e_p"]),
             "joint_angles": ca.Function("phi", [q], [phi], ["q"], ["phi"]),
         }
-        if self.obstacles:                               # beyond the paper: c(q_j) >= 0
-            c = clearance_constraints(q, self.obstacles, l, self.obstacle_margin)
-            functions["obstacle_constraints"] = ca.Function("c_obs", [q], [c], ["q"], ["c"])
+        if self.obstacles:               # beyond the paper: c(q_j, q_{j+1}, tightening) >= 0
+            q_next, tight = ca.SX.sym("q_next", n + 2), ca.SX.sym("tightening")
+            c = motion_constraints(q, q_next, self.obstacles, l, self.obstacle_margin + tight,
+                                   subdivisions=self.obstacle_subdivisions)
+            functions["obstacle_constraints"] = ca.Function(
+                "c_obs", [q, q_next, tight], [c], ["q", "q_next", "tightening"], ["c"])
         return functions
 
     def _plan_evaluators(self):
@@ -600,7 +646,60 @@ class ShapeMPC:
         us = np.vstack([prev.u[1:], prev.u[-1:]])
         return qs, us
 
-    def solve(self, q, current=(0.0, 0.0)) -> MPCPlan:
+    def obstacle_tightening(self, covariance) -> float:
+        """[m] what a solve adds to the obstacle margin for an estimate with this covariance.
+
+        The estimated position's error moves the whole body rigidly (the joint angles are
+        measured exactly), and over the interval that is applied it is ``e(tau) = e_p +
+        tau e_v`` for the errors ``e_p`` of the position and ``e_v`` of the current,
+        ``tau`` in [0, delta]. ``|e(tau)|`` is convex in tau, so the largest standard
+        deviation over the interval is at an end:
+        ``sigma^2 = max(lambda_max(P_pp), lambda_max(P_pp + delta (P_pv + P_vp) + delta^2
+        P_vv))``. The tightening is ``k sigma`` with ``k = obstacle_sigmas``: the true robot
+        keeps the margin over the interval unless ``|e|`` exceeds it at one of the interval's
+        ends (probability at most ``2 exp(-k^2 / 2)`` for a Gaussian error), and touches a
+        disc only if ``|e|`` exceeds ``margin + k sigma``.
+
+        Parameters
+        ----------
+        covariance : array_like, shape (4, 4) or (2, 2), or None
+            The covariance of the estimate of ``(p_x, p_y, V_cx, V_cy)`` (a filter's,
+            :attr:`snaketutor.kalman.KalmanCurrent.covariance`), or of ``(p_x, p_y)`` alone
+            (a raw measurement with a known current); None: 0.
+
+        Returns
+        -------
+        float, 0 without obstacles.
+
+        Examples
+        --------
+        >>> from snaketutor.obstacles import Disc
+        >>> mpc = ShapeMPC(Sinusoid(), horizon=0.5, obstacles=[Disc((5, 5), 0.2)])
+        >>> round(mpc.obstacle_tightening(np.diag([0.02 ** 2] * 2)), 6)    # 3 sigma
+        0.06
+        """
+        if covariance is None:
+            return 0.0
+        P = as_finite_array("covariance", covariance)
+        if P.shape not in ((2, 2), (4, 4)):
+            raise ValueError(f"covariance must be the (4, 4) covariance of (p_x, p_y, V_cx, "
+                             f"V_cy) or the (2, 2) one of (p_x, p_y), got shape {P.shape}")
+        scale = max(1.0, float(np.abs(P).max()))
+        if not np.allclose(P, P.T, rtol=0.0, atol=1e-9 * scale):
+            raise ValueError("covariance must be symmetric")
+        if np.linalg.eigvalsh(P).min() < -1e-9 * scale:
+            raise ValueError("covariance must be positive semi-definite")
+        if not self.obstacles:
+            return 0.0
+        if P.shape == (2, 2):
+            var = float(np.linalg.eigvalsh(P).max())
+        else:
+            dt = self.settings.dt
+            ends = (P[:2, :2], P[:2, :2] + dt * (P[:2, 2:] + P[2:, :2]) + dt * dt * P[2:, 2:])
+            var = max(float(np.linalg.eigvalsh(S).max()) for S in ends)
+        return self.obstacle_sigmas * math.sqrt(max(var, 0.0))
+
+    def solve(self, q, current=(0.0, 0.0), *, covariance=None) -> MPCPlan:
         """Solve the OCP (11) from the measured configuration ``q``.
 
         Parameters
@@ -610,6 +709,10 @@ class ShapeMPC:
         current : (float, float)
             The current estimate V_c_hat [m/s] used in the prediction (11b), held constant
             over the horizon.
+        covariance : array_like, shape (4, 4) or (2, 2), optional
+            The covariance of the estimated position (and current): with obstacles the margin
+            of this solve is tightened by :meth:`obstacle_tightening` (the closed loop hands
+            it on from an estimator that has one, :class:`snaketutor.loop.ClosedLoop`).
 
         Returns
         -------
@@ -622,11 +725,13 @@ class ShapeMPC:
             are violated at its last iterate, by joint or input and by step.
         """
         q, current = self._check_state(q, current)
+        tightening = self.obstacle_tightening(covariance)
         cold = self.initial_guess(q, current)
         previous = self._previous
         qs, us = self.shifted_guess(q, current) if previous is not None else cold
         request = SolveRequest(q, current, qs, us,
-                               previous.multipliers if previous is not None else None, cold)
+                               previous.multipliers if previous is not None else None, cold,
+                               obstacle_tightening=tightening)
         try:
             solution = self._backend.solve(request)
         except Exception as exc:      # a solver's own error: a failed solve, explained
@@ -636,6 +741,7 @@ class ShapeMPC:
                 f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else '(no message)'}"
                 " (the original error is this one's __cause__)") from exc
         plan = self._make_plan(solution, current)
+        plan.obstacle_tightening = tightening
         if not plan.success:
             self._previous = None
             report = self.constraint_report(plan, q)
@@ -687,12 +793,19 @@ class ShapeMPC:
                                          strict=True)]
         extra = {}
         if self.obstacles:                                # beyond the paper
-            gap = self.obstacle_margin - link_clearances(plan.q[1:], self.obstacles,
-                                                         s.half_length)     # (M, n_obs, N)
-            extra = dict(obstacles=np.clip(gap, 0.0, None),
+            margin = self.obstacle_margin + plan.obstacle_tightening
+            gap = margin - link_clearances(plan.q[1:], self.obstacles,
+                                           s.half_length)                   # (M, n_obs, N)
+            rows = motion_constraints(plan.q[:-1], plan.q[1:], self.obstacles, s.half_length,
+                                      margin, subdivisions=self.obstacle_subdivisions)
+            along = rows.copy()
+            along[..., -1, 0, :] = np.inf          # the step's own sample: ``gap`` above
+            motion = np.clip(-along.min(axis=(-3, -2)), 0.0, None)
+            active = (gap >= -active_tol) | (rows.min(axis=(-3, -2)) <= active_tol)
+            extra = dict(obstacles=np.clip(gap, 0.0, None), obstacle_motion=motion,
                          obstacle_labels=tuple(o.describe() for o in self.obstacles),
                          active_obstacles=[(int(j) + 1, int(k), int(i) + 1) for j, k, i in
-                                           zip(*np.nonzero(gap >= -active_tol), strict=True)])
+                                           zip(*np.nonzero(active), strict=True)])
         return ConstraintReport(
             initial_state=float(np.abs(plan.q[0] - q0).max()), dynamics=dyn,
             joint=np.clip(joint_abs - s.joint_limit, 0.0, None),
@@ -701,13 +814,23 @@ class ShapeMPC:
             dt=s.dt, n_links=s.n_links, **extra,
         )
 
-    def obstacle_multipliers(self, plan: MPCPlan) -> np.ndarray:
+    def obstacle_multipliers(self, plan: MPCPlan, *, by_row: bool = False) -> np.ndarray:
         """The multipliers of the obstacle constraints in a plan, >= 0 (beyond the paper).
 
-        Entry ``[j - 1, k, i]`` belongs to "link i + 1 clears obstacle k by the margin at step
-        j" (j = 1..M): zero where the constraint is inactive, positive where the body pushes
-        against the disc (the cost's rate of decrease per unit of ``c``, the squared distance
-        [1/m^2]). From the default back-end's multipliers or an nlpsol solve's.
+        Entry ``[j - 1, k, i]`` (j = 1..M) is the sum of the multipliers of the rows that keep
+        link i + 1 clear of obstacle k by the margin at step j and along the motion from step
+        j - 1 to j (:func:`snaketutor.obstacles.motion_constraints`): zero where they are
+        inactive, positive where the body pushes against the disc (the cost's rate of
+        decrease per unit of a row relaxed [1/m^2]). From the default back-end's multipliers
+        or an nlpsol solve's.
+
+        Parameters
+        ----------
+        plan : MPCPlan
+        by_row : bool
+            Return every row's multiplier instead: shape (M, n_obstacles, s, 3, N) in the
+            order of :func:`~snaketutor.obstacles.motion_constraints` (pieces, then the rows
+            end sample, tail-side end, head-side end).
 
         Returns
         -------
@@ -716,15 +839,17 @@ class ShapeMPC:
         if not self.obstacles:
             raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
         M, n, k = self.steps, self.n_links, len(self.obstacles)
+        sub = self.obstacle_subdivisions
         mult = plan.multipliers
         if isinstance(mult, LimitMultipliers):
-            z = np.asarray(mult.z)[-M * n * k:]
+            z = np.asarray(mult.z)[-M * k * sub * 3 * n:]
         elif isinstance(mult, NLPMultipliers):
             nlp = self._backend.nlp          # the nlpsol back-ends: their StagedNLP
             z = np.maximum(-np.concatenate([mult.lam_g[idx] for idx in nlp.obstacle_idx]), 0.0)
         else:
             raise ValueError("the plan carries no multipliers of its back-end")
-        return np.asarray(z, dtype=float).reshape(M, k, n)
+        z = np.asarray(z, dtype=float).reshape(M, k, sub, 3, n)
+        return z if by_row else z.sum(axis=(2, 3))
 
     def cost_terms(self, plan: MPCPlan) -> dict[str, float]:
         """The value of each term of (11a) along a plan: the three parts of the summed stage
@@ -773,10 +898,11 @@ class ShapeMPC:
         """
         s = self.settings
         lines = []
+        margin = self.obstacle_margin + (0.0 if plan is None else plan.obstacle_tightening)
         d = link_clearances(q, self.obstacles, s.half_length)        # (n_obs, N)
-        for k, i in zip(*np.nonzero(d < self.obstacle_margin), strict=True):
+        for k, i in zip(*np.nonzero(d < margin), strict=True):
             where = (f"overlaps it by {-d[k, i]:.3g} m" if d[k, i] < 0 else
-                     f"is {d[k, i]:.3g} m from it, inside the margin {self.obstacle_margin:g} m")
+                     f"is {d[k, i]:.3g} m from it, inside the margin {margin:.3g} m")
             lines.append(f"  The measured link {i + 1} {where}: obstacle {k} "
                          f"({self.obstacles[k].describe()}) must be cleared by the margin "
                          f"already at step 1 (t = {s.dt} s), which may be out of reach.")
@@ -784,7 +910,7 @@ class ShapeMPC:
             u = np.clip(plan.u, -s.input_limits, s.input_limits)
             drift = np.r_[plan.current, np.zeros(s.n_links)]
             rolled = q + s.dt * np.cumsum(u + drift, axis=0)        # q_1..q_M by (11b)
-            gap = self.obstacle_margin - link_clearances(rolled, self.obstacles, s.half_length)
+            gap = margin - link_clearances(rolled, self.obstacles, s.half_length)
             hit = np.argwhere(gap > 1e-6)
             if hit.size:
                 j, k, i = hit[0]

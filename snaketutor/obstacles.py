@@ -12,6 +12,19 @@ path does not. This module makes the claim measurable.
 - :func:`segment_distance_squared`: the squared distance from a point to a link's segment, the
   one formula used by numpy (any batch axes) and CasADi (the MPC's constraints) alike.
 
+Between two samples the kinematic model (3) with the input held and a constant current moves
+the configuration on a straight line, ``q(t) = q_a + t (q_b - q_a)``, ``t`` in [0, 1]. Every
+point of a link then moves on a known curve, and the clearance along the whole motion can be
+bounded from the two samples (the book, chapter *Threading a cluttered corridor*, proves it):
+
+- :func:`link_end_weights` and :func:`rotation_bound`: how far a point of a link can leave
+  the chord of its own motion, ``delta = (1/8) sum_k gamma_ik (Delta theta_k)^2``;
+- :func:`motion_constraints`: the smooth rows that guarantee the margin along the motion
+  (the MPC's constraints);
+- :func:`interval_clearance_bound`: a lower bound of each link's clearance along the motion;
+- :func:`interval_clearances` and :func:`motion_clearance`: the clearance along a recorded
+  motion, by branch and bound on that bound, within a stated tolerance of the true minimum.
+
 The closest point of the segment from ``A`` (the link's tail-side end) to ``B`` (its head-side
 end) to a point ``C`` is ``P = A + t (B - A)`` with
 
@@ -41,17 +54,35 @@ from pathlib import Path as FilePath
 import casadi as ca
 import numpy as np
 
-from ._validation import as_finite_array, check_real, is_symbolic
-from .kinematics import link_ends
+from ._validation import as_finite_array, check_int, check_real, is_symbolic
+from .kinematics import k_matrix, link_ends, n_links_of
 
-__all__ = ["Disc", "OBSTACLE_MARGIN", "check_obstacles", "segment_distance_squared",
-           "link_clearances", "clearance", "clearance_constraints", "check_start_clear",
-           "load_obstacles", "obstacles_from_json"]
+__all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS",
+           "MOTION_TOLERANCE", "check_obstacles",
+           "segment_distance_squared", "link_clearances", "clearance", "clearance_constraints",
+           "link_end_weights", "rotation_bound", "motion_constraints",
+           "interval_clearance_bound", "interval_clearances", "motion_clearance",
+           "check_start_clear", "load_obstacles", "obstacles_from_json"]
 
 
 OBSTACLE_MARGIN = 0.05
 """[m] the clearance the shape MPC keeps from every obstacle by default (ours: the paper has no
 obstacles): small against a link (2 l = 0.4 m), large against the solver's tolerance."""
+
+OBSTACLE_SIGMAS = 3.0
+"""k, the standard deviations of the position estimate's error by which the shape MPC
+tightens the obstacle margin when it is handed the estimate's covariance (ours): the error
+stays within k sigma over an interval with probability at least ``1 - 2 exp(-k^2 / 2)``
+(97.8 % for k = 3), and the robot touches a disc only if it exceeds ``margin + k sigma``."""
+
+OBSTACLE_SUBDIVISIONS = 1
+"""s, the pieces into which :func:`motion_constraints` cuts each interval of the MPC's
+horizon by default (ours: chosen by measurement, see the chapter *Threading a cluttered
+corridor*)."""
+
+MOTION_TOLERANCE = 1e-9
+"""[m] how far :func:`motion_clearance` may be below the true smallest clearance along a
+motion (it is never above it, up to rounding)."""
 
 
 @dataclass(frozen=True)
@@ -241,13 +272,354 @@ def clearance_constraints(q, obstacles, half_length, margin: float = 0.0,
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
-    m = check_real("margin", margin, nonnegative=True)
+    m = _check_margin(margin)
     d2 = _squared_distances(q, obs, l, n_links)
-    R2 = np.array([(o.radius + m) ** 2 for o in obs])
     if is_symbolic(d2):
-        n = d2.shape[0] // max(len(obs), 1)
-        return d2 - ca.DM(np.repeat(R2, n))
+        if not obs:
+            return d2
+        n = d2.shape[0] // len(obs)
+        return ca.vertcat(*[d2[k * n:(k + 1) * n] - (o.radius + m) ** 2
+                            for k, o in enumerate(obs)])
+    if is_symbolic(m):
+        raise TypeError("margin may be a CasADi expression only with a CasADi q")
+    R2 = np.array([(o.radius + m) ** 2 for o in obs])
     return d2 - R2[:, None]
+
+
+def _check_margin(margin):
+    """A margin: a number >= 0 [m], or a CasADi scalar (the MPC's margin with a tightening
+    that is a parameter of the solve)."""
+    if is_symbolic(margin):
+        if margin.numel() != 1:
+            raise ValueError(f"margin must be a scalar, got a CasADi expression of shape "
+                             f"{margin.shape}")
+        return margin
+    return check_real("margin", margin, nonnegative=True)
+
+
+def _end_coefficients(n: int, l: float):
+    """``(c_tail, c_head)``, each (N, N): link i's tail-side end is
+    ``p + sum_k c_tail[i, k] (cos theta_k, sin theta_k)`` and its head-side end likewise, by
+    (4): ``X_i = p_x - l sum_k K_ki cos theta_k`` and the ends ``X_i -+ l cos theta_i``."""
+    Kt = k_matrix(n).T
+    eye = np.eye(n)
+    return -l * (Kt + eye), -l * (Kt - eye)
+
+
+def link_end_weights(n_links: int, half_length: float) -> np.ndarray:
+    """``gamma[i, k] = max(|c_tail[i, k]|, |c_head[i, k]|)`` [m], shape (N, N): the weight of
+    link k's angle in the position of link i's points.
+
+    Every point of link i is ``p + sum_k c_k (cos theta_k, sin theta_k)`` with ``c_k`` between
+    the coefficients of its two ends (forward kinematics (4)), so ``|c_k| <= gamma[i, k]``.
+
+    Examples
+    --------
+    >>> link_end_weights(2, 0.5)          # two links: each end 1 or 0 link lengths from p
+    array([[1. , 0. ],
+           [0. , 1. ]])
+    """
+    n = check_int("n_links", n_links, minimum=2)
+    l = check_real("half_length", half_length, positive=True)
+    tail, head = _end_coefficients(n, l)
+    gamma = np.maximum(np.abs(tail), np.abs(head))
+    return np.where(gamma < 1e-14 * l, 0.0, gamma)
+
+
+def rotation_bound(qa, qb, half_length, n_links: int | None = None):
+    """How far any point of each link can leave the chord of its own motion.
+
+    Along ``q(t) = q_a + t (q_b - q_a)``, ``t`` in [0, 1], a point of link i moves as
+    ``w(t) = p(t) + sum_k c_k (cos theta_k(t), sin theta_k(t))``: ``p`` and every
+    ``theta_k`` are linear in t. Its distance from the chord point
+    ``(1 - t) w(0) + t w(1)`` is at most ``4 t (1 - t) delta_i <= delta_i`` with
+
+    .. math::
+
+        \\delta_i = \\frac{1}{8} \\sum_k \\gamma_{ik}\\, (\\theta_{k}(1) - \\theta_k(0))^2,
+
+    :func:`link_end_weights`' gamma (the second derivative of ``w`` is bounded by
+    ``sum_k |c_k| (Delta theta_k)^2``, and a function that vanishes at both ends of [0, 1]
+    is at most ``t (1 - t) / 2`` times its second derivative's bound).
+
+    Parameters
+    ----------
+    qa, qb : array_like, shape (..., N+2), or CasADi vectors
+        The configurations at the start and the end of the motion.
+    half_length : float
+        l [m].
+
+    Returns
+    -------
+    ndarray, shape (..., N) [m], or a CasADi column of N entries.
+
+    Examples
+    --------
+    >>> qa = np.zeros(4)
+    >>> qb = np.array([0.0, 0.0, 0.0, 0.4])       # the second link turns by 0.4 rad
+    >>> rotation_bound(qa, qb, 0.5).round(6)
+    array([0.  , 0.02])
+    """
+    l = check_real("half_length", half_length, positive=True)
+    symbolic = is_symbolic(qa, qb)
+    if symbolic:
+        n = n_links_of(qa, n_links, "qa")
+        n_links_of(qb, n, "qb")
+        dth = qb[2:] - qa[2:]
+        return ca.mtimes(ca.DM(link_end_weights(n, l)), dth * dth) / 8.0
+    qa = as_finite_array("qa", qa)
+    n = n_links_of(qa, n_links, "qa")
+    qb = as_finite_array("qb", qb, last_dim=n + 2)
+    dth = qb[..., 2:] - qa[..., 2:]
+    return (dth * dth) @ link_end_weights(n, l).T / 8.0
+
+
+def _end_travel_squared(qa, qb, l, n_links):
+    """Squared travel of every link's tail-side and head-side end from ``qa`` to ``qb``."""
+    (axa, aya), (bxa, bya) = link_ends(qa, l, n_links)
+    (axb, ayb), (bxb, byb) = link_ends(qb, l, n_links)
+    tail = (axb - axa) ** 2 + (ayb - aya) ** 2
+    head = (bxb - bxa) ** 2 + (byb - bya) ** 2
+    return tail, head
+
+
+def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
+                       n_links: int | None = None, subdivisions: int = OBSTACLE_SUBDIVISIONS):
+    """Rows whose nonnegativity keeps every link ``margin`` clear of every disc along the
+    whole straight motion from ``qa`` to ``qb`` (not only at its ends).
+
+    The motion is cut into ``subdivisions`` equal pieces, whose ends ``q_0 = qa, ...,
+    q_s = qb`` are configurations of the motion itself. With ``rho = r + margin``,
+    ``a = d(q_i)^2 - rho^2`` and ``b = d(q_{i+1})^2 - rho^2`` (``d`` the distance from the
+    disc's centre to the link's segment), ``L_e`` the travel of the link's end ``e`` over the
+    piece and ``delta`` of :func:`rotation_bound` over it, the rows of disc k, piece i and
+    link are
+
+    - ``b >= 0``: the piece's end clears the disc by the margin (:func:`clearance_constraints`
+      at ``q_{i+1}``);
+    - ``a + b - L_e^2 - 4 delta (2 rho + delta) >= 0`` for the tail-side and the head-side end
+      ``e`` (``L^2``, the larger of the two, is what the proof needs: both rows say it).
+
+    With ``a >= 0`` at the start (the previous interval's row) every point of the link stays
+    at least ``rho`` from the centre for all t in [0, 1]; from a start inside the margin
+    (``a < 0``) no point comes closer than the start's distance ``d(q_a)``. The proof is in
+    the chapter *Threading a cluttered corridor*. More pieces tighten the bound (its
+    conservatism shrinks with the square of a piece's length) at the price of more rows.
+
+    Parameters
+    ----------
+    qa, qb : array_like, shape (..., N+2), or CasADi vectors
+    obstacles : sequence of Disc
+    half_length : float
+        l [m].
+    margin : float or CasADi scalar
+        [m] >= 0 (a CasADi expression with CasADi configurations: the MPC's margin plus a
+        tightening that is a parameter of the solve).
+    subdivisions : int
+        s >= 1, the number of pieces.
+
+    Returns
+    -------
+    ndarray, shape (..., n_obstacles, s, 3, N) [m^2]: per disc and piece the rows (end sample,
+    tail-side end, head-side end), links tail to head; or a CasADi column in that order.
+
+    Examples
+    --------
+    A two-link robot sliding 0.2 m along x past a disc 1 m above it, without turning:
+
+    >>> qa, qb = np.zeros(4), np.array([0.2, 0.0, 0.0, 0.0])
+    >>> c = motion_constraints(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5, margin=0.1)
+    >>> c.shape, c.round(4)[0, 0]
+    ((1, 1, 3, 2), array([[0.64, 0.64],
+           [1.24, 1.24],
+           [1.24, 1.24]]))
+    """
+    obs = check_obstacles("obstacles", obstacles)
+    l = check_real("half_length", half_length, positive=True)
+    m = _check_margin(margin)
+    pieces = check_int("subdivisions", subdivisions, minimum=1)
+    symbolic = is_symbolic(qa, qb)
+    if not symbolic:
+        if is_symbolic(m):
+            raise TypeError("margin may be a CasADi expression only with CasADi "
+                            "configurations")
+        qa = as_finite_array("qa", qa)
+        n_links = n_links_of(qa, n_links, "qa")
+        qb = as_finite_array("qb", qb, last_dim=n_links + 2)
+        qa, qb = np.broadcast_arrays(qa, qb)
+    else:
+        n_links = n_links_of(qa, n_links, "qa")
+        n_links_of(qb, n_links, "qb")
+    ends = [qa + (i / pieces) * (qb - qa) for i in range(1, pieces)]
+    ends = [qa, *ends, qb]
+    d2 = [_squared_distances(q, obs, l, n_links) for q in ends]
+    travel = [_end_travel_squared(ends[i], ends[i + 1], l, n_links) for i in range(pieces)]
+    delta = [rotation_bound(ends[i], ends[i + 1], l, n_links) for i in range(pieces)]
+    if symbolic:
+        if not obs:
+            return ca.SX(0, 1)
+        n = n_links
+        rows = []
+        for k, o in enumerate(obs):
+            rho = o.radius + m
+            for i in range(pieces):
+                a = d2[i][k * n:(k + 1) * n] - rho ** 2
+                b = d2[i + 1][k * n:(k + 1) * n] - rho ** 2
+                turn = 4.0 * delta[i] * (2.0 * rho + delta[i])
+                tail, head = travel[i]
+                rows += [b, a + b - tail - turn, a + b - head - turn]
+        return ca.vertcat(*rows)
+    rho = np.array([o.radius for o in obs])[:, None] + m                # (n_obs, 1)
+    out = []
+    for i in range(pieces):
+        a, b = d2[i] - rho ** 2, d2[i + 1] - rho ** 2
+        dl = delta[i][..., None, :]
+        turn = 4.0 * dl * (2.0 * rho + dl)
+        tail, head = (t[..., None, :] for t in travel[i])
+        out.append(np.stack([b, a + b - tail - turn, a + b - head - turn], axis=-2))
+    return np.stack(out, axis=-3)
+
+
+def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None = None):
+    """A lower bound of each link's clearance from each disc along the straight motion from
+    ``qa`` to ``qb`` (t in [0, 1]).
+
+    A point of a link moves within ``delta`` (:func:`rotation_bound`) of the chord between its
+    two positions, and on a chord ``|w(t) - o|^2 = (1 - t) |w(0) - o|^2 + t |w(1) - o|^2 -
+    t (1 - t) |w(1) - w(0)|^2``. With ``d_a, d_b`` the link's distances from the centre at the
+    two ends and ``L`` the larger travel of its two ends, every point is therefore at least
+    ``sqrt(min_t h(t)) - delta`` from the centre, ``h(t) = (1 - t) d_a^2 + t d_b^2 -
+    t (1 - t) L^2`` (a quadratic, minimised in closed form). The bound minus the radius is
+    returned; it approaches the true clearance as the motion is cut into shorter pieces (the
+    gap shrinks with the square of their length).
+
+    Returns
+    -------
+    ndarray, shape (..., n_obstacles, N) [m].
+
+    Examples
+    --------
+    A point-like pass: the link slides 0.2 m along itself, 1 m below a disc's centre; the
+    samples see 0.5 m, the motion's true clearance is 0.5 m as well (the link covers the
+    foot of the perpendicular throughout), and the bound is a little below:
+
+    >>> qa, qb = np.array([-0.1, 0.0, 0.0, 0.0]), np.array([0.1, 0.0, 0.0, 0.0])
+    >>> b = interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5)
+    >>> bool(np.all(b <= 0.5)), float(b.min().round(4))
+    (True, 0.495)
+    """
+    obs = check_obstacles("obstacles", obstacles)
+    l = check_real("half_length", half_length, positive=True)
+    if is_symbolic(qa, qb):
+        raise TypeError("interval_clearance_bound is numpy only; the MPC's smooth rows are "
+                        "motion_constraints")
+    qa = as_finite_array("qa", qa)
+    n = n_links_of(qa, n_links, "qa")
+    qb = as_finite_array("qb", qb, last_dim=n + 2)
+    qa, qb = np.broadcast_arrays(qa, qb)
+    d2a = _squared_distances(qa, obs, l, n)
+    d2b = _squared_distances(qb, obs, l, n)
+    tail, head = _end_travel_squared(qa, qb, l, n)
+    L2 = np.maximum(tail, head)[..., None, :]
+    # h(t) = d2a + t (d2b - d2a - L2) + t^2 L2, smallest on [0, 1]
+    moving = L2 > 0.0
+    t = np.clip((L2 + d2a - d2b) / (2.0 * np.where(moving, L2, 1.0)), 0.0, 1.0)
+    h = np.where(moving, d2a + t * (d2b - d2a - L2) + t * t * L2, np.minimum(d2a, d2b))
+    delta = rotation_bound(qa, qb, l, n)[..., None, :]
+    radius = np.array([o.radius for o in obs])[:, None]
+    return np.sqrt(np.maximum(h, 0.0)) - delta - radius
+
+
+def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *,
+                        tol: float = MOTION_TOLERANCE) -> np.ndarray:
+    """The smallest clearance over each interval of the motion through the rows of ``q``.
+
+    Between ``q[k]`` and ``q[k + 1]`` the configuration is taken to move on a straight line
+    (the kinematic model (3) with the input held and a constant current: exactly what it
+    does). Branch and bound: each interval's smallest exact clearance at the points evaluated
+    so far (:func:`clearance`) is an upper bound of its minimum; every piece of the interval
+    whose :func:`interval_clearance_bound` is not within ``tol`` of it is halved, until none
+    is left. The result is a lower bound of each interval's minimum and at most ``tol`` below
+    it (up to rounding).
+
+    Parameters
+    ----------
+    q : array_like, shape (K+1, N+2)
+        Configurations at the samples, K >= 1.
+    obstacles : sequence of Disc
+    half_length : float
+        l [m].
+    tol : float
+        [m] > 0, default :data:`MOTION_TOLERANCE`.
+
+    Returns
+    -------
+    ndarray, shape (K,) [m] (``inf`` without obstacles).
+
+    Examples
+    --------
+    The link slides 0.4 m along x past a disc 1 m above the robot: at the samples the disc
+    faces the links' ends, in between the middle of a link:
+
+    >>> q = np.array([[-0.2, 0.0, 0.0, 0.0], [0.2, 0.0, 0.0, 0.0]])
+    >>> disc = [Disc((1.2, 0.5), 0.3)]
+    >>> float(clearance(q, disc, 0.5).min().round(6))
+    0.2
+    >>> float(interval_clearances(q, disc, 0.5)[0].round(6))
+    0.2
+    """
+    obs = check_obstacles("obstacles", obstacles)
+    l = check_real("half_length", half_length, positive=True)
+    tol = check_real("tol", tol, positive=True)
+    q = as_finite_array("q", q)
+    n = n_links_of(q, n_links, "q")
+    if q.ndim != 2 or len(q) < 2:
+        raise ValueError(f"q must have shape (K+1, N+2) with K >= 1 intervals, got "
+                         f"{q.shape}")
+    K = len(q) - 1
+    if not obs:
+        return np.full(K, np.inf)
+    at = clearance(q, obs, l, n)
+    upper = np.minimum(at[:-1], at[1:])                   # (K,): values seen so far
+    lower = np.full(K, np.inf)
+    iv, t0, t1 = np.arange(K), np.zeros(K), np.ones(K)
+    start, step = q[:-1], q[1:] - q[:-1]
+    for _ in range(64):                                    # 2^-64: far below rounding
+        qa = start[iv] + t0[:, None] * step[iv]
+        qb = start[iv] + t1[:, None] * step[iv]
+        bound = interval_clearance_bound(qa, qb, obs, l, n).min(axis=(-2, -1))
+        done = bound >= upper[iv] - tol
+        np.minimum.at(lower, iv[done], bound[done])
+        keep = ~done
+        if not keep.any():
+            break
+        iv, t0, t1 = iv[keep], t0[keep], t1[keep]
+        tm = 0.5 * (t0 + t1)
+        np.minimum.at(upper, iv, clearance(start[iv] + tm[:, None] * step[iv], obs, l, n))
+        iv, t0, t1 = np.r_[iv, iv], np.r_[t0, tm], np.r_[tm, t1]
+    else:                                                  # pragma: no cover (rounding)
+        np.minimum.at(lower, iv, upper[iv] - tol)
+    return np.minimum(lower, upper)
+
+
+def motion_clearance(q, obstacles, half_length, n_links: int | None = None, *,
+                     tol: float = MOTION_TOLERANCE) -> float:
+    """The robot's smallest clearance along the whole motion through the samples ``q``.
+
+    The motion between two samples is the straight line of :func:`interval_clearances`; the
+    result is at most ``tol`` below the true minimum and never above it (up to rounding). With
+    one sample it is that sample's :func:`clearance`.
+
+    Examples
+    --------
+    >>> q = np.array([[-0.2, 0.0, 0.0, 0.0], [0.2, 0.0, 0.0, 0.0]])
+    >>> round(motion_clearance(q, [Disc((0.0, 0.5), 0.3)], 0.5), 6)
+    0.2
+    """
+    q = as_finite_array("q", q)
+    if q.ndim == 2 and len(q) == 1:
+        return float(clearance(q[0], obstacles, half_length, n_links))
+    return float(interval_clearances(q, obstacles, half_length, n_links, tol=tol).min())
 
 
 def clearance(q, obstacles, half_length, n_links: int | None = None):

@@ -35,11 +35,12 @@ from .estimators import ESTIMATORS, make_estimator
 from .kinematics import relative_angles
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
-from .obstacles import check_obstacles, check_start_clear, clearance
+from .obstacles import check_obstacles, check_start_clear, clearance, interval_clearances
 from .plants import PLANTS, DynamicPlant, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
-__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics", "ESTIMATES",
+__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics",
+           "obstacle_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
            "input_after_failure"]
 
@@ -234,7 +235,9 @@ class SimulationResult:
         -----
         Formats 0 and 1 have no measurements, position estimates, true currents or
         covariances: they are filled as :class:`SimulationResult` documents (the exact
-        centre of mass, ``info["current"]``, nan).
+        centre of mass, ``info["current"]``, nan). A run in an obstacle field saved before the
+        clearance between samples was measured (its ``min_clearance`` was the samples' and
+        it has no ``min_sample_clearance``) gets the metrics of :func:`obstacle_metrics`.
         """
         try:
             data = np.load(filename, allow_pickle=False)
@@ -275,6 +278,7 @@ class SimulationResult:
         fields = _checked_fields(str(filename), arrays, meta)
         fields.update(_checked_fields_2(str(filename), extra, fields))
         fields.update(_checked_optional(str(filename), optional, fields["q"].shape))
+        _upgrade_clearance_metrics(fields)
         return cls(**fields)
 
     def to_json(self) -> str:
@@ -462,6 +466,61 @@ def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float 
     return plant, type(plant).__name__
 
 
+def obstacle_metrics(q, obstacles, half_length, *, ticks=None) -> dict:
+    """The clearance of a recorded run from an obstacle field (beyond the paper).
+
+    Between two samples the kinematic plant (3), its input held, moves the configuration on a
+    straight line when the current is constant over the interval (a constant one, or
+    :class:`snaketutor.currents.StepCurrent`, which steps at sample times); along it the
+    clearance is computed by :func:`snaketutor.obstacles.interval_clearances`, at most
+    :data:`snaketutor.obstacles.MOTION_TOLERANCE` below the true minimum. For a current that
+    changes within an interval the same straight line between the recorded samples is used.
+
+    Parameters
+    ----------
+    q : ndarray, shape (K+1, N+2)
+        The configurations at the samples.
+    obstacles : sequence of Disc
+    half_length : float
+        l [m].
+    ticks : sequence of ndarray, shape (n_c + 1, N+2), optional
+        Per interval, the configurations at finer times (a dynamic plant's controller ticks):
+        the motion is then taken straight between those.
+
+    Returns
+    -------
+    dict with ``min_clearance`` [m] along the motion, ``min_sample_clearance`` [m] at the
+    samples, ``collision_samples`` (samples with clearance < 0) and ``collision_intervals``
+    (intervals along which some link overlaps a disc).
+    """
+    q = np.asarray(q, dtype=float)
+    at = clearance(q, obstacles, half_length)
+    if ticks is None:
+        along = interval_clearances(q, obstacles, half_length)
+    else:
+        along = np.array([interval_clearances(t, obstacles, half_length).min() for t in ticks])
+        along = np.minimum(along, np.minimum(at[:-1], at[1:]))
+    return {"min_clearance": float(along.min()), "min_sample_clearance": float(at.min()),
+            "collision_samples": int(np.sum(at < 0)),
+            "collision_intervals": int(np.sum(along < 0))}
+
+
+def _upgrade_clearance_metrics(fields: dict) -> None:
+    """A result saved before the clearance between samples was measured: its
+    ``min_clearance`` was the samples' (now ``min_sample_clearance``); the motion's is
+    computed from its configurations and field, as :func:`simulate` does today."""
+    metrics, info = fields["metrics"], fields["info"]
+    if "min_clearance" not in metrics or "min_sample_clearance" in metrics:
+        return
+    try:
+        field_ = check_obstacles("obstacles", info.get("obstacles"))
+        l = float(info["settings"]["half_length"])
+    except (TypeError, ValueError, KeyError):
+        return                                  # no field to measure against: as saved
+    if field_ and l > 0:
+        metrics.update(obstacle_metrics(fields["q"], field_, l))
+
+
 def _json_safe(value):
     """``value`` with every non-finite float replaced by None (JSON has no nan/inf)."""
     if isinstance(value, float):
@@ -507,9 +566,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         The obstacle field the run's clearance is measured against (beyond the paper); default
         the MPC's own ``mpc.obstacles``. Give it to measure a controller that does not know
         the obstacles (the head-only or the unconstrained shape MPC) in the same field. With
-        obstacles, ``metrics`` has ``min_clearance`` [m] (the exact
-        :func:`snaketutor.obstacles.clearance` over all samples) and ``collision_samples``
-        (samples with clearance < 0); ``q0`` must be clear of every obstacle.
+        obstacles, ``metrics`` has (:func:`obstacle_metrics`) ``min_clearance`` [m], the
+        smallest clearance along the whole motion, between the samples too;
+        ``min_sample_clearance`` [m], the smallest at the samples;
+        ``collision_samples``, the samples with clearance < 0; and ``collision_intervals``,
+        the intervals during which some link overlaps a disc. ``q0`` must be clear of every
+        obstacle.
     measurement_noise : float
         sigma [m] >= 0, default 0: the controller measures the centre of mass with Gaussian
         noise of this standard deviation in each coordinate, the joint angles exactly
@@ -596,9 +658,8 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
     if field_:                                       # beyond the paper: Fig. 1's clearance
-        gap = clearance(qs, field_, s.half_length)
-        metrics["min_clearance"] = float(gap.min())
-        metrics["collision_samples"] = int(np.sum(gap < 0))
+        ticks = [st.q for st in steps] if steps else None
+        metrics.update(obstacle_metrics(qs, field_, s.half_length, ticks=ticks))
     info = {
         "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
         "current": (repr(true_current) if callable(true_current)
@@ -627,6 +688,9 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     if field_:
         info["obstacles"] = [o.to_dict() for o in field_]
         info["obstacle_margin"] = mpc.obstacle_margin if mpc.obstacles else None
+        if mpc.obstacles:
+            info["obstacle_sigmas"] = mpc.obstacle_sigmas
+            info["obstacle_subdivisions"] = mpc.obstacle_subdivisions
     if mpc.link_weights != "paper":
         info["link_weights"] = mpc.link_weights
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal

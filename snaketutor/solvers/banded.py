@@ -18,11 +18,11 @@ Hence the Hessian of the cost, and the barrier terms ``C^T Sigma C`` of the line
 are block-tridiagonal with (N+2) x (N+2) blocks: a band matrix of half-bandwidth 2(N+2) - 1,
 which :mod:`snaketutor.solvers.ipm` factorises with LAPACK's banded Cholesky.
 
-Beyond the paper, obstacle constraints ``c(q_j) >= 0`` (the OCP function
-``"obstacle_constraints"`` of :class:`~snaketutor.mpc.ShapeMPC`, one row per link, disc and
-step) are nonlinear but each depends on ONE configuration: their Jacobian is block-diagonal, and
-``J^T Sigma J`` and the Hessian of ``z^T c`` add to the band's diagonal blocks only
-(:meth:`BandedOCP.obstacle_terms`, :meth:`BandedOCP.obstacle_band`).
+Beyond the paper, obstacle constraints ``c(q_j, q_{j+1}) >= 0`` (the OCP function
+``"obstacle_constraints"`` of :class:`~snaketutor.mpc.ShapeMPC`: every link clears every disc
+at the samples and along the motion between them) are nonlinear but each depends on TWO
+consecutive configurations, like a stage cost: ``J^T Sigma J`` and the Hessian of ``z^T c``
+stay inside the band (:meth:`BandedOCP.obstacle_terms`, :meth:`BandedOCP.obstacle_band`).
 
 References
 ----------
@@ -147,7 +147,7 @@ class BandedOCP:
         self._xp = np.zeros(self.nx + nq + 2)
         self._calls = {}
         self._constraints(s)
-        self._obstacle_rows(functions.get("obstacle_constraints"), triE)
+        self._obstacle_rows(functions.get("obstacle_constraints"), tri)
 
     # -------------------------------------------------------------- scatter maps
     def _index_maps(self, tri, triE):
@@ -213,50 +213,63 @@ class BandedOCP:
         self._Hp = np.vstack([self._D, -self._D])
         self._h0 = np.concatenate([-self.lo, self.hi])
 
-    def _obstacle_rows(self, obstacles, triE):
-        """Beyond the paper: the nonlinear constraints ``c(q_j) >= 0`` of steps j = 1..M.
+    def _obstacle_rows(self, obstacles, tri):
+        """Beyond the paper: the nonlinear constraints of the obstacles, ``c(q_j, q_{j+1}) >= 0``
+        for the intervals j = 0..M-1 (the OCP function ``"obstacle_constraints"``: the sample
+        q_{j+1} and the motion from q_j to it clear every disc by the margin).
 
-        Each row depends on ONE configuration q_j, so its Jacobian is block-diagonal (one
-        ``m_o x (N+2)`` block per step) and so are ``J^T Sigma J`` and the Hessian of
-        ``z^T c``: they add to the diagonal blocks of the band and keep its width.
+        Each row depends on TWO consecutive configurations, as a stage cost does, so its
+        Jacobian has one ``m_o x 2 (N+2)`` block per interval, and ``J^T Sigma J`` and the
+        Hessian of ``z^T c`` add ``2 (N+2)``-square blocks that straddle two diagonal blocks:
+        inside the band, whose half-bandwidth 2 (N+2) - 1 they keep. The rows of interval 0
+        depend on the measured q_0, which is data.
         """
         self.m_obstacle = 0 if obstacles is None else int(obstacles.size1_out(0))
-        """Obstacle rows per step (0 without obstacles)."""
+        """Obstacle rows per interval (0 without obstacles)."""
         if not self.m_obstacle:
             return
         nq, M, mo = self.nq, self.M, self.m_obstacle
-        q, zc = ca.SX.sym("q", nq), ca.SX.sym("z", mo)
-        c = obstacles(q)
-        lag = ca.dot(zc, c)
-        Hz = ca.densify(ca.hessian(lag, q)[0])
-        low = ca.vertcat(*[Hz[i, j] for i, j in zip(*triE, strict=True)])
-        stage = ca.Function("ipm_obstacle_stage", [q, zc],
-                            [ca.vertcat(c, ca.vec(ca.densify(ca.jacobian(c, q))), low)])
-        X, Z = ca.MX.sym("x", self.nx), ca.MX.sym("z", mo * M)
-        out = stage.map(M)(ca.reshape(X, nq, M), ca.reshape(Z, mo, M))
+        za, zc, beta = ca.SX.sym("za", 2 * nq), ca.SX.sym("z", mo), ca.SX.sym("beta")
+        c = obstacles(za[:nq], za[nq:], beta)
+        Hz = ca.densify(ca.hessian(ca.dot(zc, c), za)[0])
+        low = ca.vertcat(*[Hz[i, j] for i, j in zip(*tri, strict=True)])
+        stage = ca.Function("ipm_obstacle_stage", [za, zc, beta],
+                            [ca.vertcat(c, ca.vec(ca.densify(ca.jacobian(c, za))), low)])
+        XZ = ca.MX.sym("xz", self.nx + mo * M + nq + 1)   # (x, z, q_0, tightening)
+        X, Z = XZ[:self.nx], XZ[self.nx:self.nx + mo * M]
+        q0, b = XZ[self.nx + mo * M:-1], XZ[-1]
+        Qs = ca.horzcat(q0, ca.reshape(X, nq, M))
+        out = stage.map(M)(ca.vertcat(Qs[:, :M], Qs[:, 1:]), ca.reshape(Z, mo, M),
+                           ca.repmat(b, 1, M))
         self._builders["obstacles"] = lambda: ca.Function(
-            "ipm_obstacles", [ca.vertcat(X, Z)], [ca.vec(ca.densify(out))], self._opts)
-        self._xz = np.zeros(self.nx + mo * M)
-        offsets = np.arange(M)[:, None] * nq
-        self._o_bidx = ((triE[0] - triE[1])[None, :]
-                        + (self.kd + 1) * (offsets + triE[1][None, :])).ravel()
-        self._o_tri = triE
+            "ipm_obstacles", [XZ], [ca.vec(ca.densify(out))], self._opts)
+        self._xz = np.zeros(XZ.numel())
+        # stage j's local variable a (0..2nq-1) is x[(j-1) nq + a]; q_0 (j = 0) is data
+        j = np.arange(M)[:, None]
+        rows = (j - 1) * nq + tri[0][None, :]
+        cols = (j - 1) * nq + tri[1][None, :]
+        self._o_keep = ((rows >= 0) & (cols >= 0)).ravel()
+        self._o_bidx = ((rows - cols) + (self.kd + 1) * cols).ravel()[self._o_keep]
+        self._o_tri = tri
 
-    def obstacle_terms(self, x, z, timings=None):
-        """The obstacle rows at ``x`` with their multipliers ``z`` (shape (M m_o,)):
-        ``c`` (M m_o,), the Jacobian blocks (M, m_o, N+2) and the lower triangles of
-        ``sum_k z_k Hess c_k`` per step (M, (N+2)(N+3)/2)."""
+    def obstacle_terms(self, x, z, q0, tightening: float = 0.0, timings=None):
+        """The obstacle rows at ``x`` (from the measured ``q0``, the margin tightened by
+        ``tightening`` [m]) with their multipliers ``z`` (shape (M m_o,)): ``c`` (M m_o,), the
+        Jacobian blocks (M, m_o, 2 (N+2)) with respect to ``(q_j, q_{j+1})`` and the lower
+        triangles of ``sum_k z_k Hess c_k`` per interval (M, (2N+4)(2N+5)/2)."""
         if "obstacles" not in self._calls:
             self.prepare_obstacles()
         fun, buf, trigger, out = self._calls["obstacles"]
         nx, mo, nq, M = self.nx, self.m_obstacle, self.nq, self.M
         self._xz[:nx] = x
-        self._xz[nx:] = z
+        self._xz[nx:nx + mo * M] = z
+        self._xz[nx + mo * M:-1] = q0
+        self._xz[-1] = tightening
         _run(trigger, timings)
         per = out.reshape(M, -1)
         c = per[:, :mo].ravel()
-        J = per[:, mo:mo + mo * nq].reshape(M, nq, mo).transpose(0, 2, 1)
-        return c, J, per[:, mo + mo * nq:]
+        J = per[:, mo:mo + 2 * mo * nq].reshape(M, 2 * nq, mo).transpose(0, 2, 1)
+        return c, J, per[:, mo + 2 * mo * nq:]
 
     def prepare_obstacles(self) -> None:
         """Build (and compile, with ``jit``) the evaluation of the obstacle rows."""
@@ -280,23 +293,27 @@ class BandedOCP:
         self._calls["obstacles"] = (fun, buf, trigger, out)
 
     def obstacle_band(self, J, sigma, Hz) -> np.ndarray:
-        """``J^T diag(sigma) J - sum_k z_k Hess c_k`` of the obstacle rows, block by block, as
-        values at :attr:`obstacle_band_index` of the lower band."""
-        JSJ = np.einsum("jka,jk,jkb->jab", J, sigma.reshape(J.shape[:2]), J)
-        return (JSJ[:, self._o_tri[0], self._o_tri[1]] - Hz).ravel()
-
-    @property
-    def obstacle_band_index(self) -> np.ndarray:
-        """Positions in the lower band of the diagonal blocks' lower triangles, step by step."""
-        return self._o_bidx
+        """``J^T diag(sigma) J - sum_k z_k Hess c_k`` of the obstacle rows as a lower band (like
+        the Hessian's): each interval's ``2 (N+2)``-square block added where it belongs."""
+        JSJ = np.matmul(J.transpose(0, 2, 1), J * sigma.reshape(J.shape[:2] + (1,)))
+        values = (JSJ[:, self._o_tri[0], self._o_tri[1]] - Hz).ravel()[self._o_keep]
+        return np.bincount(self._o_bidx, values, minlength=self._band_size)
 
     def obstacle_matvec(self, J, v) -> np.ndarray:
-        """``J v`` of the block-diagonal obstacle Jacobian (v of length nx)."""
-        return np.einsum("jka,ja->jk", J, v.reshape(self.M, self.nq)).ravel()
+        """``J v`` of the obstacle Jacobian (v of length nx; q_0 is data, its part is 0)."""
+        nq = self.nq
+        V = v.reshape(self.M, nq, 1)
+        out = np.matmul(J[:, :, nq:], V)
+        out[1:] += np.matmul(J[1:, :, :nq], V[:-1])
+        return out.ravel()
 
     def obstacle_rmatvec(self, J, w) -> np.ndarray:
-        """``J^T w`` of the block-diagonal obstacle Jacobian (w of length M m_o)."""
-        return np.einsum("jka,jk->ja", J, w.reshape(self.M, -1)).ravel()
+        """``J^T w`` of the obstacle Jacobian (w of length M m_o)."""
+        nq = self.nq
+        W = w.reshape(self.M, 1, -1)
+        out = np.matmul(W, J[:, :, nq:])
+        out[:-1] += np.matmul(W[1:], J[1:, :, :nq])
+        return out.ravel()
 
     # -------------------------------------------------------------- evaluation
     def offsets(self, q0, vc) -> np.ndarray:

@@ -167,6 +167,9 @@ class SolveRequest:
     cold_guess : (ndarray, ndarray)
         The guess of a cold solve (the robot keeping its shape and drifting with the current),
         for a back-end that starts cold or falls back to a cold solver.
+    obstacle_tightening : float
+        [m] added to the obstacle margin in this solve (beyond the paper: the estimate's
+        uncertainty, :meth:`snaketutor.mpc.ShapeMPC.obstacle_tightening`); 0 without.
     """
 
     q: np.ndarray
@@ -175,6 +178,7 @@ class SolveRequest:
     u_guess: np.ndarray
     multipliers: NLPMultipliers | LimitMultipliers | None
     cold_guess: tuple
+    obstacle_tightening: float = 0.0
 
     @property
     def warm(self) -> bool:
@@ -289,7 +293,8 @@ class BackendSpec:
         Fixed keyword arguments of the factory (e.g. the QP solver of ``"rti-hpipm"``).
     obstacles : bool
         Whether it solves the OCP with obstacle constraints (beyond the paper: the nonlinear
-        ``c(q_j) >= 0`` of the OCP function ``"obstacle_constraints"``).
+        ``c(q_j, q_{j+1}) >= 0`` of the OCP function ``"obstacle_constraints"``, with the
+        margin's tightening a parameter of each solve).
     """
 
     name: str

@@ -17,7 +17,8 @@ finish within ``SolverOptions.ipm_max_iter`` iterations to ipopt.
 
 With obstacles (beyond the paper) the slacks of the nonlinear rows ``c(x) >= 0`` join those of
 the limits: the residuals and steps use their Jacobian ``J(x)`` in place of ``G``, and the
-Newton matrix is ``H - sum z_k Hess c_k + G^T Sigma G + J^T Sigma J``, still banded.
+Newton matrix is ``H - sum z_k Hess c_k + G^T Sigma G + J^T Sigma J``, still banded (each row
+couples two consecutive configurations, as a stage cost does).
 
 The same machinery solves the Gauss-Newton QPs of the real-time iteration
 (:mod:`snaketutor.solvers.rti`): the QP's Hessian is fixed and its gradient is affine, so an
@@ -71,7 +72,7 @@ class IPMResult:
 def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter: int = 30,
               model=None, slack_min: float = 1e-6, mu_floor: float = 1e-9,
               tau_max: float = 0.995, trace: list | None = None,
-              timings: dict | None = None) -> IPMResult:
+              timings: dict | None = None, tightening: float = 0.0) -> IPMResult:
     """Primal-dual interior-point iterations with Mehrotra's predictor-corrector.
 
     Floating-point overflow in a diverging iterate ends the iterations with the status
@@ -111,6 +112,9 @@ def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter:
     timings : dict, optional
         If given, the seconds of each part are added to its keys (:data:`BANDED_PARTS`):
         ``"casadi"``, ``"assembly"``, ``"dpbtrf"``, ``"dpbtrs"``.
+    tightening : float
+        [m] added to the obstacle margin in this solve (the estimate's uncertainty; beyond
+        the paper, with obstacles only).
 
     Returns
     -------
@@ -118,7 +122,7 @@ def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter:
     """
     with np.errstate(all="ignore"):
         return _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_max,
-                        trace, timings)
+                        trace, timings, tightening)
 
 
 def _add(timings, key: str, since: float) -> float:
@@ -129,7 +133,7 @@ def _add(timings, key: str, since: float) -> float:
 
 
 def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_max, trace,
-             timings) -> IPMResult:
+             timings, tightening) -> IPMResult:
     timed = timings is not None
     clock = time.perf_counter
     G, Gt = ocp.G, ocp.Gt
@@ -140,7 +144,7 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
     h = ocp.limit_offsets(q0, vc)
     x = np.array(x, dtype=float)
     if n_obs:
-        c_obs = ocp.obstacle_terms(x, np.zeros(n_obs), timings)[0]
+        c_obs = ocp.obstacle_terms(x, np.zeros(n_obs), q0, tightening, timings)[0]
         s = np.maximum(np.r_[G @ x + h, c_obs], slack_min)
     else:
         s = np.maximum(G @ x + h, slack_min)
@@ -159,7 +163,7 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
             g0, band_h, x_lin = model
             grad = g0 + ocp.band_matvec(band_h, x - x_lin)
         if n_obs:     # the obstacle rows' values, Jacobian blocks and Hessian of z^T c
-            c_obs, J_obs, Hz_obs = ocp.obstacle_terms(x, z[m_lin:], timings)
+            c_obs, J_obs, Hz_obs = ocp.obstacle_terms(x, z[m_lin:], q0, tightening, timings)
 
             def Jv(v, J=J_obs):
                 return np.r_[G @ v, ocp.obstacle_matvec(J, v)]
@@ -191,8 +195,8 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         sig = z / s
         t0 = clock() if timed else 0.0
         K = band_h + ocp.barrier_band(sig[:m_lin // 2] + sig[m_lin // 2:m_lin])
-        if n_obs:     # J^T Sigma J - sum z Hess c: in the diagonal blocks of the band
-            K[ocp.obstacle_band_index] += ocp.obstacle_band(J_obs, sig[m_lin:], Hz_obs)
+        if n_obs:     # J^T Sigma J - sum z Hess c: blocks of two stages, inside the band
+            K += ocp.obstacle_band(J_obs, sig[m_lin:], Hz_obs)
         K = K.reshape(kd + 1, nx, order="F")
         if timed:
             _add(timings, "assembly", t0)
@@ -299,7 +303,8 @@ class IpmBackend(Backend):
         start = time.perf_counter()
         z0 = ocp.shift_duals(limit_multipliers(ocp, self._ipopt, request.multipliers).z)
         res = solve_ipm(ocp, ocp.to_x(request.q_guess), request.q, request.current, z0,
-                        tol=o.tol, max_iter=o.ipm_max_iter, timings=timings)
+                        tol=o.tol, max_iter=o.ipm_max_iter, timings=timings,
+                        tightening=request.obstacle_tightening)
         if res.converged:
             qs, us = ocp.to_plan(res.x, request.q, request.current)
             elapsed = time.perf_counter() - start

@@ -109,11 +109,13 @@ class StagedNLP:
 
     ``w = (q_0, u_0, q_1, u_1, ..., q_{M-1}, u_{M-1}, q_M)``; the constraints are declared stage
     by stage: the dynamics gap (11b) of stage j, then (stage 0) the initial state (11e) or
-    (stage j >= 1) the joint limits (11c) on q_j and, with obstacles, the obstacle constraints
-    ``c(q_j) >= 0`` (beyond the paper), then -- when ``bounds_in_g`` -- the input
-    limits (11d) on u_j; last the joint limits (and obstacles) on q_M. Without ``bounds_in_g``
-    the input limits are simple bounds on w. This is the layout structure-exploiting solvers
-    need (fatrop requires each stage's gap first).
+    (stage j >= 1) the joint limits (11c) on q_j, then, with obstacles, the obstacle
+    constraints of the interval, ``c(q_j, q_j + delta (u_j + V_c,gen)) >= 0`` (beyond the
+    paper: a function of the stage's own q_j and u_j, as fatrop requires), then -- when
+    ``bounds_in_g`` -- the input limits (11d) on u_j; last the joint limits on q_M. Without
+    ``bounds_in_g`` the input limits are simple bounds on w. This is the layout
+    structure-exploiting solvers need (fatrop requires each stage's gap first). The
+    parameters are ``(q(t), V_c_hat)``, with obstacles also the margin's tightening [m].
     """
 
     nlp: dict
@@ -129,8 +131,8 @@ class StagedNLP:
     n: int
     M: int
     obstacle_idx: list = None
-    """Rows of the obstacle constraints ``c(q_j) >= 0`` of steps j = 1..M (beyond the paper;
-    empty without obstacles)."""
+    """Rows of the obstacle constraints of the intervals j = 0..M-1 (beyond the paper; empty
+    without obstacles)."""
 
     @classmethod
     def build(cls, functions, settings, *, bounds_in_g: bool = False) -> StagedNLP:
@@ -139,6 +141,7 @@ class StagedNLP:
         nq = n + 2
         q_meas = ca.SX.sym("q_meas", nq)
         vc = ca.SX.sym("vc", 2)
+        tightening = ca.SX.sym("tightening")
         Q = [ca.SX.sym(f"q_{j}", nq) for j in range(M + 1)]
         U = [ca.SX.sym(f"u_{j}", nq) for j in range(M)]
         w, g, lbg, ubg, equality = [], [], [], [], []
@@ -161,27 +164,27 @@ class StagedNLP:
         init_idx = None
         for j in range(M):
             w += [Q[j], U[j]]
-            gap_idx.append(add(Q[j + 1] - f["dynamics"](Q[j], U[j], vc), 0.0, 0.0, True))  # (11b)
+            q_next = f["dynamics"](Q[j], U[j], vc)
+            gap_idx.append(add(Q[j + 1] - q_next, 0.0, 0.0, True))                         # (11b)
             if j == 0:
                 init_idx = add(Q[0] - q_meas, 0.0, 0.0, True)                              # (11e)
             else:
                 joint_idx.append(add(f["joint_angles"](Q[j]), -phi_max, phi_max))         # (11c)
-                if obstacles is not None:
-                    obstacle_idx.append(add(obstacles(Q[j]), 0.0, np.inf))           # c >= 0
+            if obstacles is not None:                    # the interval from q_j to q_{j+1}
+                obstacle_idx.append(add(obstacles(Q[j], q_next, tightening), 0.0, np.inf))
             if bounds_in_g:
                 input_idx.append(add(U[j], -u_max, u_max))                                # (11d)
             J += s.dt * f["stage_cost"](Q[j], U[j], vc)                                   # (11a)
         w.append(Q[M])
         joint_idx.append(add(f["joint_angles"](Q[M]), -phi_max, phi_max))                # (11c)
-        if obstacles is not None:
-            obstacle_idx.append(add(obstacles(Q[M]), 0.0, np.inf))                       # c >= 0
         J += f["terminal_cost"](Q[M])                                                     # (11a), E
         free = np.full(nq, np.inf)
         if bounds_in_g:
             ubx = np.full((2 * M + 1) * nq, np.inf)
         else:
             ubx = np.concatenate([np.r_[free, u_max] for _ in range(M)] + [free])         # (11d)
-        nlp = {"x": ca.vertcat(*w), "p": ca.vertcat(q_meas, vc), "f": J, "g": ca.vertcat(*g)}
+        p = ca.vertcat(q_meas, vc) if obstacles is None else ca.vertcat(q_meas, vc, tightening)
+        nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.vertcat(*g)}
         return cls(nlp, -ubx, ubx, np.array(lbg), np.array(ubg), equality, gap_idx, joint_idx,
                    init_idx, input_idx, n, M, obstacle_idx)
 
@@ -201,10 +204,11 @@ class StagedNLP:
         qs = np.vstack([blocks[:, 0], np.asarray(w, dtype=float).ravel()[2 * M * nq:][None, :]])
         return qs, blocks[:, 1].copy()
 
-    def arguments(self, q, current, q_guess, u_guess) -> dict:
-        """The arguments of an nlpsol call from the measured state, the current estimate and a
-        guess."""
-        return dict(x0=self.pack(q_guess, u_guess), p=np.r_[q, current], lbg=self.lbg,
+    def arguments(self, q, current, q_guess, u_guess, tightening: float = 0.0) -> dict:
+        """The arguments of an nlpsol call from the measured state, the current estimate, a
+        guess and (with obstacles) the margin's tightening [m]."""
+        p = np.r_[q, current] if not self.obstacle_idx else np.r_[q, current, tightening]
+        return dict(x0=self.pack(q_guess, u_guess), p=p, lbg=self.lbg,
                     ubg=self.ubg, lbx=self.lbx, ubx=self.ubx)
 
     def shift_dual(self, multipliers: NLPMultipliers) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +259,8 @@ class ColdIpopt:
 
     def solve(self, request: SolveRequest) -> Solution:
         """ipopt's cold solve (its default barrier, no multipliers) from ``request``'s guess."""
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess)
+        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
+                                  request.obstacle_tightening)
         return call_nlpsol(self.solver, self.nlp, args, plugin="ipopt",
                            max_iter=self.options.max_iter)
 
@@ -279,7 +284,8 @@ class _WarmNlpsolBackend(Backend):
             self.warm = ca.nlpsol("shape_mpc", self.plugin, nlp.nlp, warm_opts)
 
     def solve(self, request: SolveRequest) -> Solution:
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess)
+        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
+                                  request.obstacle_tightening)
         solver = self.cold
         if request.warm:
             solver = self.warm
@@ -363,6 +369,7 @@ class SQPBackend(Backend):
     def solve(self, request: SolveRequest) -> Solution:
         if not request.warm:
             return self._cold.solve(request)
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess)
+        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
+                                  request.obstacle_tightening)
         return call_nlpsol(self.sqp, self.nlp, args, plugin="sqpmethod",
                            max_iter=self.options.max_iter)
