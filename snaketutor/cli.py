@@ -240,8 +240,11 @@ def _print_metrics(metrics: dict, stream) -> None:
             ("largest joint-angle violation [rad]", f"{metrics['max_joint_violation']:.2e}"),
             ("largest input violation", f"{metrics['max_input_violation']:.2e}"),
             ("failed solves", f"{metrics.get('failures', 0)}"),
-            *([("smallest clearance from the obstacles [m]", f"{metrics['min_clearance']:.4f}"),
-               ("samples overlapping an obstacle", f"{metrics['collision_samples']}")]
+            *([("smallest clearance along the motion [m]", f"{metrics['min_clearance']:.4f}"),
+               ("smallest clearance at the samples [m]",
+                f"{metrics['min_sample_clearance']:.4f}"),
+               ("samples overlapping an obstacle", f"{metrics['collision_samples']}"),
+               ("intervals overlapping an obstacle", f"{metrics['collision_intervals']}")]
               if "min_clearance" in metrics else []),
             ("wall time [s]", f"{metrics.get('wall_time', float('nan')):.1f}")]
     width = max(len(r[0]) for r in rows)

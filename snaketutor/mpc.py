@@ -674,6 +674,7 @@ class ShapeMPC:
         Examples
         --------
         >>> from snaketutor.obstacles import Disc
+        >>> from snaketutor.paths import Sinusoid
         >>> mpc = ShapeMPC(Sinusoid(), horizon=0.5, obstacles=[Disc((5, 5), 0.2)])
         >>> round(mpc.obstacle_tightening(np.diag([0.02 ** 2] * 2)), 6)    # 3 sigma
         0.06

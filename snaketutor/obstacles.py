@@ -315,9 +315,11 @@ def link_end_weights(n_links: int, half_length: float) -> np.ndarray:
 
     Examples
     --------
-    >>> link_end_weights(2, 0.5)          # two links: each end 1 or 0 link lengths from p
-    array([[1. , 0. ],
-           [0. , 1. ]])
+    Two links of length 1: the tail link's outer end is ``p - 0.75 e_1 - 0.25 e_2``:
+
+    >>> link_end_weights(2, 0.5)
+    array([[0.75, 0.25],
+           [0.25, 0.75]])
     """
     n = check_int("n_links", n_links, minimum=2)
     l = check_real("half_length", half_length, positive=True)
@@ -355,10 +357,12 @@ def rotation_bound(qa, qb, half_length, n_links: int | None = None):
 
     Examples
     --------
-    >>> qa = np.zeros(4)
-    >>> qb = np.array([0.0, 0.0, 0.0, 0.4])       # the second link turns by 0.4 rad
+    The second of two links turns by 0.4 rad about the fixed centre of mass, which moves the
+    first link's points too:
+
+    >>> qa, qb = np.zeros(4), np.array([0.0, 0.0, 0.0, 0.4])
     >>> rotation_bound(qa, qb, 0.5).round(6)
-    array([0.  , 0.02])
+    array([0.005, 0.015])
     """
     l = check_real("half_length", half_length, positive=True)
     symbolic = is_symbolic(qa, qb)
@@ -430,9 +434,9 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     >>> qa, qb = np.zeros(4), np.array([0.2, 0.0, 0.0, 0.0])
     >>> c = motion_constraints(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5, margin=0.1)
     >>> c.shape, c.round(4)[0, 0]
-    ((1, 1, 3, 2), array([[0.64, 0.64],
-           [1.24, 1.24],
-           [1.24, 1.24]]))
+    ((1, 1, 3, 2), array([[0.64, 0.68],
+           [1.24, 1.28],
+           [1.24, 1.28]]))
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
@@ -499,14 +503,13 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
 
     Examples
     --------
-    A point-like pass: the link slides 0.2 m along itself, 1 m below a disc's centre; the
-    samples see 0.5 m, the motion's true clearance is 0.5 m as well (the link covers the
-    foot of the perpendicular throughout), and the bound is a little below:
+    The robot slides 0.2 m along itself, 1 m below a disc's centre: its true clearance is
+    0.5 m throughout (the links cover the foot of the perpendicular), and the bound, which
+    follows every point on its own chord, is a little below:
 
     >>> qa, qb = np.array([-0.1, 0.0, 0.0, 0.0]), np.array([0.1, 0.0, 0.0, 0.0])
-    >>> b = interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5)
-    >>> bool(np.all(b <= 0.5)), float(b.min().round(4))
-    (True, 0.495)
+    >>> interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5).round(4)
+    array([[0.4972, 0.4972]])
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
@@ -558,15 +561,16 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
 
     Examples
     --------
-    The link slides 0.4 m along x past a disc 1 m above the robot: at the samples the disc
-    faces the links' ends, in between the middle of a link:
+    A straight two-link robot from x = -1 to 1 moves sideways from y = -0.3 to 0.3 past a
+    disc ahead of its head: at the samples the head is 0.224 m from the disc, half-way only
+    0.1 m:
 
-    >>> q = np.array([[-0.2, 0.0, 0.0, 0.0], [0.2, 0.0, 0.0, 0.0]])
-    >>> disc = [Disc((1.2, 0.5), 0.3)]
-    >>> float(clearance(q, disc, 0.5).min().round(6))
-    0.2
-    >>> float(interval_clearances(q, disc, 0.5)[0].round(6))
-    0.2
+    >>> q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
+    >>> disc = [Disc((1.3, 0.0), 0.2)]
+    >>> clearance(q, disc, 0.5).round(4)
+    array([0.2243, 0.2243])
+    >>> interval_clearances(q, disc, 0.5).round(6)
+    array([0.1])
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
@@ -612,9 +616,9 @@ def motion_clearance(q, obstacles, half_length, n_links: int | None = None, *,
 
     Examples
     --------
-    >>> q = np.array([[-0.2, 0.0, 0.0, 0.0], [0.2, 0.0, 0.0, 0.0]])
-    >>> round(motion_clearance(q, [Disc((0.0, 0.5), 0.3)], 0.5), 6)
-    0.2
+    >>> q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
+    >>> round(motion_clearance(q, [Disc((1.3, 0.0), 0.2)], 0.5), 6)
+    0.1
     """
     q = as_finite_array("q", q)
     if q.ndim == 2 and len(q) == 1:

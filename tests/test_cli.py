@@ -259,16 +259,19 @@ def _field(tmp_path, discs):
 
 
 def test_obstacles_flag_constrains_the_mpc_and_measures_clearance(tmp_path):
-    from snaketutor.obstacles import Disc, clearance
+    from snaketutor.obstacles import Disc, clearance, motion_clearance
     discs = [{"center": [-0.3, -0.75], "radius": 0.1}]
     out_file = tmp_path / "run.npz"
     code, out, err = run(["simulate", *FAST, "--obstacles", _field(tmp_path, discs),
                           "--solver", "ipopt", "--out", str(out_file)])
     assert code == 0, err
     r = SimulationResult.load(out_file)
-    exact = clearance(r.q, [Disc((-0.3, -0.75), 0.1)], 0.2).min()
-    assert r.metrics["min_clearance"] == exact >= 0.05 - 1e-6
-    assert f"smallest clearance from the obstacles [m]  {exact:.4f}" in out
+    field = [Disc((-0.3, -0.75), 0.1)]
+    along, at = motion_clearance(r.q, field, 0.2), clearance(r.q, field, 0.2).min()
+    assert r.metrics["min_clearance"] == along >= 0.05 - 1e-6
+    assert r.metrics["min_sample_clearance"] == at >= along
+    assert f"smallest clearance along the motion [m]  {along:.4f}" in out
+    assert f"smallest clearance at the samples [m]    {at:.4f}" in out
     assert r.info["obstacles"] == discs and r.info["obstacle_margin"] == 0.05
     code, out, err = run(["simulate", *FAST, "--obstacles", _field(tmp_path, discs),
                           "--measure-only", "--link-weights", "head", "--json"])

@@ -264,7 +264,10 @@ def test_kalman_closes_the_gap_at_a_step(mpc, sigma):
     assert rms < 0.03                                        # a few cm/s
     assert np.allclose(r.true_currents[r.t[:-1] >= 6.0], [0.25, -0.2])
     assert np.all(np.isfinite(r.covariances))
-    assert np.all(np.isnan(runs["known"].covariances))
+    if sigma == 0:
+        assert np.all(np.isnan(runs["known"].covariances))
+    else:                     # the raw measurement handed on, its covariance with it
+        assert np.array_equal(runs["known"].covariances[7], np.diag([sigma ** 2] * 2 + [0, 0]))
 
 
 def test_offset_free_with_a_constant_current(mpc):

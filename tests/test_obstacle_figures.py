@@ -73,11 +73,18 @@ def test_snapshots_mark_the_overlapping_links(pair):
     plt.close(fig)
 
 
-def test_clearance_curves_are_the_exact_clearance(pair):
+def test_clearance_curves_follow_the_motion_between_the_samples(pair):
     ax = clearance_over_time({"c": pair[0], "b": pair[1]}, margin=0.05)
-    ys = [ln.get_ydata() for ln in ax.lines[:2]]
-    assert np.allclose(ys[0], clearance(pair[0].q, FIELD, 0.2))
-    assert np.allclose(ys[1], clearance(pair[1].q, FIELD, 0.2))
+    for line, r in zip(ax.lines[:2], pair, strict=True):
+        t, y = line.get_xdata(), line.get_ydata()
+        assert len(t) == 10 * (len(r.t) - 1) + 1
+        # at the samples the exact clearance, in between that of the straight motion
+        assert np.allclose(y[::10], clearance(r.q, FIELD, 0.2))
+        k = 33
+        mid = 0.5 * (r.q[k] + r.q[k + 1])
+        assert t[10 * k + 5] == pytest.approx(0.5 * (r.t[k] + r.t[k + 1]))
+        assert y[10 * k + 5] == pytest.approx(clearance(mid, FIELD, 0.2))
+        assert y.min() >= r.metrics["min_clearance"] - 1e-12
     plt.close(ax.figure)
 
 
@@ -114,43 +121,47 @@ def test_player_draws_the_discs(pair):
     assert f'r="{FIELD[0].radius:.3f}"' in html
 
 
-def test_banded_obstacle_rows_match_casadi_and_fill_the_diagonal_blocks():
+def test_banded_obstacle_rows_match_casadi_and_fill_the_band():
     mpc = ShapeMPC(Sinusoid(), obstacles=PAPER_FIELD, horizon=0.5, solver="ipopt")
     ocp = BandedOCP(mpc.functions, mpc.settings)
     M, nq, mo = ocp.M, ocp.nq, ocp.m_obstacle
-    assert mo == len(PAPER_FIELD) * 6
+    assert mo == len(PAPER_FIELD) * 3 * 6              # per disc: sample, tail, head rows
     rng = np.random.default_rng(0)
     x = np.tile(np.r_[1.2, 0.6, rng.uniform(-0.3, 0.3, 6)], M) + 0.05 * rng.standard_normal(
         M * nq)
+    q0 = x[:nq] - 0.05
     z = rng.uniform(0.0, 1.0, M * mo)
-    c, J, Hlow = ocp.obstacle_terms(x, z)
+    c, J, Hlow = ocp.obstacle_terms(x, z, q0, 0.01)
     f = mpc.functions["obstacle_constraints"]
-    qs = ca.SX.sym("q", nq)
-    jac = ca.Function("J", [qs], [ca.jacobian(f(qs), qs)])
+    qa, qb = ca.SX.sym("qa", nq), ca.SX.sym("qb", nq)
+    ab = ca.vertcat(qa, qb)
+    jac = ca.Function("J", [qa, qb], [ca.jacobian(f(qa, qb, 0.01), ab)])
     zs = ca.SX.sym("z", mo)
-    hess = ca.Function("H", [qs, zs], [ca.hessian(ca.dot(zs, f(qs)), qs)[0]])
-    for j in range(M):
-        q = x[j * nq:(j + 1) * nq]
-        assert np.allclose(c[j * mo:(j + 1) * mo], np.asarray(f(q)).ravel(), atol=1e-13)
-        assert np.allclose(J[j], np.asarray(jac(q)), atol=1e-12)
-        H = np.asarray(hess(q, z[j * mo:(j + 1) * mo]))
-        assert np.allclose(Hlow[j], H[np.tril_indices(nq)], atol=1e-12)
-    # J^T Sigma J - Hess(z^T c) into the band equals the dense block-diagonal matrix
-    sigma = rng.uniform(0.5, 2.0, M * mo)
-    band = np.zeros(ocp._band_size)
-    band[ocp.obstacle_band_index] += ocp.obstacle_band(J, sigma, Hlow)
-    v = rng.standard_normal(M * nq)
+    hess = ca.Function("H", [qa, qb, zs], [ca.hessian(ca.dot(zs, f(qa, qb, 0.01)), ab)[0]])
+    Q = np.vstack([q0, x.reshape(M, nq)])
     dense = np.zeros((M * nq, M * nq))
+    Jfull = np.zeros((M * mo, M * nq))
+    sigma = rng.uniform(0.5, 2.0, M * mo)
     for j in range(M):
-        Jj, Sj = J[j], np.diag(sigma[j * mo:(j + 1) * mo])
-        H = np.asarray(hess(x[j * nq:(j + 1) * nq], z[j * mo:(j + 1) * mo]))
-        dense[j * nq:(j + 1) * nq, j * nq:(j + 1) * nq] = Jj.T @ Sj @ Jj - H
+        rows = slice(j * mo, (j + 1) * mo)
+        assert np.allclose(c[rows], np.asarray(f(Q[j], Q[j + 1], 0.01)).ravel(), atol=1e-13)
+        assert np.allclose(J[j], np.asarray(jac(Q[j], Q[j + 1])), atol=1e-12)
+        H = np.asarray(hess(Q[j], Q[j + 1], z[rows]))
+        assert np.allclose(Hlow[j], H[np.tril_indices(2 * nq)], atol=1e-12)
+        # the interval's block in x = (q_1..q_M): q_0 is data, its columns drop out
+        block = J[j].T @ np.diag(sigma[rows]) @ J[j] - H
+        lo = (j - 1) * nq
+        keep = slice(nq if j == 0 else 0, 2 * nq)
+        cols = slice(max(lo, 0), (j + 1) * nq)
+        dense[cols, cols] += block[keep, keep]
+        Jfull[rows, cols] = J[j][:, keep]
+    assert np.abs(dense[:nq, 2 * nq:]).max() == 0.0     # two stages apart: nothing
+    v = rng.standard_normal(M * nq)
+    band = ocp.obstacle_band(J, sigma, Hlow)
     assert np.allclose(ocp.band_matvec(band, v), dense @ v, atol=1e-10)
-    assert np.allclose(ocp.obstacle_matvec(J, v),
-                       np.concatenate([J[j] @ v[j * nq:(j + 1) * nq] for j in range(M)]))
+    assert np.allclose(ocp.obstacle_matvec(J, v), Jfull @ v, atol=1e-13)
     w = rng.standard_normal(M * mo)
-    assert np.allclose(ocp.obstacle_rmatvec(J, w),
-                       np.concatenate([J[j].T @ w[j * mo:(j + 1) * mo] for j in range(M)]))
+    assert np.allclose(ocp.obstacle_rmatvec(J, w), Jfull.T @ w, atol=1e-13)
 
 
 def test_compare_backends_on_the_same_states():

@@ -10,14 +10,21 @@ import pytest
 
 from snaketutor.kinematics import link_ends
 from snaketutor.obstacles import (
+    MOTION_TOLERANCE,
     Disc,
     check_obstacles,
     check_start_clear,
     clearance,
     clearance_constraints,
+    interval_clearance_bound,
+    interval_clearances,
     link_clearances,
+    link_end_weights,
     load_obstacles,
+    motion_clearance,
+    motion_constraints,
     obstacles_from_json,
+    rotation_bound,
 )
 
 L = 0.2
@@ -172,3 +179,188 @@ def test_segment_distance_self_check_recognises_the_usual_slips():
                          (lambda a, b, c: 1.0, "the exact distance is")]:
         with pytest.raises(ExerciseError, match=words):
             check_segment_distance(wrong)
+
+
+# --- between the samples: the motion q(t) = q_a + t (q_b - q_a) --------------------------
+
+def along(qa, qb, steps=401):
+    """The configurations of the straight motion at ``steps`` times, t = 0..1."""
+    t = np.linspace(0.0, 1.0, steps)[:, None]
+    return qa + t * (qb - qa)
+
+
+def dense_clearance(qa, qb, obstacles, steps=401):
+    """Per disc and link, the smallest exact segment clearance over ``steps`` times of the
+    motion: an independent evaluation (it can only be above the true minimum)."""
+    return link_clearances(along(qa, qb, steps), obstacles, L).min(axis=0)
+
+
+def random_motion(rng, step=0.08, turn=0.1):
+    qa = np.r_[rng.uniform(-1.0, 1.0, 2), rng.uniform(-0.5, 0.5, 6)]
+    return qa, qa + np.r_[rng.normal(0.0, step, 2), rng.normal(0.0, turn, 6)]
+
+
+def test_rotation_bound_holds_for_every_point_and_is_tight():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 201)[1:-1, None]
+    worst = 0.0
+    for _ in range(40):
+        qa, qb = random_motion(rng, step=0.1, turn=0.4)
+        delta = rotation_bound(qa, qb, L)
+        (ax, ay), (bx, by) = link_ends(along(qa, qb, 201)[1:-1], L)
+        (a0x, a0y), (b0x, b0y) = link_ends(qa, L)
+        (a1x, a1y), (b1x, b1y) = link_ends(qb, L)
+        for lam in np.linspace(0.0, 1.0, 9):           # points along each link
+            px, py = (1 - lam) * ax + lam * bx, (1 - lam) * ay + lam * by
+            cx = (1 - t) * ((1 - lam) * a0x + lam * b0x) + t * ((1 - lam) * a1x + lam * b1x)
+            cy = (1 - t) * ((1 - lam) * a0y + lam * b0y) + t * ((1 - lam) * a1y + lam * b1y)
+            ratio = np.hypot(px - cx, py - cy) / (4 * t * (1 - t) * delta)
+            worst = max(worst, float(ratio.max()))
+    # never exceeded, and reached within a few per cent (a point whose turns all align)
+    assert 0.9 < worst <= 1.0 + 1e-9
+
+
+def test_link_end_weights_bound_the_forward_kinematics():
+    gamma = link_end_weights(6, L)
+    assert gamma.shape == (6, 6) and np.all(gamma > 0)
+    # when only theta_k turns, link i's faster end moves by gamma[i, k] |d theta_k|
+    rng = np.random.default_rng(4)
+    q = np.r_[0.0, 0.0, rng.uniform(-0.5, 0.5, 6)]
+    for k in range(6):
+        dq = np.zeros(8)
+        dq[2 + k] = 1e-6
+        (ax, ay), (bx, by) = link_ends(q + dq, L)
+        (ax0, ay0), (bx0, by0) = link_ends(q, L)
+        moved = np.maximum(np.hypot(ax - ax0, ay - ay0), np.hypot(bx - bx0, by - by0)) / 1e-6
+        # one angle alone moves each end by |c| d theta: the larger end's is gamma
+        assert np.allclose(moved, gamma[:, k], rtol=1e-5)
+
+
+@pytest.mark.parametrize("subdivisions", [1, 2])
+def test_motion_rows_guarantee_the_margin_between_the_samples(subdivisions):
+    rng = np.random.default_rng(5)
+    margin, seen, tightest = 0.05, 0, np.inf
+    for _ in range(600):
+        qa, qb = random_motion(rng)
+        if np.any(clearance_constraints(qa, FIELD, L, margin) < 0):
+            continue                                       # the start must clear the margin
+        step = qb - qa
+
+        def rows(s, qa=qa, step=step):
+            return motion_constraints(qa, qa + s * step, FIELD, L, margin,
+                                      subdivisions=subdivisions).min(axis=(-3, -2))
+
+        if np.all(rows(1.0) >= 0):
+            s = 1.0
+        else:          # the longest step along this direction that the rows allow: tight
+            lo, hi = 0.0, 1.0
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if np.all(rows(mid) >= 0) else (lo, mid)
+            s = lo
+        d = dense_clearance(qa, qa + s * step, FIELD)
+        assert d.min() >= margin - 1e-12
+        seen += 1
+        tightest = min(tightest, float(d.min() - margin))
+    assert seen > 200
+    assert tightest < 2e-3                               # the rows are not loose
+
+
+def test_from_inside_the_margin_the_motion_comes_no_closer_than_its_start():
+    rng = np.random.default_rng(6)
+    seen = 0
+    for _ in range(3000):
+        qa, qb = random_motion(rng)
+        start = link_clearances(qa, FIELD, L)
+        ok = np.all(motion_constraints(qa, qb, FIELD, L, 0.05) >= 0, axis=(-3, -2))
+        inside = ok & (start < 0.05) & (start > 0)
+        if inside.any():
+            seen += 1
+            d = dense_clearance(qa, qb, FIELD)
+            assert np.all(d[inside] >= start[inside] - 1e-12)
+    assert seen > 5
+
+
+def test_motion_rows_casadi_agree_with_numpy_and_their_derivatives():
+    qa_s, qb_s, m_s = ca.SX.sym("qa", 8), ca.SX.sym("qb", 8), ca.SX.sym("m")
+    c = motion_constraints(qa_s, qb_s, FIELD, L, 0.05 + m_s, subdivisions=2)
+    f = ca.Function("c", [qa_s, qb_s, m_s], [c, ca.jacobian(c, ca.vertcat(qa_s, qb_s))])
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        qa, qb = random_motion(rng)
+        want = motion_constraints(qa, qb, FIELD, L, 0.06, subdivisions=2)
+        assert want.shape == (3, 2, 3, 6)
+        got, jac = f(qa, qb, 0.01)
+        assert np.allclose(np.asarray(got).ravel(), want.ravel(), atol=1e-13)
+        eps, z = 1e-6, np.r_[qa, qb]
+        fd = np.column_stack([(motion_constraints(*np.split(z + eps * e, 2), FIELD, L, 0.06,
+                                                  subdivisions=2)
+                               - motion_constraints(*np.split(z - eps * e, 2), FIELD, L, 0.06,
+                                                    subdivisions=2)).ravel() / (2 * eps)
+                              for e in np.eye(16)])
+        assert np.allclose(np.asarray(jac), fd, atol=1e-6)
+    # the first row of a piece is the sample row at its end
+    qa, qb = random_motion(rng)
+    rows = motion_constraints(qa, qb, FIELD, L, 0.05)
+    assert np.allclose(rows[:, 0, 0], clearance_constraints(qb, FIELD, L, 0.05), atol=1e-15)
+    with pytest.raises(ValueError, match="subdivisions must be an integer >= 1"):
+        motion_constraints(qa, qb, FIELD, L, 0.05, subdivisions=0)
+    with pytest.raises(TypeError, match="margin may be a CasADi expression only"):
+        motion_constraints(qa, qb, FIELD, L, m_s)
+
+
+def test_the_interval_bound_is_below_the_motion_and_closes_in_as_it_is_cut():
+    rng = np.random.default_rng(8)
+    gaps = []
+    for _ in range(200):
+        qa, qb = random_motion(rng)
+        d = dense_clearance(qa, qb, FIELD, 2001)
+        bound = interval_clearance_bound(qa, qb, FIELD, L)
+        assert np.all(bound <= d + 1e-12)
+        half = np.minimum(interval_clearance_bound(qa, (qa + qb) / 2, FIELD, L),
+                          interval_clearance_bound((qa + qb) / 2, qb, FIELD, L))
+        assert np.all(half <= d + 1e-12)
+        gaps.append((float((d - bound).max()), float((d - half).max())))
+    whole, halves = np.array(gaps).T
+    # halving the motion shrinks the gap about fourfold (it goes with a piece's length^2)
+    assert np.median(halves / whole) < 0.35
+
+
+def lipschitz(q):
+    """An upper bound of how fast any point of the robot moves along the motion through q
+    (per unit of t in each interval): the clearance changes no faster."""
+    dq = np.diff(q, axis=0)
+    return float(np.max(np.hypot(dq[:, 0], dq[:, 1])[:, None]
+                        + np.abs(dq[:, 2:]) @ link_end_weights(6, L).T))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_interval_clearances_are_the_minimum_along_the_motion(seed):
+    rng = np.random.default_rng(seed)
+    q = np.cumsum(np.r_[[np.r_[rng.uniform(-0.5, 0.0, 2), rng.uniform(-0.5, 0.5, 6)]],
+                        np.c_[rng.normal(0.05, 0.05, (12, 2)), rng.normal(0, 0.08, (12, 6))]],
+                  axis=0)
+    got = interval_clearances(q, FIELD, L)
+    steps = 4001
+    dense = np.array([clearance(along(q[k], q[k + 1], steps), FIELD, L).min()
+                      for k in range(len(q) - 1)])
+    # dense sampling is above the minimum by at most half a time step times the speed
+    slack = lipschitz(q) / (steps - 1) / 2
+    assert np.all(got <= dense + 1e-12)
+    assert np.all(dense - got <= slack + MOTION_TOLERANCE + 1e-12)
+    assert motion_clearance(q, FIELD, L) == got.min()
+    assert motion_clearance(q[:1], FIELD, L) == clearance(q[0], FIELD, L)
+
+
+def test_a_pass_between_the_samples_is_found():
+    # sideways past a disc ahead of the head: the samples see 0.224 m, the motion 0.1 m
+    q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
+    disc = [Disc((1.3, 0.0), 0.2)]
+    assert clearance(q, disc, 0.5).min() == pytest.approx(np.sqrt(0.18) - 0.2)
+    assert interval_clearances(q, disc, 0.5)[0] == pytest.approx(0.1, abs=MOTION_TOLERANCE)
+    assert interval_clearances(q, disc, 0.5)[0] <= 0.1 + 1e-15
+    assert interval_clearances(q, [], 0.5)[0] == np.inf
+    with pytest.raises(ValueError, match="K >= 1 intervals"):
+        interval_clearances(q[0], disc, 0.5)
+    with pytest.raises(ValueError, match="tol must be > 0"):
+        interval_clearances(q, disc, 0.5, tol=0.0)

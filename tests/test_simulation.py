@@ -400,3 +400,24 @@ def test_bad_seeds_and_starts_are_named():
         check_start((1.0, 2.0, 3.0))
     with pytest.raises(TypeError, match="start must be an array of real numbers"):
         check_start(["a", "b"])
+
+
+def test_a_result_saved_before_the_clearance_between_samples_loads_with_it(tmp_path):
+    import dataclasses
+
+    from snaketutor.obstacles import Disc, clearance, motion_clearance
+    field = [Disc((0.2, -0.5), 0.15)]
+    r = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=1.0, obstacles=field)
+    assert r.metrics["min_clearance"] == motion_clearance(r.q, field, 0.2)
+    assert r.metrics["min_sample_clearance"] == clearance(r.q, field, 0.2).min()
+    assert r.metrics["min_clearance"] < r.metrics["min_sample_clearance"] - 1e-3
+    # before, "min_clearance" was the samples' and the rest did not exist
+    old = {k: v for k, v in r.metrics.items()
+           if k not in ("min_sample_clearance", "collision_intervals")}
+    old["min_clearance"] = r.metrics["min_sample_clearance"]
+    path = dataclasses.replace(r, metrics=old).save(tmp_path / "old.npz")
+    back = SimulationResult.load(path)
+    assert back.metrics == r.metrics
+    # a result without obstacles is read as it was saved
+    plain = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.3)
+    assert SimulationResult.load(plain.save(tmp_path / "p.npz")).metrics == plain.metrics

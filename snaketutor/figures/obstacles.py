@@ -4,7 +4,7 @@
 - :func:`corridor_snapshots`: one panel per controller, the robot at a few times in the field,
   the links that overlap a disc drawn black;
 - :func:`clearance_over_time`: each run's exact clearance (:func:`snaketutor.obstacles.clearance`)
-  against time, the overlaps shaded;
+  against time, along the motion between the samples too, the overlaps shaded;
 - :func:`multiplier_map`: the obstacle constraints' multipliers per link over time;
 - :func:`obstacle_static_explorer`: the static companion of
   :func:`snaketutor.widgets.obstacle_explorer`, interactive without a kernel.
@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle as CirclePatch
 
+from .._validation import check_int
 from ..kinematics import head_position, link_ends
 from ..obstacles import check_obstacles, link_clearances
 from ..paths import Sinusoid
@@ -95,17 +96,25 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     return fig
 
 
-def clearance_over_time(results: dict, *, ax=None, margin: float | None = None):
-    """Each run's exact clearance ``metrics``-consistent (the smallest over links and discs)
-    against time; below zero a link overlaps a disc. Returns ``ax``."""
+def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
+                        per_interval: int = 10):
+    """Each run's exact clearance (the smallest over links and discs) against time, along the
+    motion: at the samples and at ``per_interval - 1`` times between each two, where the
+    configuration moves on the straight line of the kinematic plant (3). Below zero a link
+    overlaps a disc. Returns ``ax``."""
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
+    per_interval = check_int("per_interval", per_interval, minimum=1)
     field = None
+    s = np.arange(per_interval)[:, None] / per_interval
     for name, r in results.items():
         r = _check_result(r)
         field = check_obstacles("obstacles", r.info["obstacles"])
-        c = link_clearances(r.q, field, r.info["settings"]["half_length"]).min(axis=(-2, -1))
-        ax.plot(r.t, c, lw=1.8, label=name)
+        t = np.r_[(r.t[:-1] + s * np.diff(r.t)).T.ravel(), r.t[-1]]
+        q = np.vstack([(r.q[:-1, None] + s[None] * np.diff(r.q, axis=0)[:, None])
+                       .reshape(-1, r.q.shape[1]), r.q[-1:]])
+        c = link_clearances(q, field, r.info["settings"]["half_length"]).min(axis=(-2, -1))
+        ax.plot(t, c, lw=1.8, label=name)
     ax.axhspan(-10, 0, color="tab:red", alpha=0.08, lw=0)
     ax.axhline(0.0, color="tab:red", lw=1.0)
     if margin:
