@@ -58,6 +58,7 @@ from .obstacles import (
     OBSTACLE_SIGMAS,
     OBSTACLE_SUBDIVISIONS,
     check_obstacles,
+    clearance_constraints,
     link_clearances,
     motion_constraints,
 )
@@ -419,7 +420,9 @@ class ShapeMPC:
     obstacle_subdivisions : int
         s >= 1, the pieces into which each interval is cut for the rows along the motion
         (default :data:`snaketutor.obstacles.OBSTACLE_SUBDIVISIONS`): more pieces, a bound
-        closer to the true clearance and more rows.
+        closer to the true clearance and more rows. ``0`` keeps the rows at the samples
+        only (:func:`snaketutor.obstacles.clearance_constraints` at q_1..q_M), WITHOUT the
+        guarantee between them: the formulation that measures what the other rows buy.
     link_weights : {"paper", "head"}
         The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
         ``"head"``, the classical head-only following the paper argues against (the head's
@@ -475,8 +478,9 @@ class ShapeMPC:
         self.obstacle_sigmas = check_real("obstacle_sigmas", obstacle_sigmas, nonnegative=True)
         """k, the standard deviations of the position estimate added to the margin."""
         self.obstacle_subdivisions = check_int("obstacle_subdivisions", obstacle_subdivisions,
-                                               minimum=1)
-        """s, the pieces of each interval in the rows along the motion."""
+                                               minimum=0)
+        """s, the pieces of each interval in the rows along the motion (0: the samples
+        only, no guarantee between them)."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
         spec = BACKENDS.check(solver)
@@ -586,8 +590,12 @@ class ShapeMPC:
         }
         if self.obstacles:               # beyond the paper: c(q_j, q_{j+1}, tightening) >= 0
             q_next, tight = ca.SX.sym("q_next", n + 2), ca.SX.sym("tightening")
-            c = motion_constraints(q, q_next, self.obstacles, l, self.obstacle_margin + tight,
-                                   subdivisions=self.obstacle_subdivisions)
+            margin = self.obstacle_margin + tight
+            if self.obstacle_subdivisions:
+                c = motion_constraints(q, q_next, self.obstacles, l, margin,
+                                       subdivisions=self.obstacle_subdivisions)
+            else:                                        # the samples only
+                c = clearance_constraints(q_next, self.obstacles, l, margin)
             functions["obstacle_constraints"] = ca.Function(
                 "c_obs", [q, q_next, tight], [c], ["q", "q_next", "tightening"], ["c"])
         return functions
@@ -797,12 +805,16 @@ class ShapeMPC:
             margin = self.obstacle_margin + plan.obstacle_tightening
             gap = margin - link_clearances(plan.q[1:], self.obstacles,
                                            s.half_length)                   # (M, n_obs, N)
-            rows = motion_constraints(plan.q[:-1], plan.q[1:], self.obstacles, s.half_length,
-                                      margin, subdivisions=self.obstacle_subdivisions)
-            along = rows.copy()
-            along[..., -1, 0, :] = np.inf          # the step's own sample: ``gap`` above
-            motion = np.clip(-along.min(axis=(-3, -2)), 0.0, None)
-            active = (gap >= -active_tol) | (rows.min(axis=(-3, -2)) <= active_tol)
+            active = gap >= -active_tol
+            motion = None
+            if self.obstacle_subdivisions:               # the rows along the motion
+                rows = motion_constraints(plan.q[:-1], plan.q[1:], self.obstacles,
+                                          s.half_length, margin,
+                                          subdivisions=self.obstacle_subdivisions)
+                along = rows.copy()
+                along[..., -1, 0, :] = np.inf      # the step's own sample: ``gap`` above
+                motion = np.clip(-along.min(axis=(-3, -2)), 0.0, None)
+                active = active | (rows.min(axis=(-3, -2)) <= active_tol)
             extra = dict(obstacles=np.clip(gap, 0.0, None), obstacle_motion=motion,
                          obstacle_labels=tuple(o.describe() for o in self.obstacles),
                          active_obstacles=[(int(j) + 1, int(k), int(i) + 1) for j, k, i in
@@ -831,7 +843,8 @@ class ShapeMPC:
         by_row : bool
             Return every row's multiplier instead: shape (M, n_obstacles, s, 3, N) in the
             order of :func:`~snaketutor.obstacles.motion_constraints` (pieces, then the rows
-            end sample, tail-side end, head-side end).
+            end sample, tail-side end, head-side end); (M, n_obstacles, 1, 1, N) with the
+            rows at the samples only (``obstacle_subdivisions=0``).
 
         Returns
         -------
@@ -840,16 +853,16 @@ class ShapeMPC:
         if not self.obstacles:
             raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
         M, n, k = self.steps, self.n_links, len(self.obstacles)
-        sub = self.obstacle_subdivisions
+        sub, kinds = max(self.obstacle_subdivisions, 1), 3 if self.obstacle_subdivisions else 1
         mult = plan.multipliers
         if isinstance(mult, LimitMultipliers):
-            z = np.asarray(mult.z)[-M * k * sub * 3 * n:]
+            z = np.asarray(mult.z)[-M * k * sub * kinds * n:]
         elif isinstance(mult, NLPMultipliers):
             nlp = self._backend.nlp          # the nlpsol back-ends: their StagedNLP
             z = np.maximum(-np.concatenate([mult.lam_g[idx] for idx in nlp.obstacle_idx]), 0.0)
         else:
             raise ValueError("the plan carries no multipliers of its back-end")
-        z = np.asarray(z, dtype=float).reshape(M, k, sub, 3, n)
+        z = np.asarray(z, dtype=float).reshape(M, k, sub, kinds, n)
         return z if by_row else z.sum(axis=(2, 3))
 
     def cost_terms(self, plan: MPCPlan) -> dict[str, float]:

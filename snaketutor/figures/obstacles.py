@@ -97,11 +97,12 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
 
 
 def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
-                        per_interval: int = 10):
+                        per_interval: int = 10, mark_samples: bool = False):
     """Each run's exact clearance (the smallest over links and discs) against time, along the
     motion: at the samples and at ``per_interval - 1`` times between each two, where the
-    configuration moves on the straight line of the kinematic plant (3). Below zero a link
-    overlaps a disc. Returns ``ax``."""
+    configuration moves on the straight line of the kinematic plant (3); with
+    ``mark_samples`` the samples are dots. Below zero a link overlaps a disc. Returns
+    ``ax``."""
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
     per_interval = check_int("per_interval", per_interval, minimum=1)
@@ -114,7 +115,9 @@ def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
         q = np.vstack([(r.q[:-1, None] + s[None] * np.diff(r.q, axis=0)[:, None])
                        .reshape(-1, r.q.shape[1]), r.q[-1:]])
         c = link_clearances(q, field, r.info["settings"]["half_length"]).min(axis=(-2, -1))
-        ax.plot(t, c, lw=1.8, label=name)
+        line, = ax.plot(t, c, lw=1.8, label=name)
+        if mark_samples:
+            ax.plot(r.t, c[::per_interval], "o", ms=3.5, color=line.get_color())
     ax.axhspan(-10, 0, color="tab:red", alpha=0.08, lw=0)
     ax.axhline(0.0, color="tab:red", lw=1.0)
     if margin:

@@ -110,8 +110,10 @@ class StagedNLP:
     ``w = (q_0, u_0, q_1, u_1, ..., q_{M-1}, u_{M-1}, q_M)``; the constraints are declared stage
     by stage: the dynamics gap (11b) of stage j, then (stage 0) the initial state (11e) or
     (stage j >= 1) the joint limits (11c) on q_j, then, with obstacles, the obstacle
-    constraints of the interval, ``c(q_j, q_j + delta (u_j + V_c,gen)) >= 0`` (beyond the
-    paper: a function of the stage's own q_j and u_j, as fatrop requires), then -- when
+    constraints of the interval, ``c(q_j, q_{j+1}) >= 0`` (beyond the paper; with
+    ``bounds_in_g``, for fatrop, written ``c(q_j, q_j + delta (u_j + V_c,gen))``, a function
+    of the stage's own q_j and u_j as fatrop requires: the same rows where (11b) holds), then
+    -- when
     ``bounds_in_g`` -- the input limits (11d) on u_j; last the joint limits on q_M. Without
     ``bounds_in_g`` the input limits are simple bounds on w. This is the layout
     structure-exploiting solvers need (fatrop requires each stage's gap first). The
@@ -171,7 +173,8 @@ class StagedNLP:
             else:
                 joint_idx.append(add(f["joint_angles"](Q[j]), -phi_max, phi_max))         # (11c)
             if obstacles is not None:                    # the interval from q_j to q_{j+1}
-                obstacle_idx.append(add(obstacles(Q[j], q_next, tightening), 0.0, np.inf))
+                end = q_next if bounds_in_g else Q[j + 1]    # stage-wise for fatrop
+                obstacle_idx.append(add(obstacles(Q[j], end, tightening), 0.0, np.inf))
             if bounds_in_g:
                 input_idx.append(add(U[j], -u_max, u_max))                                # (11d)
             J += s.dt * f["stage_cost"](Q[j], U[j], vc)                                   # (11a)
@@ -184,7 +187,9 @@ class StagedNLP:
         else:
             ubx = np.concatenate([np.r_[free, u_max] for _ in range(M)] + [free])         # (11d)
         p = ca.vertcat(q_meas, vc) if obstacles is None else ca.vertcat(q_meas, vc, tightening)
-        nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.vertcat(*g)}
+        # common subexpressions merged: an interval's obstacle rows and the next one's share
+        # the distances at the sample between them
+        nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.cse(ca.vertcat(*g))}
         return cls(nlp, -ubx, ubx, np.array(lbg), np.array(ubg), equality, gap_idx, joint_idx,
                    init_idx, input_idx, n, M, obstacle_idx)
 

@@ -26,11 +26,11 @@ import numpy as np
 from .._validation import check_int, check_real
 from ..kinematics import head_position
 from ..mpc import MPCSolveError, ShapeMPC
-from ..obstacles import Disc, check_obstacles, clearance
+from ..obstacles import Disc, check_obstacles
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
-from ..simulation import simulate
+from ..simulation import obstacle_metrics, simulate
 
 __all__ = ["corridor_field", "PAPER_FIELD", "VARIANTS", "run_variants", "comparison_rows",
            "head_advance", "compare_backends"]
@@ -87,7 +87,8 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
 
     Returns
     -------
-    dict of name -> SimulationResult (``metrics["min_clearance"]``, ``["collision_samples"]``)
+    dict of name -> SimulationResult (``metrics["min_clearance"]`` along the motion,
+    ``["min_sample_clearance"]``, ``["collision_samples"]``, ``["collision_intervals"]``)
     """
     field = check_obstacles("field", field)
     variants = VARIANTS if variants is None else variants
@@ -103,12 +104,14 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
 
 
 def comparison_rows(results: dict) -> list[dict]:
-    """One row per variant: min clearance [m], collision samples, head advance [m], average
-    link error [m] (Table 1's column 1), median solve time [ms], failed solves."""
+    """One row per variant: min clearance along the motion and at the samples [m], collision
+    samples, head advance [m], average link error [m] (Table 1's column 1), median solve time
+    [ms], failed solves."""
     rows = []
     for name, r in results.items():
         m = r.metrics
         rows.append({"controller": name, "min_clearance": m["min_clearance"],
+                     "min_sample_clearance": m["min_sample_clearance"],
                      "collision_samples": m["collision_samples"], "advance": head_advance(r),
                      "avg_link_error": m["avg_link_error"],
                      "median_solve_ms": 1e3 * m["median_solve_time"],
@@ -128,7 +131,8 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     dict with the median and 90th percentile of the warm solve times [ms] of each, the ratio
     of the medians, the largest differences between their plans (``max_plan_difference`` [m or
     rad] over all configurations; ``max_cost_difference``, relative), ipm's fallbacks, and the
-    run's ``min_clearance`` and ``collision_samples``.
+    run's :func:`snaketutor.simulation.obstacle_metrics` (``min_clearance`` along the motion,
+    ``min_sample_clearance``, ``collision_samples``, ``collision_intervals``).
     """
     steps = check_int("steps", steps, minimum=2)
     field = check_obstacles("field", field)
@@ -157,7 +161,7 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
             cost_diff = max(cost_diff, abs(plan.cost - other.cost) / max(1.0, abs(other.cost)))
         plant.step(plan.u[0], plan)
     result_q.append(plant.state)
-    gap = clearance(np.array(result_q), field, ipm.settings.half_length)
+    clear = obstacle_metrics(np.array(result_q), field, ipm.settings.half_length)
     t_ipm, t_ref = (1e3 * np.array(times[k]) for k in ("ipm", reference))
     return {
         "steps": steps, "reference": reference,
@@ -166,6 +170,5 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
         "speed_ratio": float(np.median(t_ref) / np.median(t_ipm)),
         "max_plan_difference": plan_diff, "max_cost_difference": cost_diff,
         "ipm_fallbacks": ipm.fallbacks, "ref_failures": ref_failures,
-        "min_clearance": float(gap.min()), "collision_samples": int(np.sum(gap < 0)),
-        "timestamp": time.strftime("%Y-%m-%d %H:%M"),
+        **clear, "timestamp": time.strftime("%Y-%m-%d %H:%M"),
     }
