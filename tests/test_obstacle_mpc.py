@@ -95,11 +95,29 @@ def test_the_margin_holds_between_samples_in_a_worst_case():
     # small discs 0.07 m beside the crest with a cross current: the body swings fastest
     # past the smallest discs, where the samples alone once let it come to 0.041 m
     field = crest_field(x=1.2, gap=0.07, radius=0.1)
-    r = simulate(ShapeMPC(Sinusoid(), obstacles=field), duration=7.0, current=(0.0, 0.3))
+    runs = {s: simulate(ShapeMPC(Sinusoid(), obstacles=field, obstacle_subdivisions=s),
+                        duration=7.0, current=(0.0, 0.3)) for s in (0, 1)}
+    r = runs[1]
     dense, slack = plant_motion_clearance(r, field)
     assert dense - slack >= 0.05 - 1e-6
     assert r.metrics["min_clearance"] < 0.056 and r.failures == []
     assert r.q[-1, 0] > 1.6                       # it got through
+    # the rows at the samples only: the samples keep the margin, the motion does not
+    only = runs[0]
+    dense0, slack0 = plant_motion_clearance(only, field)
+    assert only.metrics["min_sample_clearance"] >= 0.05 - 1e-6
+    assert dense0 < 0.045 and only.metrics["min_clearance"] <= dense0
+    assert mpc_report_is_samples_only(field)
+
+
+def mpc_report_is_samples_only(field):
+    """With the rows at the samples only, a plan is not checked along its motion."""
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5, obstacles=field, obstacle_subdivisions=0)
+    plan = mpc.solve(paper_initial_state(), CURRENT)
+    report = mpc.constraint_report(plan)
+    assert mpc.functions["obstacle_constraints"].size1_out(0) == len(field) * 6
+    assert mpc.obstacle_multipliers(plan, by_row=True).shape == (5, len(field), 1, 1, 6)
+    return report.obstacle_motion is None and report.max_violation < 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -280,3 +298,16 @@ def test_with_noisy_positions_the_true_robot_never_touches(noisy_runs):
                   [(ShapeMPC(Sinusoid(), horizon=0.5, obstacles=PAPER_FIELD), P)
                    for P in tight.covariances[-5:]]]
     assert 0.03 < np.median(tightening) < 0.06    # 3 sigma of a filter on 2 cm noise
+
+
+def test_the_raw_measurement_with_the_known_current_is_tightened_by_its_noise():
+    from snaketutor.estimators import KnownCurrent
+    est = KnownCurrent(CURRENT, measurement_noise=0.02)
+    assert np.array_equal(est.covariance, np.diag([4e-4, 4e-4, 0.0, 0.0]))
+    assert KnownCurrent(CURRENT).covariance is None
+    r = simulate(ShapeMPC(Sinusoid(), obstacles=PAPER_FIELD), duration=8.0, current=CURRENT,
+                 estimate="known", measurement_noise=0.02, seed=1)
+    assert np.allclose(r.covariances, np.diag([4e-4, 4e-4, 0.0, 0.0]))
+    dense, slack = plant_motion_clearance(r, PAPER_FIELD)
+    assert dense - slack > 0.0                    # the true robot never touches
+    assert r.metrics["min_clearance"] > 0.0 and r.metrics["collision_intervals"] == 0
