@@ -371,11 +371,23 @@ def rotation_bound(qa, qb, half_length, n_links: int | None = None):
         n_links_of(qb, n, "qb")
         dth = qb[2:] - qa[2:]
         return ca.mtimes(ca.DM(link_end_weights(n, l)), dth * dth) / 8.0
+    qa, qb, n = _motion_ends(qa, qb, n_links)
+    dth = qb[..., 2:] - qa[..., 2:]
+    return (dth * dth) @ link_end_weights(n, l).T / 8.0
+
+
+def _motion_ends(qa, qb, n_links):
+    """``qa`` and ``qb`` as float arrays of one broadcast shape (..., N+2), and N; errors name
+    the argument."""
     qa = as_finite_array("qa", qa)
     n = n_links_of(qa, n_links, "qa")
     qb = as_finite_array("qb", qb, last_dim=n + 2)
-    dth = qb[..., 2:] - qa[..., 2:]
-    return (dth * dth) @ link_end_weights(n, l).T / 8.0
+    try:
+        qa, qb = np.broadcast_arrays(qa, qb)
+    except ValueError:
+        raise ValueError(f"qa and qb must have shapes that broadcast together, got "
+                         f"{qa.shape} and {qb.shape}") from None
+    return qa, qb, n
 
 
 def _end_travel_squared(qa, qb, l, n_links):
@@ -447,10 +459,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
         if is_symbolic(m):
             raise TypeError("margin may be a CasADi expression only with CasADi "
                             "configurations")
-        qa = as_finite_array("qa", qa)
-        n_links = n_links_of(qa, n_links, "qa")
-        qb = as_finite_array("qb", qb, last_dim=n_links + 2)
-        qa, qb = np.broadcast_arrays(qa, qb)
+        qa, qb, n_links = _motion_ends(qa, qb, n_links)
     else:
         n_links = n_links_of(qa, n_links, "qa")
         n_links_of(qb, n_links, "qb")
@@ -516,10 +525,7 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
     if is_symbolic(qa, qb):
         raise TypeError("interval_clearance_bound is numpy only; the MPC's smooth rows are "
                         "motion_constraints")
-    qa = as_finite_array("qa", qa)
-    n = n_links_of(qa, n_links, "qa")
-    qb = as_finite_array("qb", qb, last_dim=n + 2)
-    qa, qb = np.broadcast_arrays(qa, qb)
+    qa, qb, n = _motion_ends(qa, qb, n_links)
     d2a = _squared_distances(qa, obs, l, n)
     d2b = _squared_distances(qb, obs, l, n)
     tail, head = _end_travel_squared(qa, qb, l, n)

@@ -86,6 +86,14 @@ def test_clearance_curves_follow_the_motion_between_the_samples(pair):
         assert y[10 * k + 5] == pytest.approx(clearance(mid, FIELD, 0.2))
         assert y.min() >= r.metrics["min_clearance"] - 1e-12
     plt.close(ax.figure)
+    ax = clearance_over_time({"c": pair[0]}, mark_samples=True, per_interval=4)
+    line, dots = ax.lines[:2]
+    assert len(line.get_xdata()) == 4 * (len(pair[0].t) - 1) + 1
+    assert np.array_equal(dots.get_xdata(), pair[0].t)
+    assert np.allclose(dots.get_ydata(), clearance(pair[0].q, FIELD, 0.2))
+    plt.close(ax.figure)
+    with pytest.raises(ValueError, match="per_interval must be an integer >= 1"):
+        clearance_over_time({"c": pair[0]}, per_interval=0)
 
 
 def test_multiplier_map_shows_the_largest_over_discs():

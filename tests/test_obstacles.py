@@ -364,3 +364,23 @@ def test_a_pass_between_the_samples_is_found():
         interval_clearances(q[0], disc, 0.5)
     with pytest.raises(ValueError, match="tol must be > 0"):
         interval_clearances(q, disc, 0.5, tol=0.0)
+
+
+def test_motion_functions_refuse_bad_input_by_name():
+    qa = np.zeros(8)
+    for call, error, match in [
+            (lambda: rotation_bound(np.zeros((3, 8)), np.zeros((2, 8)), L), ValueError,
+             "qa and qb must have shapes that broadcast"),
+            (lambda: motion_constraints(qa, np.zeros(6), FIELD, L), ValueError,
+             "qb must have length 8"),
+            (lambda: interval_clearance_bound(qa, qa, FIELD, -1.0), ValueError,
+             "half_length must be > 0"),
+            (lambda: motion_constraints(qa, qa, FIELD, L, margin=-0.1), ValueError,
+             "margin must be >= 0"),
+            (lambda: link_end_weights(1, L), ValueError, "n_links must be an integer >= 2"),
+            (lambda: interval_clearances(np.zeros((3, 3)), FIELD, L), ValueError,
+             "q must have length N \\+ 2 with N >= 2"),
+            (lambda: motion_clearance(np.zeros((2, 8)), Disc((0, 0), 1.0), L), TypeError,
+             "obstacles must be a list")]:
+        with pytest.raises(error, match=match):
+            call()

@@ -421,3 +421,21 @@ def test_a_result_saved_before_the_clearance_between_samples_loads_with_it(tmp_p
     # a result without obstacles is read as it was saved
     plain = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.3)
     assert SimulationResult.load(plain.save(tmp_path / "p.npz")).metrics == plain.metrics
+
+
+def test_obstacle_metrics_follow_the_ticks_of_a_plant_that_has_them():
+    from snaketutor.obstacles import Disc, interval_clearances
+    from snaketutor.simulation import obstacle_metrics
+    disc = [Disc((1.3, 0.0), 0.2)]
+    q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
+    straight = obstacle_metrics(q, disc, 0.5)
+    assert straight["min_clearance"] == pytest.approx(0.1, abs=1e-9)
+    assert straight["min_sample_clearance"] == pytest.approx(np.sqrt(0.18) - 0.2)
+    assert straight["collision_samples"] == straight["collision_intervals"] == 0
+    # ticks that swing the robot towards the disc half-way: the metric follows them
+    ticks = [np.array([q[0], [0.15, 0.0, 0.0, 0.0], q[1]])]
+    swung = obstacle_metrics(q, disc, 0.5, ticks=ticks)
+    assert swung["min_clearance"] == pytest.approx(interval_clearances(ticks[0], disc,
+                                                                       0.5).min())
+    assert swung["min_clearance"] == pytest.approx(-0.05, abs=1e-9)
+    assert swung["collision_intervals"] == 1 and swung["collision_samples"] == 0
