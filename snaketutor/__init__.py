@@ -15,7 +15,7 @@ Modules, in the order data flows through them (nothing lower imports anything hi
   (Kelasidi et al.) in the coordinates (2), and the computed-torque low-level controller
 - :mod:`snaketutor.shape_metrics`  -- link errors e_p and Remark 1's alternatives
 - :mod:`snaketutor.obstacles`      -- obstacles (discs) and the exact clearance of the links
-  from them (beyond the paper: its Fig. 1)
+  from them, at the samples and along the motion between them (beyond the paper: its Fig. 1)
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans

@@ -663,10 +663,11 @@ class ShapeMPC:
         ``tau`` in [0, delta]. ``|e(tau)|`` is convex in tau, so the largest standard
         deviation over the interval is at an end:
         ``sigma^2 = max(lambda_max(P_pp), lambda_max(P_pp + delta (P_pv + P_vp) + delta^2
-        P_vv))``. The tightening is ``k sigma`` with ``k = obstacle_sigmas``: the true robot
-        keeps the margin over the interval unless ``|e|`` exceeds it at one of the interval's
-        ends (probability at most ``2 exp(-k^2 / 2)`` for a Gaussian error), and touches a
-        disc only if ``|e|`` exceeds ``margin + k sigma``.
+        P_vv))``. The tightening is ``k sigma`` with ``k = obstacle_sigmas``: from an
+        estimate outside the widened margin the true robot keeps the margin over the interval
+        unless ``|e|`` exceeds ``k sigma`` at one of the interval's ends (probability at most
+        ``2 exp(-k^2 / 2)`` for a Gaussian error), and touches a disc only if ``|e|`` exceeds
+        ``margin + k sigma``.
 
         Parameters
         ----------

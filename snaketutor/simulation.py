@@ -125,7 +125,8 @@ class SimulationResult:
     failures : list of (int, str)
         (sample, explanation) of every failed solve.
     metrics : dict
-        :func:`closed_loop_metrics` of the run.
+        :func:`closed_loop_metrics` of the run (and, in an obstacle field,
+        :func:`obstacle_metrics`: the clearance along the motion and at the samples).
     info : dict
         The settings of the run (JSON-serialisable).
     forces : ndarray, shape (K, n_c, N+2), or None
