@@ -533,8 +533,8 @@ class ShapeMPC:
         (8a) and ``joint_angles`` (11c); with obstacles also ``obstacle_constraints``, the
         column ``c(q_j, q_{j+1}, tightening) >= 0`` of one interval
         (:func:`snaketutor.obstacles.motion_constraints` with the margin plus the tightening
-        [m]: obstacle by obstacle, piece by piece, rows (end sample, tail-side end, head-side
-        end), links tail to head)."""
+        [m]: obstacle by obstacle, piece by piece, rows (end sample, motion), links tail to
+        head)."""
         return dict(self._functions)
 
     @property
@@ -842,10 +842,10 @@ class ShapeMPC:
         ----------
         plan : MPCPlan
         by_row : bool
-            Return every row's multiplier instead: shape (M, n_obstacles, s, 3, N) in the
+            Return every row's multiplier instead: shape (M, n_obstacles, s, 2, N) in the
             order of :func:`~snaketutor.obstacles.motion_constraints` (pieces, then the rows
-            end sample, tail-side end, head-side end); (M, n_obstacles, 1, 1, N) with the
-            rows at the samples only (``obstacle_subdivisions=0``).
+            end sample, motion); (M, n_obstacles, 1, 1, N) with the rows at the samples only
+            (``obstacle_subdivisions=0``).
 
         Returns
         -------
@@ -854,7 +854,7 @@ class ShapeMPC:
         if not self.obstacles:
             raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
         M, n, k = self.steps, self.n_links, len(self.obstacles)
-        sub, kinds = max(self.obstacle_subdivisions, 1), 3 if self.obstacle_subdivisions else 1
+        sub, kinds = max(self.obstacle_subdivisions, 1), 2 if self.obstacle_subdivisions else 1
         mult = plan.multipliers
         if isinstance(mult, LimitMultipliers):
             z = np.asarray(mult.z)[-M * k * sub * kinds * n:]

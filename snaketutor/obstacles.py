@@ -58,7 +58,7 @@ from ._validation import as_finite_array, check_int, check_real, is_symbolic
 from .kinematics import k_matrix, link_ends, n_links_of
 
 __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS",
-           "MOTION_TOLERANCE", "check_obstacles",
+           "TRAVEL_SMOOTHING", "MOTION_TOLERANCE", "check_obstacles",
            "segment_distance_squared", "link_clearances", "clearance", "clearance_constraints",
            "link_end_weights", "rotation_bound", "motion_constraints",
            "interval_clearance_bound", "interval_clearances", "motion_clearance",
@@ -79,6 +79,11 @@ OBSTACLE_SUBDIVISIONS = 1
 """s, the pieces into which :func:`motion_constraints` cuts each interval of the MPC's
 horizon by default (ours: chosen by measurement, see the chapter *Threading a cluttered
 corridor*)."""
+
+TRAVEL_SMOOTHING = 1e-5
+"""epsilon [m^2] of the smooth maximum of a link's two end travels in
+:func:`motion_constraints`, ``(L_t^2 + L_h^2) / 2 + sqrt(((L_t^2 - L_h^2) / 2)^2 + eps^2)``,
+which exceeds ``max(L_t^2, L_h^2)`` by at most eps (ours: a distance of about 0.01 mm)."""
 
 MOTION_TOLERANCE = 1e-9
 """[m] how far :func:`motion_clearance` may be below the true smallest clearance along a
@@ -376,6 +381,12 @@ def rotation_bound(qa, qb, half_length, n_links: int | None = None):
     return (dth * dth) @ link_end_weights(n, l).T / 8.0
 
 
+def _smooth_max(x, y, sqrt):
+    """``(x + y) / 2 + sqrt(((x - y) / 2)^2 + eps^2)``: at least ``max(x, y)``, at most
+    ``eps`` (:data:`TRAVEL_SMOOTHING`) above it, smooth everywhere."""
+    return 0.5 * (x + y) + sqrt(0.25 * (x - y) ** 2 + TRAVEL_SMOOTHING ** 2)
+
+
 def _motion_ends(qa, qb, n_links):
     """``qa`` and ``qb`` as float arrays of one broadcast shape (..., N+2), and N; errors name
     the argument."""
@@ -407,14 +418,17 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     The motion is cut into ``subdivisions`` equal pieces, whose ends ``q_0 = qa, ...,
     q_s = qb`` are configurations of the motion itself. With ``rho = r + margin``,
     ``a = d(q_i)^2 - rho^2`` and ``b = d(q_{i+1})^2 - rho^2`` (``d`` the distance from the
-    disc's centre to the link's segment), ``L_e`` the travel of the link's end ``e`` over the
-    piece and ``delta`` of :func:`rotation_bound` over it, the rows of disc k, piece i and
-    link are
+    disc's centre to the link's segment), ``L_t, L_h`` the travels of the link's tail-side and
+    head-side ends over the piece and ``delta`` of :func:`rotation_bound` over it, the rows of
+    disc k, piece i and link are
 
     - ``b >= 0``: the piece's end clears the disc by the margin (:func:`clearance_constraints`
       at ``q_{i+1}``);
-    - ``a + b - L_e^2 - 4 delta (2 rho + delta) >= 0`` for the tail-side and the head-side end
-      ``e`` (``L^2``, the larger of the two, is what the proof needs: both rows say it).
+    - ``a + b - L^2 - 4 delta (2 rho + delta) >= 0`` with ``L^2`` the smooth maximum
+      ``(L_t^2 + L_h^2) / 2 + sqrt(((L_t^2 - L_h^2) / 2)^2 + eps^2)`` of the two travels
+      (``eps`` = :data:`TRAVEL_SMOOTHING`): at least the larger travel, which is what the
+      proof needs, and one smooth row where two rows ``L_t^2`` and ``L_h^2`` would coincide
+      for a link that does not turn.
 
     With ``a >= 0`` at the start (the previous interval's row) every point of the link stays
     at least ``rho`` from the centre for all t in [0, 1]; from a start inside the margin
@@ -436,8 +450,8 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
 
     Returns
     -------
-    ndarray, shape (..., n_obstacles, s, 3, N) [m^2]: per disc and piece the rows (end sample,
-    tail-side end, head-side end), links tail to head; or a CasADi column in that order.
+    ndarray, shape (..., n_obstacles, s, 2, N) [m^2]: per disc and piece the rows (end sample,
+    motion), links tail to head; or a CasADi column in that order.
 
     Examples
     --------
@@ -446,8 +460,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     >>> qa, qb = np.zeros(4), np.array([0.2, 0.0, 0.0, 0.0])
     >>> c = motion_constraints(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5, margin=0.1)
     >>> c.shape, c.round(4)[0, 0]
-    ((1, 1, 3, 2), array([[0.64, 0.68],
-           [1.24, 1.28],
+    ((1, 1, 2, 2), array([[0.64, 0.68],
            [1.24, 1.28]]))
     """
     obs = check_obstacles("obstacles", obstacles)
@@ -479,8 +492,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
                 a = d2[i][k * n:(k + 1) * n] - rho ** 2
                 b = d2[i + 1][k * n:(k + 1) * n] - rho ** 2
                 turn = 4.0 * delta[i] * (2.0 * rho + delta[i])
-                tail, head = travel[i]
-                rows += [b, a + b - tail - turn, a + b - head - turn]
+                rows += [b, a + b - _smooth_max(*travel[i], ca.sqrt) - turn]
         return ca.vertcat(*rows)
     rho = np.array([o.radius for o in obs])[:, None] + m                # (n_obs, 1)
     out = []
@@ -488,23 +500,44 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
         a, b = d2[i] - rho ** 2, d2[i + 1] - rho ** 2
         dl = delta[i][..., None, :]
         turn = 4.0 * dl * (2.0 * rho + dl)
-        tail, head = (t[..., None, :] for t in travel[i])
-        out.append(np.stack([b, a + b - tail - turn, a + b - head - turn], axis=-2))
+        L2 = _smooth_max(*travel[i], np.sqrt)[..., None, :]
+        out.append(np.stack([b, a + b - L2 - turn], axis=-2))
     return np.stack(out, axis=-3)
+
+
+def _quadratic_min(c0, c1, c2, lo, hi):
+    """The smallest value of ``c0 + c1 t + c2 t^2`` over ``lo <= t <= hi`` (``inf`` where the
+    interval is empty), elementwise."""
+    def at(t):
+        return c0 + t * (c1 + t * c2)
+    out = np.minimum(at(lo), at(hi))
+    vertex = -c1 / (2.0 * np.where(c2 > 0, c2, 1.0))
+    inside = (c2 > 0) & (vertex > lo) & (vertex < hi)
+    out = np.where(inside, np.minimum(out, at(np.clip(vertex, lo, hi))), out)
+    return np.where(lo <= hi, out, np.inf)
 
 
 def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None = None):
     """A lower bound of each link's clearance from each disc along the straight motion from
-    ``qa`` to ``qb`` (t in [0, 1]).
+    ``qa`` to ``qb`` (t in [0, 1]), exact for a motion without turning.
 
-    A point of a link moves within ``delta`` (:func:`rotation_bound`) of the chord between its
-    two positions, and on a chord ``|w(t) - o|^2 = (1 - t) |w(0) - o|^2 + t |w(1) - o|^2 -
-    t (1 - t) |w(1) - w(0)|^2``. With ``d_a, d_b`` the link's distances from the centre at the
-    two ends and ``L`` the larger travel of its two ends, every point is therefore at least
-    ``sqrt(min_t h(t)) - delta`` from the centre, ``h(t) = (1 - t) d_a^2 + t d_b^2 -
-    t (1 - t) L^2`` (a quadratic, minimised in closed form). The bound minus the radius is
-    returned; it approaches the true clearance as the motion is cut into shorter pieces (the
-    gap shrinks with the square of their length).
+    A point of the link moves within ``delta`` (:func:`rotation_bound`) of the chord between
+    its two positions ``w_a, w_b``, and on a chord ``|w(t) - o|^2 = (1 - t) |w_a - o|^2 +
+    t |w_b - o|^2 - t (1 - t) |w_b - w_a|^2``. The point's travel is at most ``L``, the larger
+    of the link's two ends', so every point is at least ``sqrt(h) - delta`` from the centre,
+
+    .. math::
+
+        h = \\min_{t,\\,\\lambda \\in [0, 1]} \\Big((1 - t)\\,|w_a(\\lambda) - o|^2
+            + t\\,|w_b(\\lambda) - o|^2 - t (1 - t) L^2\\Big),
+
+    with ``lambda`` the point's place along the link. For each t the bracket is a quadratic in
+    lambda, smallest at an end of the link or at the foot of the perpendicular on its line;
+    each of the three is a quadratic in t, minimised in closed form (the foot only where it
+    lies on the link). Without turning ``L`` is every point's travel and ``delta = 0``: the
+    bound is the clearance itself. The bound minus the radius is returned; with turning it
+    approaches the true clearance as the motion is cut into shorter pieces (the gap shrinks
+    with the square of their length).
 
     Returns
     -------
@@ -512,13 +545,12 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
 
     Examples
     --------
-    The robot slides 0.2 m along itself, 1 m below a disc's centre: its true clearance is
-    0.5 m throughout (the links cover the foot of the perpendicular), and the bound, which
-    follows every point on its own chord, is a little below:
+    The robot slides 0.2 m along itself, 1 m below a disc's centre: the links cover the foot
+    of the perpendicular throughout, and the bound is the true clearance, 0.5 m:
 
     >>> qa, qb = np.array([-0.1, 0.0, 0.0, 0.0]), np.array([0.1, 0.0, 0.0, 0.0])
-    >>> interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5).round(4)
-    array([[0.4972, 0.4972]])
+    >>> interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5).round(6)
+    array([[0.5, 0.5]])
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
@@ -526,14 +558,40 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
         raise TypeError("interval_clearance_bound is numpy only; the MPC's smooth rows are "
                         "motion_constraints")
     qa, qb, n = _motion_ends(qa, qb, n_links)
-    d2a = _squared_distances(qa, obs, l, n)
-    d2b = _squared_distances(qb, obs, l, n)
+    batch = qa.shape[:-1] + (len(obs), n)
+    if not obs:
+        return np.zeros(batch)
+    (axa, aya), (bxa, bya) = (tuple(v[..., None, :] for v in end) for end in link_ends(qa, l))
+    (axb, ayb), (bxb, byb) = (tuple(v[..., None, :] for v in end) for end in link_ends(qb, l))
     tail, head = _end_travel_squared(qa, qb, l, n)
-    L2 = np.maximum(tail, head)[..., None, :]
-    # h(t) = d2a + t (d2b - d2a - L2) + t^2 L2, smallest on [0, 1]
-    moving = L2 > 0.0
-    t = np.clip((L2 + d2a - d2b) / (2.0 * np.where(moving, L2, 1.0)), 0.0, 1.0)
-    h = np.where(moving, d2a + t * (d2b - d2a - L2) + t * t * L2, np.minimum(d2a, d2b))
+    L2 = np.broadcast_to(np.maximum(tail, head)[..., None, :], batch)
+    c = np.array([o.center for o in obs])
+    cx, cy = c[:, 0, None], c[:, 1, None]
+    # |w(lambda) - o|^2 = alpha + 2 beta lambda + 4 l^2 lambda^2 at either end of the motion
+    alpha_a = (axa - cx) ** 2 + (aya - cy) ** 2
+    alpha_b = (axb - cx) ** 2 + (ayb - cy) ** 2
+    beta_a = (axa - cx) * (bxa - axa) + (aya - cy) * (bya - aya)
+    beta_b = (axb - cx) * (bxb - axb) + (ayb - cy) * (byb - ayb)
+    gamma = 4.0 * l * l
+    dalpha, dbeta = alpha_b - alpha_a, beta_b - beta_a
+    zero, one = np.zeros(batch), np.ones(batch)
+    # lambda = 0 and lambda = 1 (the link's ends): quadratics in t
+    at_tail = _quadratic_min(alpha_a, dalpha - L2, L2, zero, one)
+    at_head = _quadratic_min(alpha_a + 2 * beta_a + gamma, dalpha + 2 * dbeta - L2, L2,
+                             zero, one)
+    # the foot of the perpendicular, lambda = -beta / gamma, where it is on the link:
+    # -gamma <= beta_a + t dbeta <= 0
+    moving = dbeta != 0
+    step = np.where(moving, dbeta, 1.0)
+    t1, t2 = (-gamma - beta_a) / step, -beta_a / step
+    on_link = (beta_a >= -gamma) & (beta_a <= 0)
+    lo = np.where(moving, np.minimum(t1, t2), np.where(on_link, 0.0, 1.0))
+    hi = np.where(moving, np.maximum(t1, t2), np.where(on_link, 1.0, 0.0))
+    lo, hi = np.maximum(lo, 0.0), np.minimum(hi, 1.0)
+    at_foot = _quadratic_min(alpha_a - beta_a ** 2 / gamma,
+                             dalpha - 2 * beta_a * dbeta / gamma - L2,
+                             L2 - dbeta ** 2 / gamma, lo, hi)
+    h = np.minimum(np.minimum(at_tail, at_head), at_foot)
     delta = rotation_bound(qa, qb, l, n)[..., None, :]
     radius = np.array([o.radius for o in obs])[:, None]
     return np.sqrt(np.maximum(h, 0.0)) - delta - radius

@@ -133,7 +133,7 @@ def test_banded_obstacle_rows_match_casadi_and_fill_the_band():
     mpc = ShapeMPC(Sinusoid(), obstacles=PAPER_FIELD, horizon=0.5, solver="ipopt")
     ocp = BandedOCP(mpc.functions, mpc.settings)
     M, nq, mo = ocp.M, ocp.nq, ocp.m_obstacle
-    assert mo == len(PAPER_FIELD) * 3 * 6              # per disc: sample, tail, head rows
+    assert mo == len(PAPER_FIELD) * 2 * 6              # per disc: sample and motion rows
     rng = np.random.default_rng(0)
     x = np.tile(np.r_[1.2, 0.6, rng.uniform(-0.3, 0.3, 6)], M) + 0.05 * rng.standard_normal(
         M * nq)

@@ -96,7 +96,7 @@ def test_the_margin_holds_between_samples_in_a_worst_case():
     # past the smallest discs, where the samples alone once let it come to 0.041 m
     field = crest_field(x=1.2, gap=0.07, radius=0.1)
     runs = {s: simulate(ShapeMPC(Sinusoid(), obstacles=field, obstacle_subdivisions=s),
-                        duration=7.0, current=(0.0, 0.3)) for s in (0, 1)}
+                        duration=7.0, current=(0.0, 0.3)) for s in (0, 1, 2)}
     r = runs[1]
     dense, slack = plant_motion_clearance(r, field)
     assert dense - slack >= 0.05 - 1e-6
@@ -108,6 +108,13 @@ def test_the_margin_holds_between_samples_in_a_worst_case():
     assert only.metrics["min_sample_clearance"] >= 0.05 - 1e-6
     assert dense0 < 0.045 and only.metrics["min_clearance"] <= dense0
     assert mpc_report_is_samples_only(field)
+    # two pieces per interval: closer to the margin, still above it, and, past these
+    # small discs, farther (the bound's room between the samples costs progress here)
+    two = runs[2]
+    dense2, slack2 = plant_motion_clearance(two, field)
+    assert 0.05 - 1e-6 <= dense2 - slack2 and two.metrics["min_clearance"] < 0.0505
+    assert two.metrics["min_clearance"] < r.metrics["min_clearance"]
+    assert two.q[-1, 0] > r.q[-1, 0] + 0.1
 
 
 def mpc_report_is_samples_only(field):

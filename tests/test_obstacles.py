@@ -289,7 +289,7 @@ def test_motion_rows_casadi_agree_with_numpy_and_their_derivatives():
     for _ in range(5):
         qa, qb = random_motion(rng)
         want = motion_constraints(qa, qb, FIELD, L, 0.06, subdivisions=2)
-        assert want.shape == (3, 2, 3, 6)
+        assert want.shape == (3, 2, 2, 6)
         got, jac = f(qa, qb, 0.01)
         assert np.allclose(np.asarray(got).ravel(), want.ravel(), atol=1e-13)
         eps, z = 1e-6, np.r_[qa, qb]
@@ -384,3 +384,21 @@ def test_motion_functions_refuse_bad_input_by_name():
              "obstacles must be a list")]:
         with pytest.raises(error, match=match):
             call()
+
+
+def test_the_interval_bound_is_exact_without_turning():
+    rng = np.random.default_rng(9)
+    steps = 20001
+    for _ in range(100):
+        qa = np.r_[rng.uniform(-1.0, 1.0, 2), rng.uniform(-0.5, 0.5, 6)]
+        qb = qa + np.r_[rng.normal(0.0, 0.3, 2), np.zeros(6)]     # translation only
+        d = dense_clearance(qa, qb, FIELD, steps)
+        bound = interval_clearance_bound(qa, qb, FIELD, L)
+        speed = np.hypot(*(qb - qa)[:2])
+        assert np.all(bound <= d + 1e-12)
+        assert np.all(d - bound <= speed / (steps - 1) / 2 + 1e-12)
+    # sliding along itself past a disc: constant clearance, found without any cutting
+    q = np.zeros((151, 8))
+    q[:, 0] = np.linspace(-1.0, 1.0, 151)
+    got = interval_clearances(q, [Disc((0.0, 0.6), 0.3)], L)
+    assert np.allclose(got[60:90], 0.3, atol=1e-15)
