@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -23,6 +24,8 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from ._files import parse_json
+from ._npz import MAX_JSON_DEPTH, read_npz, text_of, write_npz
 from ._validation import (
     check_configuration,
     check_int,
@@ -202,76 +205,116 @@ class SimulationResult:
 
     #: The version of the file layout :meth:`save` writes (files without one are version 0,
     #: the same layout as 1; version 2 added the measurements, the position estimates, the
-    #: true currents and the covariances).
-    FORMAT = 2
+    #: true currents and the covariances; version 3 the SHA-256 checksums of the members).
+    FORMAT = 3
 
-    def save(self, filename) -> FilePath:
-        """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn."""
+    #: [bytes] The most a result's arrays and meta may hold, inflated, unless ``max_bytes``
+    #: says otherwise: 128 MiB, some 300 000 samples of the paper's robot with the kinematic
+    #: plant (about 420 bytes a sample), 100 000 with the dynamic one.
+    MAX_BYTES = 1 << 27
+
+    def save(self, filename, *, max_bytes: int = MAX_BYTES) -> FilePath:
+        """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn.
+
+        The file is written whole or not at all: to a temporary file in the same folder,
+        synced, then renamed onto ``filename``; an error, a full disk or Ctrl-C on the way
+        leaves ``filename`` as it was. Its members carry SHA-256 checksums (format 3), which
+        :meth:`load` verifies.
+
+        Parameters
+        ----------
+        filename : str or os.PathLike
+            Ending in ``.npz``; its folder must exist.
+        max_bytes : int
+            The most the file's members may hold (default :attr:`MAX_BYTES`): a larger
+            result is refused, since :meth:`load` would refuse it too unless given the same.
+
+        Returns
+        -------
+        pathlib.Path
+            ``filename``.
+        """
         filename = FilePath(filename)
         if filename.suffix != ".npz":
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
+        max_bytes = check_int("max_bytes", max_bytes, minimum=1)
         meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
                 "info": self.info}
-        optional = {k: getattr(self, k) for k in self._OPTIONAL if getattr(self, k) is not None}
-        np.savez_compressed(filename,
-                            **{k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)},
-                            **optional, meta=np.array(json.dumps(_json_safe(meta))))
+        arrays = {k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)}
+        arrays.update({k: getattr(self, k) for k in self._OPTIONAL
+                       if getattr(self, k) is not None})
+        arrays["meta"] = np.array(json.dumps(_json_safe(meta), allow_nan=False))
+        write_npz(filename, arrays, max_bytes=max_bytes)
         return filename
 
     @classmethod
-    def load(cls, filename) -> SimulationResult:
+    def load(cls, filename, *, max_bytes: int = MAX_BYTES) -> SimulationResult:
         """Load a result written by :meth:`save`, checking every field.
+
+        The file is treated as possibly damaged or hostile: it must be a regular file (a FIFO,
+        a device or a folder is refused before it is opened), a zip archive holding only the
+        members a result has, each at most as large as it declares and all together at most
+        ``max_bytes`` when inflated (checked before anything is inflated); every member's
+        CRC-32 and, from format 3 on, its SHA-256 checksum must match; every ``.npy`` header
+        must describe plain numbers of exactly the member's length (before any array is
+        made), the meta must be JSON nested at most 32 deep, and every field must have its
+        type, shape and values.
+
+        Parameters
+        ----------
+        filename : str or os.PathLike
+        max_bytes : int
+            The most the members may hold, inflated (default :attr:`MAX_BYTES`).
 
         Raises
         ------
         FileNotFoundError
             When there is no such file.
         ValueError
-            When the file is not a saved result, is of another format version, or a field has
-            the wrong type, shape or values; the message names the field.
+            For anything else: not a regular file, not an intact archive, a checksum that does
+            not match, another format version, or a field of the wrong type, shape or values;
+            the message names the file and what is wrong.
 
         Notes
         -----
-        Formats 0 and 1 have no measurements, position estimates, true currents or
-        covariances: they are filled as :class:`SimulationResult` documents (the exact
-        centre of mass, ``info["current"]``, nan).
+        Formats 0 to 2 (written before the checksums) are read without one: the zip's CRC-32
+        of each member is still checked. Formats 0 and 1 have no measurements, position
+        estimates, true currents or covariances: they are filled as
+        :class:`SimulationResult` documents (the exact centre of mass, ``info["current"]``,
+        nan). A metric without a value (the average solve time of a run in which every solve
+        failed) is written as null and read as nan.
         """
+        if not isinstance(filename, (str, os.PathLike)):
+            raise TypeError(f"filename must be a path, got {type(filename).__name__}")
+        max_bytes = check_int("max_bytes", max_bytes, minimum=1)
+        names = (*cls._ARRAYS, *cls._ARRAYS_2, *cls._OPTIONAL, "meta")
         try:
-            data = np.load(filename, allow_pickle=False)
-        except FileNotFoundError:
-            raise
-        except (OSError, EOFError, ValueError) as exc:
-            raise ValueError(f"{filename}: not a readable .npz file "
-                             f"({str(exc).splitlines()[0][:80]})") from None
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise ValueError(f"{filename}: not a readable .npz file (a single array)")
-        with data:
-            missing = [k for k in (*cls._ARRAYS, "meta") if k not in data.files]
-            if missing:
-                raise ValueError(f"{filename}: not a saved SimulationResult (no "
-                                 f"{', '.join(missing)})")
-            arrays = {k: data[k] for k in cls._ARRAYS}
-            extra = {k: data[k] for k in cls._ARRAYS_2 if k in data.files}
-            optional = {k: data[k] for k in cls._OPTIONAL if k in data.files}
-            meta_text = str(data["meta"])
-        try:
-            meta = json.loads(meta_text)
-        except ValueError:
-            raise ValueError(f"{filename}: its meta field is not JSON") from None
-        if not isinstance(meta, dict):
-            raise ValueError(f"{filename}: its meta field must be a JSON object")
+            data, verified = read_npz(filename, names=names, max_bytes=max_bytes)
+            meta = _read_meta(data)
+        except ValueError as exc:
+            raise ValueError(f"{filename}: {exc}") from None
+        missing = [k for k in (*cls._ARRAYS, "meta") if k not in data]
+        if missing:
+            raise ValueError(f"{filename}: not a saved SimulationResult (no "
+                             f"{', '.join(missing)})")
         version = meta.get("format", 0)
-        if version not in (0, 1, cls.FORMAT):
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise ValueError(f"{filename}: its format must be an integer, got {version!r}")
+        if version not in range(cls.FORMAT + 1):
             raise ValueError(f"{filename}: written in format {version!r}, which this version of "
-                             f"snaketutor does not read (it reads formats 0, 1 and "
-                             f"{cls.FORMAT}: save it again with a matching version)")
-        if version == cls.FORMAT:
+                             f"snaketutor does not read (it reads formats 0 to {cls.FORMAT}: "
+                             "save it again with a matching version)")
+        if version >= 3 and not verified:
+            raise ValueError(f"{filename}: a format-{version} result must carry the checksums "
+                             "of its members, and this one has none")
+        arrays = {k: data[k] for k in cls._ARRAYS}
+        extra = {k: data[k] for k in cls._ARRAYS_2 if k in data} if version >= 2 else {}
+        if version >= 2:
             missing = [k for k in cls._ARRAYS_2 if k not in extra]
             if missing:
-                raise ValueError(f"{filename}: a format-{cls.FORMAT} result needs the fields "
+                raise ValueError(f"{filename}: a format-{version} result needs the fields "
                                  f"{', '.join(missing)}")
-        else:
-            extra = {}
+        optional = {k: data[k] for k in cls._OPTIONAL if k in data}
         fields = _checked_fields(str(filename), arrays, meta)
         fields.update(_checked_fields_2(str(filename), extra, fields))
         fields.update(_checked_optional(str(filename), optional, fields["q"].shape))
@@ -287,6 +330,43 @@ class SimulationResult:
         return json.dumps(_json_safe(out), allow_nan=False)
 
 
+def _read_meta(data: dict) -> dict:
+    """The meta of a result file: a JSON object, its nesting bounded (ValueError if not)."""
+    if "meta" not in data:
+        return {}
+    meta = parse_json(text_of(data["meta"], "meta field"), max_depth=MAX_JSON_DEPTH)
+    if not isinstance(meta, dict):
+        raise ValueError(f"its meta field must be a JSON object, got {type(meta).__name__}")
+    return meta
+
+
+def _whole_numbers(source: str, name: str, arr: np.ndarray) -> np.ndarray:
+    """``arr`` as int, refusing values that are not whole numbers of a plausible size."""
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+            bad = arr[~np.isfinite(arr) | (arr != np.round(arr))][0]
+            raise ValueError(f"{source}: field {name!r} must hold whole numbers, got {bad!r}")
+    if arr.size and np.max(np.abs(arr.astype(float))) > 2.0 ** 53:
+        raise ValueError(f"{source}: field {name!r} holds numbers beyond 2**53")
+    return arr.astype(int)
+
+
+def _checked_metrics(source: str, metrics) -> dict:
+    """The metrics of a loaded result: names to numbers, null (no value) read as nan."""
+    if not isinstance(metrics, dict):
+        raise ValueError(f"{source}: field 'metrics' must be a JSON object, got "
+                         f"{type(metrics).__name__}")
+    out = {}
+    for key, value in metrics.items():
+        if value is None:
+            value = float("nan")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{source}: field 'metrics' must map names to numbers (or null "
+                             f"for no value), got {key!r}: {str(value)[:60]}")
+        out[key] = value
+    return out
+
+
 def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
     """The fields of a loaded result, each checked: types, shapes that agree, finite values."""
     def bad(field, why):
@@ -296,7 +376,8 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
     for name, arr in arrays.items():
         if arr.dtype.kind not in "fiu":
             raise bad(name, f"must be numbers, got dtype {arr.dtype}")
-        out[name] = arr.astype(int) if name == "iterations" else arr.astype(float)
+        out[name] = (_whole_numbers(source, name, arr) if name == "iterations"
+                     else arr.astype(float))
     t, q = out["t"], out["q"]
     if t.ndim != 1 or t.size < 1:
         raise bad("t", f"must be a 1-D array of sample times, got shape {t.shape}")
@@ -326,11 +407,10 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
             for f in failures):
         raise bad("failures", f"must be a list of [sample, explanation] pairs with samples "
                               f"0..{n_s - 1}, got {str(failures)[:80]}")
-    for name in ("metrics", "info"):
-        if not isinstance(meta.get(name), dict):
-            raise bad(name, f"must be a JSON object, got {type(meta.get(name)).__name__}")
-    return dict(out, failures=[tuple(f) for f in failures], metrics=meta["metrics"],
-                info=meta["info"])
+    if not isinstance(meta.get("info"), dict):
+        raise bad("info", f"must be a JSON object, got {type(meta.get('info')).__name__}")
+    return dict(out, failures=[tuple(f) for f in failures],
+                metrics=_checked_metrics(source, meta.get("metrics")), info=meta["info"])
 
 
 def _checked_fields_2(source: str, arrays: dict, fields: dict) -> dict:

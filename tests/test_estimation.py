@@ -291,8 +291,11 @@ def test_save_load_round_trip_with_the_new_fields(mpc, tmp_path):
 
 
 def _rewrite(path, out, **changes):
+    """A format-2 copy (no checksums) of a saved result, with some entries changed."""
     data = dict(np.load(path))
+    data.pop("checksums")
     meta = json.loads(str(data.pop("meta")))
+    meta["format"] = 2
     for key, value in changes.items():
         if key == "meta_format":
             meta["format"] = value

@@ -7,8 +7,11 @@ setting; the constraint test runs the paper's setting itself (T = 2 s, 15 s).
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import math
+import zipfile
 
 import numpy as np
 import pytest
@@ -320,9 +323,10 @@ def saved(tmp_path_factory):
 
 
 def _resave(path, out, **changes):
-    """A copy of the saved file at ``out`` with some of its entries replaced."""
+    """A copy of the saved file at ``out`` with some of its entries replaced, its checksums
+    written again as the format documents them (so that the field checks are reached)."""
     with np.load(path, allow_pickle=False) as data:
-        entries = {k: data[k] for k in data.files}
+        entries = {k: data[k] for k in data.files if k != "checksums"}
     meta = json.loads(str(entries["meta"]))
     for key, value in changes.items():
         if key.startswith("meta_"):
@@ -332,7 +336,18 @@ def _resave(path, out, **changes):
         else:
             entries[key] = value
     entries["meta"] = np.array(json.dumps(meta))
-    np.savez(out, **entries)
+    members = {}
+    for name, value in entries.items():
+        buf = io.BytesIO()
+        np.lib.format.write_array(buf, np.asanyarray(value))
+        members[f"{name}.npy"] = buf.getvalue()
+    digests = {name: hashlib.sha256(data).hexdigest() for name, data in members.items()}
+    buf = io.BytesIO()
+    np.lib.format.write_array(buf, np.array(json.dumps({"sha256": digests})))
+    members["checksums.npy"] = buf.getvalue()
+    with zipfile.ZipFile(out, "w") as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
     return out
 
 
@@ -362,7 +377,7 @@ def test_load_reads_what_save_wrote_and_refuses_what_is_not_a_result(saved, tmp_
     assert back.info == r.info and back.failures == r.failures
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip file")
-    with pytest.raises(ValueError, match="not a readable .npz file"):
+    with pytest.raises(ValueError, match="junk.npz: it is not a zip archive"):
         SimulationResult.load(junk)
     with pytest.raises(FileNotFoundError):
         SimulationResult.load(tmp_path / "missing.npz")
