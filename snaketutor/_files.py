@@ -26,8 +26,6 @@ import tempfile
 import threading
 from pathlib import Path
 
-import numpy as np
-
 __all__ = ["atomic_write", "write_bytes", "write_text", "FileBatch", "interrupts_deferred",
            "open_regular", "unwritable_reason", "parse_json"]
 
@@ -357,6 +355,9 @@ def parse_json(text: str, *, max_depth: int):
 def _nesting_depth(text: str) -> int:
     """The deepest nesting of ``[`` and ``{`` in JSON text, outside strings, in linear time
     and memory (escapes removed, then strings, then a running sum in chunks)."""
+    # numpy imported here: the JIT's compiler wrapper imports this module and starts fast
+    import numpy as np
+
     bare = re.sub(r'"[^"]*"', "", re.sub(r"\\.", "", text, flags=re.DOTALL))
     codes = np.frombuffer(bare.encode("utf-8", "surrogatepass"), dtype=np.uint8)
     depth = peak = 0

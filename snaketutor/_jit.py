@@ -23,7 +23,19 @@ ssh guards its keys and Python its bytecode cache:
   reading; nothing is written there, and the generated C files go to a private temporary folder.
 
 The cache lives in ``SolverOptions.jit_cache``, ``$SNAKETUTOR_JIT_CACHE`` or
-``~/.cache/snaketutor/jit``.
+``~/.cache/snaketutor/jit``, always as an absolute path (the compilation runs in a scratch
+folder, where a relative one would point elsewhere).
+
+What the records do not protect against: anyone who can write to the user's own cache folder
+can already run code as the user (through the shell's start-up files, for one), so a record is
+a check against damage and against another problem's object, not a signature.
+
+**Interrupts.** CasADi runs the compiler through the C library's ``system()``, which ignores
+Ctrl-C in the calling process while the compiler runs; the compiler and its wrapper (in the
+same process group, as a terminal's or Jupyter's interrupt reaches them) do receive it. The
+wrapper then kills gcc and says so in its report (:mod:`snaketutor._jitcc`), and
+:func:`generated_code_here` raises ``KeyboardInterrupt``: an interrupted compilation stops the
+run, it is never mistaken for a compiler that does not work.
 """
 
 from __future__ import annotations
@@ -43,7 +55,8 @@ import warnings
 from pathlib import Path
 
 __all__ = ["JITUnavailableWarning", "JITCacheWarning", "cache_dir", "compiler_available",
-           "jit_options", "generated_code_here", "resolve_cache", "clear_caches", "REPORT"]
+           "jit_options", "generated_code_here", "resolve_cache", "clear_caches", "REPORT",
+           "compilation_interrupted"]
 
 #: gcc flags of the compiled functions (-O1: most of -O2's speed at half its compile time here).
 FLAGS = ["-O1"]
@@ -62,17 +75,19 @@ class JITCacheWarning(RuntimeWarning):
 
 
 def cache_dir() -> Path:
-    """Where compiled objects are kept: ``$SNAKETUTOR_JIT_CACHE`` or ``~/.cache/snaketutor/jit``."""
+    """Where compiled objects are kept: ``$SNAKETUTOR_JIT_CACHE`` or ``~/.cache/snaketutor/jit``
+    (absolute; an empty variable counts as unset)."""
     env = os.environ.get("SNAKETUTOR_JIT_CACHE")
-    if env:
-        return Path(env)
+    if env and env.strip():
+        return Path(os.path.abspath(env))
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "snaketutor" / "jit"
+    return Path(os.path.abspath(base)) / "snaketutor" / "jit"
 
 
 @functools.cache
 def compiler_available() -> bool:
-    """True if gcc exists and compiles a one-line C file to a shared object."""
+    """True if gcc exists and compiles a one-line C file to a shared object, and the compiler
+    wrapper (:mod:`snaketutor._jitcc`) starts from a folder elsewhere, as it will be run."""
     cc = shutil.which("gcc")
     if cc is None:
         return False
@@ -83,9 +98,11 @@ def compiler_available() -> bool:
         try:
             done = subprocess.run([cc, "-fPIC", "-shared", src, "-o", os.path.join(tmp, "p.so")],
                                   capture_output=True, timeout=60)
+            wrapper = subprocess.run([sys.executable, "-m", "snaketutor._jitcc", "--probe"],
+                                     capture_output=True, timeout=60, cwd=tmp)
         except (OSError, subprocess.SubprocessError):
             return False
-        return done.returncode == 0
+        return done.returncode == 0 and wrapper.returncode == 0
 
 
 def untrusted_reason(folder: Path) -> str | None:
@@ -125,7 +142,7 @@ def resolve_cache(folder: str | None = None) -> tuple[Path, bool]:
     written: created (mode 700) when missing; a folder that cannot be created or is not safe
     (:func:`untrusted_reason`) is replaced by a private temporary one, the latter with a
     :class:`JITCacheWarning`."""
-    path = cache_dir() if folder is None else Path(folder)
+    path = cache_dir() if folder is None else Path(os.path.abspath(folder))
     if not path.exists():
         try:
             path.mkdir(parents=True, mode=0o700)
@@ -198,8 +215,11 @@ def jit_options(name: str, enabled: bool = True, cache: str | None = None) -> di
         return {}
     folder, writable = resolve_cache(None if cache is None else str(cache))
     workdir = _workdir(None if cache is None else str(cache))
-    wrapper = (f"{shlex.quote(sys.executable)} -m snaketutor._jitcc --cache "
-               f"{shlex.quote(str(folder))} --report {shlex.quote(os.path.join(workdir, REPORT))}")
+    # exec: the shell that system() starts is replaced by the wrapper, so that system()
+    # returns only once the wrapper (and its report) is done, also after Ctrl-C
+    wrapper = (f"{'' if os.name == 'nt' else 'exec '}{shlex.quote(sys.executable)} -m "
+               f"snaketutor._jitcc --cache {shlex.quote(str(folder))} --report "
+               f"{shlex.quote(os.path.join(workdir, REPORT))}")
     if not writable:
         wrapper += " --read-only"
     return {
@@ -219,22 +239,43 @@ def clear_caches() -> None:
     _workdir.cache_clear()
 
 
-def _report_refused(options: dict) -> None:
-    """Warn about the cached objects the compiler wrapper refused while ``options`` compiled."""
+def _notes(options: dict) -> list[dict]:
+    """The compiler wrapper's notes since the last call (read, then removed)."""
     workdir = options.get("jit_options", {}).get("directory")
     if not workdir:
-        return
+        return []
     report = Path(workdir) / REPORT
-    if not report.exists():
-        return
-    lines = report.read_text(encoding="utf-8").splitlines()
+    try:
+        lines = report.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        return []
     report.unlink(missing_ok=True)
+    notes = []
     for line in lines:
-        note = json.loads(line)
-        warnings.warn(f"the cached compiled object {note['object']} did not match its record "
-                      f"({note['why']}); it was compiled again"
-                      + (" and replaced" if note.get("replaced") else ""),
-                      JITCacheWarning, stacklevel=4)
+        with contextlib.suppress(ValueError):
+            note = json.loads(line)
+            if isinstance(note, dict):
+                notes.append(note)
+    return notes
+
+
+def _report_refused(notes: list[dict]) -> None:
+    """Warn about the cached objects the compiler wrapper refused."""
+    for note in notes:
+        if note.get("event", "refused") == "refused" and "object" in note:
+            warnings.warn(f"the cached compiled object {note['object']} did not match its "
+                          f"record ({note.get('why')}); it was compiled again"
+                          + (" and replaced" if note.get("replaced") else ""),
+                          JITCacheWarning, stacklevel=4)
+
+
+def compilation_interrupted(notes: list[dict], failure: BaseException | None) -> bool:
+    """Whether a JIT build was stopped by Ctrl-C: the wrapper said so, or CasADi reports a
+    failed compilation that the wrapper never explained (it was stopped before it could)."""
+    if any(note.get("event") == "interrupted" for note in notes):
+        return True
+    return (isinstance(failure, RuntimeError) and "Compilation failed" in str(failure)
+            and not any(note.get("event") == "failed" for note in notes))
 
 
 @contextlib.contextmanager
@@ -245,15 +286,26 @@ def generated_code_here(options: dict):
     folder, whatever the compiler's ``directory`` says: inside the block the current folder is
     the scratch folder, which keeps the user's folder clean. After the block, every cached
     object that the compiler wrapper refused (a mismatch with its record) is reported as a
-    :class:`JITCacheWarning`.
+    :class:`JITCacheWarning`, and a compilation that Ctrl-C stopped raises
+    ``KeyboardInterrupt`` (instead of CasADi's ``RuntimeError``, which callers take for a
+    compiler that does not work here).
     """
     if not options.get("jit"):
         yield
         return
+    _notes(options)                        # nothing left over from an earlier build
     here = os.getcwd()
     os.chdir(options["jit_options"]["directory"])
+    failure = None
     try:
         yield
+    except BaseException as exc:
+        failure = exc
+        raise
     finally:
         os.chdir(here)
-        _report_refused(options)
+        notes = _notes(options)
+        _report_refused(notes)
+        if not isinstance(failure, KeyboardInterrupt) and compilation_interrupted(notes,
+                                                                                  failure):
+            raise KeyboardInterrupt("the JIT compilation was interrupted") from None

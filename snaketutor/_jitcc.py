@@ -11,20 +11,29 @@ and the SHA-256 of the object's bytes). A cached object is used only when its re
 names this key and matches the object's bytes; otherwise the source is compiled afresh, and
 (unless the cache is read-only) the object and a new record replace what was there. A record
 that existed and did not match is noted in the report file, for the parent process to warn
-about. Stores are atomic (a temporary name, then a rename), so concurrent processes never see
-half a file. Anything else (linking) is handed to gcc unchanged.
+about. Stores are atomic (:func:`snaketutor._files.atomic_write`: a temporary name, synced,
+then a rename), so concurrent processes never see half a file. Anything else (linking) is
+handed to gcc unchanged.
+
+The report file also tells the parent why a compilation did not produce an object: a line
+``{"event": "failed", ...}`` when gcc (or this wrapper) failed, ``{"event": "interrupted"}``
+when Ctrl-C reached it (gcc is then killed, and the exit code is 130). A compilation that
+failed without either line was stopped before it could say anything: the parent treats it as
+interrupted too, never as a reason to fall back to the interpreter. ``--probe`` only checks
+that the wrapper starts.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shutil
+import signal
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from snaketutor._files import write_bytes, write_text
 
 
 def _compiler_version(cc: str) -> bytes:
@@ -74,33 +83,66 @@ def _verified(obj: Path, record: Path, key: str) -> tuple[bool, str]:
 def _store(cache: Path, out: str, obj: Path, record: Path, key: str) -> bool:
     try:
         cache.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=cache, suffix=".part")
-        os.close(fd)
-        shutil.copyfile(out, tmp)
-        os.replace(tmp, obj)
-        fd, tmp = tempfile.mkstemp(dir=cache, suffix=".part")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump({"key": key, "object_sha256": _sha256(obj)}, fh)
-        os.replace(tmp, record)
+        data = Path(out).read_bytes()
+        write_bytes(obj, data)
+        write_text(record, json.dumps({"key": key,
+                                       "object_sha256": hashlib.sha256(data).hexdigest()}))
         return True
     except OSError:
         return False   # a cache that cannot be written costs speed, never correctness
 
 
+def _note(report: Path | None, note: dict) -> None:
+    """Append one line to the report file for the parent process (when there is one)."""
+    if report is not None:
+        with open(report, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(note) + "\n")
+
+
+def _gcc(cc: str, argv: list[str], report: Path | None) -> int:
+    """Run gcc (killed and reaped if this process is interrupted); note a failure in the
+    report."""
+    proc = subprocess.Popen([cc, *argv])
+    try:
+        code = proc.wait()
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+    if code == -signal.SIGINT:
+        raise KeyboardInterrupt
+    if code != 0:
+        _note(report, {"event": "failed", "code": code})
+    return code
+
+
 def main(argv: list[str]) -> int:
+    if argv == ["--probe"]:
+        return 0
+    cache, report, read_only, argv = _options(argv)
+    try:
+        return _compile(cache, report, read_only, argv)
+    except KeyboardInterrupt:
+        _note(report, {"event": "interrupted"})
+        return 130
+    except Exception as exc:
+        _note(report, {"event": "failed", "error": f"{type(exc).__name__}: {exc}"[:300]})
+        raise
+
+
+def _compile(cache: Path | None, report: Path | None, read_only: bool, argv: list[str]) -> int:
     from snaketutor._jit import cache_dir
 
     cc = shutil.which("gcc") or "gcc"
-    cache, report, read_only, argv = _options(argv)
     cache = cache_dir() if cache is None else cache
     try:
         out = argv[argv.index("-o") + 1]
         sources = [a for a in argv if a.endswith(".c")]
         flags = [a for a in argv if a.startswith("-") and a != "-o"]
     except (ValueError, IndexError):
-        return subprocess.call([cc, *argv])
+        return _gcc(cc, argv, report)
     if len(sources) != 1 or "-c" not in argv:
-        return subprocess.call([cc, *argv])
+        return _gcc(cc, argv, report)
     with open(sources[0], "rb") as fh:
         digest = hashlib.sha256(fh.read())
     digest.update(" ".join(flags).encode())
@@ -113,13 +155,12 @@ def main(argv: list[str]) -> int:
         if ok:
             shutil.copyfile(obj, out)
             return 0
-    code = subprocess.call([cc, *argv])
+    code = _gcc(cc, argv, report)
     if code != 0:
         return code
     replaced = False if read_only else _store(cache, out, obj, record, key)
-    if why and report is not None:
-        with open(report, "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"object": obj.name, "why": why, "replaced": replaced}) + "\n")
+    if why:
+        _note(report, {"event": "refused", "object": obj.name, "why": why, "replaced": replaced})
     return 0
 
 

@@ -5,7 +5,14 @@
 ``run.json``) and the figures (``--plot DIR``: Figs. 4, 5 and 6 of the paper as PNG files).
 ``table1`` runs the eight cases of Table 1 and prints ours beside the paper's numbers
 (``--csv FILE`` writes them). A progress bar goes to stderr (``--quiet`` turns it off); results
-go to stdout. Bad flags or values end with a message and exit code 2.
+go to stdout. Bad flags or values end with a message and exit code 2; so does an output that
+cannot be written (a folder where the file should go, a folder that is not writable), checked
+before the run starts.
+
+Every output is written whole or not at all: an existing file is replaced only once its new
+version is complete, and the files of one run (``--out`` and the figures of ``--plot``) are
+renamed into place together at the end. Ctrl-C leaves either all of them or none, ends with
+one line on stderr saying which, and exit code 130.
 
 Examples
 --------
@@ -28,11 +35,15 @@ import json
 import math
 import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path as FilePath
 
+from ._files import FileBatch, unwritable_reason
+
 __all__ = ["main", "build_parser"]
+
+#: The figures ``--plot DIR`` writes, in order.
+FIGURE_FILES = ("fig4_angles_velocities.png", "fig5_link_errors.png", "fig6_snapshots.png")
 
 _DEFAULTS = None
 
@@ -58,6 +69,13 @@ def _floats(text: str) -> tuple[float, ...]:
     return values
 
 
+def _folder(text: str) -> str:
+    """A folder name, made absolute (so it means the same wherever the work runs)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder name, got an empty one")
+    return os.path.abspath(text)
+
+
 def _float(text: str) -> float:
     try:
         value = float(text)
@@ -77,7 +95,7 @@ _SOLVER_FLAGS = (
     ("qp_max_iter", int, "iteration limit of the real-time iteration's QP solver"),
     ("ipopt_warm_mu", _float, "ipopt's initial barrier parameter when warm-started"),
     ("fatrop_warm_mu", _float, "fatrop's initial barrier parameter when warm-started"),
-    ("jit_cache", str, "folder of the JIT's compiled-object cache (default "
+    ("jit_cache", _folder, "folder of the JIT's compiled-object cache (default "
                        "$SNAKETUTOR_JIT_CACHE or ~/.cache/snaketutor/jit)"),
 )
 
@@ -194,10 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     o = sim.add_argument_group("output")
     o.add_argument("--out", default=None, metavar="FILE",
                    help="write the result: FILE.npz (reload with SimulationResult.load) or "
-                        "FILE.json")
+                        "FILE.json; an existing file is replaced")
     o.add_argument("--plot", default=None, metavar="DIR",
-                   help="write fig4_angles_velocities.png, fig5_link_errors.png and "
-                        "fig6_snapshots.png into DIR (created if needed)")
+                   help=f"write {', '.join(FIGURE_FILES[:-1])} and {FIGURE_FILES[-1]} into DIR "
+                        "(created if needed; existing figures of these names are replaced)")
     o.add_argument("--json", action="store_true", help="print the metrics as JSON")
     o.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
@@ -215,7 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     tab.add_argument("--seed", type=int, default=0, help="seed of the stochastic estimate")
     tab.add_argument("--half-length", type=_float, default=d.half_length,
                      help="l [m] (not stated in the paper)")
-    tab.add_argument("--csv", default=None, metavar="FILE", help="also write the table as CSV")
+    tab.add_argument("--csv", default=None, metavar="FILE",
+                     help="also write the table as CSV (an existing file is replaced)")
     tab.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     parser.subcommands = {"simulate": sim, "table1": tab}   # for errors named by subcommand
     return parser
@@ -249,7 +268,29 @@ def _print_metrics(metrics: dict, stream) -> None:
         print(f"{name:<{width}}  {value}", file=stream)
 
 
-def _simulate(args, parser, stdout, stderr) -> int:
+@dataclasses.dataclass
+class _Session:
+    """What a command has shown and written so far (for the message after Ctrl-C)."""
+
+    progress: object = None
+    written: list = dataclasses.field(default_factory=list)
+
+
+def _check_destinations(sub_parser, outputs) -> None:
+    """Exit with a usage error (code 2) naming the flag when any output cannot be written:
+    ``outputs`` holds (flag, value, files to be written there, whether it is a folder)."""
+    for flag, value, files, folder in outputs:
+        why = unwritable_reason(value, folder=folder)
+        for name in files if not why else ():
+            why = unwritable_reason(FilePath(value) / name)
+            if why:
+                break
+        if why:
+            sub_parser.error(f"argument {flag}: {value!r} cannot be written ({why}); "
+                             "checked before the run")
+
+
+def _simulate(args, parser, stdout, stderr, session) -> int:
     import numpy as np
 
     from .mpc import ShapeMPC
@@ -261,12 +302,10 @@ def _simulate(args, parser, stdout, stderr) -> int:
     sim_parser = parser.subcommands["simulate"]
     if args.out is not None and FilePath(args.out).suffix not in (".npz", ".json"):
         sim_parser.error(f"argument --out: {args.out!r} must end in .npz or .json")
-    for flag, target, folder in (("--out", args.out, False), ("--plot", args.plot, True)):
-        if target is not None:
-            why = _unwritable(FilePath(target), folder)
-            if why:
-                sim_parser.error(f"argument {flag}: {target!r} cannot be written ({why}); "
-                                 "checked before the run")
+    _check_destinations(sim_parser, [
+        (flag, value, files, folder) for flag, value, files, folder in (
+            ("--out", args.out, (), False), ("--plot", args.plot, FIGURE_FILES, True))
+        if value is not None])
     for flag, value in (("--joint-limit", args.joint_limit),):
         if not 0 < value < 180:
             sim_parser.error(f"argument {flag}: must be between 0 and 180 degrees, got {value:g}")
@@ -295,6 +334,7 @@ def _simulate(args, parser, stdout, stderr) -> int:
         mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
         q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
         progress = None if args.quiet else TextProgress("simulate", stream=stderr)
+        session.progress = progress
         current, estimate = _current_and_estimate(args, sim_parser)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
@@ -328,17 +368,18 @@ def _simulate(args, parser, stdout, stderr) -> int:
             err = np.abs(result.current_estimates - result.true_currents)[late]
             print(f"current estimate's error over the second half [m/s]: mean "
                   f"{err.mean():.4f}, largest {err.max():.4f}", file=stdout)
-    if args.out is not None:
-        out = FilePath(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if out.suffix == ".npz":
-            result.save(out)
-        else:
-            out.write_text(result.to_json(), encoding="utf-8")
-        print(f"wrote {out}", file=stdout)
-    if args.plot is not None:
-        for name in _plot(result, FilePath(args.plot)):
-            print(f"wrote {name}", file=stdout)
+    with FileBatch() as batch:           # every output in place together, or none
+        if args.out is not None:
+            staged = batch.stage(args.out)
+            if staged.suffix == ".npz":
+                result.save(staged)
+            else:
+                staged.write_text(result.to_json(), encoding="utf-8")
+        if args.plot is not None:
+            _plot(result, FilePath(args.plot), batch)
+    session.written.extend(batch.written)
+    for name in batch.written:
+        print(f"wrote {name}", file=stdout)
     return 0
 
 
@@ -379,30 +420,9 @@ def _current_and_estimate(args, sim_parser):
                                   measurement_noise=args.measurement_noise)
 
 
-def _unwritable(target: FilePath, folder: bool) -> str:
-    """Why ``target`` (a file, or with ``folder`` a folder to write files into) cannot be
-    written; empty when it can. Nothing is left behind by the check."""
-    place = target if folder else target.parent
-    existing = place
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        return f"{existing} is not a folder"
-    if not os.access(existing, os.W_OK | os.X_OK):
-        return f"{existing} is not writable"
-    if not folder and target.exists() and not os.access(target, os.W_OK):
-        return f"{target} exists and is not writable"
-    if folder and target.exists() and not target.is_dir():
-        return f"{target} exists and is not a folder"
-    try:
-        with tempfile.TemporaryFile(dir=existing):
-            pass
-    except OSError as exc:
-        return f"{existing}: {exc.strerror}"
-    return ""
-
-
-def _plot(result, folder: FilePath) -> list[FilePath]:
+def _plot(result, folder: FilePath, batch: FileBatch) -> None:
+    """Draw Figs. 4, 5 and 6 of ``result`` into the files :data:`FIGURE_FILES` of ``folder``,
+    staged in ``batch``."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -411,29 +431,30 @@ def _plot(result, folder: FilePath) -> list[FilePath]:
     from .figures import figure4_angles_velocities, figure5_link_errors, figure6_snapshots
     from .scenario import SNAPSHOT_TIMES
 
-    folder.mkdir(parents=True, exist_ok=True)
     end = float(result.t[-1])
     times = [t for t in SNAPSHOT_TIMES if t <= end]       # the paper's times, if the run has them
     if len(times) < 2:
         times = [end * f for f in (0.2, 0.45, 0.7, 0.95)]
-    written = []
-    for name, make in (("fig4_angles_velocities.png", figure4_angles_velocities),
-                       ("fig5_link_errors.png", figure5_link_errors),
-                       ("fig6_snapshots.png", lambda r: figure6_snapshots(r, times).figure)):
+    makers = (figure4_angles_velocities, figure5_link_errors,
+              lambda r: figure6_snapshots(r, times).figure)
+    for name, make in zip(FIGURE_FILES, makers, strict=True):
         fig = make(result)
-        fig.savefig(folder / name, dpi=110)
-        plt.close(fig)
-        written.append(folder / name)
-    return written
+        try:
+            fig.savefig(batch.stage(folder / name), dpi=110, format="png")
+        finally:
+            plt.close(fig)
 
 
-def _table1(args, parser, stdout, stderr) -> int:
+def _table1(args, parser, stdout, stderr, session) -> int:
     from .progress import TextProgress
     from .studies.table1 import table1
     from .tables import format_table1, write_table1_csv
 
     tab_parser = parser.subcommands["table1"]
+    if args.csv is not None:
+        _check_destinations(tab_parser, [("--csv", args.csv, (), False)])
     progress = None if args.quiet else TextProgress("table1", stream=stderr)
+    session.progress = progress
     try:
         rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
                       half_length=args.half_length, keep_results=False)
@@ -443,28 +464,39 @@ def _table1(args, parser, stdout, stderr) -> int:
     print(f"\n(our numbers: {args.duration:g} s per case; solve times are wall times on this "
           f"machine)", file=stdout)
     if args.csv is not None:
-        csv_path = FilePath(args.csv)
-        csv_path.parent.mkdir(parents=True, exist_ok=True)
-        write_table1_csv(rows, csv_path)
-        print(f"wrote {csv_path}", file=stdout)
+        with FileBatch() as batch:
+            write_table1_csv(rows, batch.stage(args.csv))
+        session.written.extend(batch.written)
+        print(f"wrote {args.csv}", file=stdout)
     return 0
 
 
 def main(argv=None, *, stdout=None, stderr=None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
-    0 on success; 2 for a bad flag or value (argparse's convention), with the message on
-    stderr.
+    0 on success; 2 for a bad flag or value (argparse's convention), or an output that
+    cannot be written, with the message on stderr, before any work; 1 for a run in which
+    every solve failed; 130 after Ctrl-C, with one line on stderr saying what was written
+    (all of a run's outputs, or none).
     """
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
     parser = build_parser()
+    session = _Session()
     # argparse writes --help to sys.stdout and usage errors to sys.stderr
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
         try:
             args = parser.parse_args(argv)
             if args.command == "simulate":
-                return _simulate(args, parser, stdout, stderr)
-            return _table1(args, parser, stdout, stderr)
+                return _simulate(args, parser, stdout, stderr, session)
+            return _table1(args, parser, stdout, stderr, session)
         except SystemExit as exc:          # argparse: --help (0) or an error (2)
             return int(exc.code) if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        except KeyboardInterrupt:
+            written = ", ".join(str(p) for p in session.written)
+            what = (f"the files written are complete: {written}" if written
+                    else "no file was written")
+            bar = session.progress
+            newline = "\n" if bar is not None and bar.unfinished else ""
+            print(f"{newline}interrupted (Ctrl-C); {what}", file=stderr)
+            return 130

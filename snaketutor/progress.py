@@ -60,6 +60,12 @@ class _Progress:
         """Seconds since the bar was made."""
         return time.perf_counter() - self._start
 
+    @property
+    def unfinished(self) -> bool:
+        """True once the bar has been drawn and until it is complete (a text bar's line is
+        then still open: a message written after it needs a new line first)."""
+        return self._last is not None and not self.finished
+
     def __call__(self, done: int, total: int) -> None:
         percent = int(100 * min(done / max(total, 1), 1.0))
         if percent == self._last and done < total:

@@ -12,6 +12,7 @@ import csv
 import html
 import io
 
+from ._files import atomic_write
 from .studies.table1 import Table1Row
 
 __all__ = ["table1_records", "write_table1_csv", "format_table1", "table1_html", "html_table"]
@@ -54,7 +55,10 @@ def table1_records(rows) -> list[dict]:
 
 
 def write_table1_csv(rows, file) -> None:
-    """Write :func:`table1_records` as CSV to a path or an open text file."""
+    """Write :func:`table1_records` as CSV to a path or an open text file.
+
+    A path is written whole or not at all (a temporary file renamed onto it once complete:
+    an error or Ctrl-C on the way leaves an existing file as it was)."""
     records = table1_records(rows)
     keys = [k for k, _ in _COLUMNS]
     if isinstance(file, io.TextIOBase) or hasattr(file, "write"):
@@ -62,7 +66,7 @@ def write_table1_csv(rows, file) -> None:
         writer.writeheader()
         writer.writerows(records)
         return
-    with open(file, "w", newline="", encoding="utf-8") as fh:
+    with atomic_write(file, "w", newline="", encoding="utf-8") as fh:
         write_table1_csv(rows, fh)
 
 

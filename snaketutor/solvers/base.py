@@ -66,7 +66,9 @@ class SolverOptions:
     """Initial barrier parameter of fatrop's warm-started solves (``mu_init``)."""
     jit_cache: str | None = None
     """The folder of the compiled-object cache of JIT compilation; None: ``$SNAKETUTOR_JIT_CACHE``
-    or ``~/.cache/snaketutor/jit`` (``snaketutor._jit``)."""
+    or ``~/.cache/snaketutor/jit`` (``snaketutor._jit``). A relative name is made absolute here,
+    against the current folder (the compilation itself runs elsewhere); an empty one is
+    refused."""
 
     def __post_init__(self):
         for name in ("tol", "ipopt_warm_mu", "fatrop_warm_mu"):
@@ -77,7 +79,12 @@ class SolverOptions:
             if not isinstance(self.jit_cache, (str, os.PathLike)):
                 raise TypeError(f"jit_cache must be None or a folder name, got "
                                 f"{type(self.jit_cache).__name__}")
-            object.__setattr__(self, "jit_cache", os.fspath(self.jit_cache))
+            folder = os.fspath(self.jit_cache)
+            if isinstance(folder, bytes):
+                raise TypeError("jit_cache must be None or a folder name (text), got bytes")
+            if not folder.strip():
+                raise ValueError("jit_cache must be None or a folder name, got an empty string")
+            object.__setattr__(self, "jit_cache", os.path.abspath(folder))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
