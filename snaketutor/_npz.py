@@ -126,8 +126,9 @@ def read_npz(path, *, names, max_bytes: int) -> tuple[dict, bool]:
         raise ValueError(f"it cannot be read as a result file ({_first_line(exc)})") from None
     except UnicodeDecodeError:
         raise ValueError("its archive holds a member name that is not text") from None
-    except OSError as exc:
-        raise ValueError(f"it cannot be read ({exc.strerror or _first_line(exc)})") from None
+    except OSError as exc:           # a seek outside the file, from a damaged directory
+        raise ValueError(f"it is not an intact zip archive, or cannot be read "
+                         f"({exc.strerror or _first_line(exc)})") from None
     verified = CHECKSUMS in raw
     if verified:
         _verify(raw)

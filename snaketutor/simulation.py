@@ -345,7 +345,8 @@ def _whole_numbers(source: str, name: str, arr: np.ndarray) -> np.ndarray:
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
             bad = arr[~np.isfinite(arr) | (arr != np.round(arr))][0]
-            raise ValueError(f"{source}: field {name!r} must hold whole numbers, got {bad!r}")
+            raise ValueError(f"{source}: field {name!r} must hold whole numbers, got "
+                             f"{float(bad)!r}")
     if arr.size and np.max(np.abs(arr.astype(float))) > 2.0 ** 53:
         raise ValueError(f"{source}: field {name!r} holds numbers beyond 2**53")
     return arr.astype(int)
