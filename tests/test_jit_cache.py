@@ -9,15 +9,21 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
+import shutil
+import signal
 import subprocess
+import sys
+import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import snaketutor._jit as jit_mod
 from snaketutor import _jitcc
-from snaketutor.mpc import ShapeMPC
+from snaketutor.mpc import ShapeMPC, SolverOptions
 from snaketutor.paths import Circle, Sinusoid
 from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
 
@@ -162,3 +168,147 @@ def test_a_read_only_cache_is_read_and_never_written(tmp_path, monkeypatch, refe
         assert set((cache / "scratch").iterdir()) <= scratch_before     # no new scratch
     finally:
         jit_mod.clear_caches()
+
+
+# ------------------------------------------------------------------ the cache's path, Ctrl-C
+
+GCC = shutil.which("gcc")
+
+#: A gcc in front of the real one: it logs every call, and for the MPC's own sources
+#: (``shape_mpc*``) it can hang ignoring Ctrl-C (``hang``) or fail (``fail``).
+FAKE_GCC = """#!/bin/sh
+echo "$*" >> "$FAKE_GCC_LOG"
+case "$*" in
+  *shape_mpc*" -c "*|*" -c "*shape_mpc*)
+    case "$FAKE_GCC_MODE" in
+      hang) echo $$ > "$FAKE_GCC_PID"; trap '' INT; exec sleep 600;;
+      fail) echo "fake gcc: refusing $*" >&2; exit 1;;
+    esac;;
+esac
+exec {gcc} "$@"
+"""
+
+
+@pytest.fixture()
+def fake_gcc(tmp_path):
+    """The environment of a process whose gcc is :data:`FAKE_GCC` (mode set by the test)."""
+    folder = tmp_path / "bin"
+    folder.mkdir()
+    script = folder / "gcc"
+    script.write_text(FAKE_GCC.format(gcc=shlex.quote(GCC)))
+    script.chmod(0o755)
+    env = dict(os.environ, PATH=f"{folder}{os.pathsep}{os.environ['PATH']}",
+               FAKE_GCC_LOG=str(tmp_path / "gcc.log"), FAKE_GCC_PID=str(tmp_path / "gcc.pid"),
+               FAKE_GCC_MODE="")
+    env.pop("SNAKETUTOR_JIT_CACHE", None)
+    return env
+
+
+BUILD = ("from snaketutor.mpc import ShapeMPC\n"
+         "from snaketutor.paths import Sinusoid\n"
+         "from snaketutor.scenario import paper_initial_state\n"
+         "mpc = ShapeMPC(Sinusoid(), horizon=0.5, jit=True, jit_cache='relcache')\n"
+         "print(float(mpc.solve(paper_initial_state(), current=(-0.2, 0.1)).u[0][0]).hex())\n")
+
+
+def _compiles(log: Path) -> list[str]:
+    """The calls that compiled one of the MPC's sources (not the probes, not linking)."""
+    calls = log.read_text().splitlines() if log.exists() else []
+    return [c for c in calls if " -c " in f" {c} " and "shape_mpc" in c]
+
+
+def _alive(pid: int) -> bool:
+    """Whether the process runs (a zombie, dead but not reaped, counts as ended)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+
+
+def test_a_relative_cache_is_made_absolute_and_caches_across_processes(tmp_path, fake_gcc):
+    """Two processes started in the same folder with ``jit_cache="relcache"``: the first
+    compiles into ./relcache (not into its scratch folder), the second compiles nothing."""
+    runs = []
+    for _ in range(2):
+        proc = subprocess.run([sys.executable, "-c", BUILD], cwd=tmp_path, env=fake_gcc,
+                              capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        runs.append((_compiles(tmp_path / "gcc.log"), float.fromhex(proc.stdout.split()[-1])))
+        (tmp_path / "gcc.log").unlink(missing_ok=True)
+        if len(runs) == 1:
+            objects = {p: p.stat().st_ino for p in (tmp_path / "relcache").glob("*.o")}
+    (first, u1), (second, u2) = runs
+    assert first and objects and len(objects) == len(first)
+    assert all(p.with_suffix(".json").exists() for p in objects)
+    assert second == []                                       # every object from the cache
+    assert {p: p.stat().st_ino for p in (tmp_path / "relcache").glob("*.o")} == objects
+    assert u1 == u2                                           # the same object, the same plan
+    assert not list((tmp_path / "relcache" / "scratch").rglob("*.o"))
+    assert SolverOptions(jit_cache="relcache").jit_cache == os.path.abspath("relcache")
+
+
+@pytest.mark.parametrize("empty", ["", "  "])
+def test_an_empty_cache_path_is_refused_by_name(empty):
+    with pytest.raises(ValueError, match="jit_cache must be None or a folder name, got an empty"):
+        SolverOptions(jit_cache=empty)
+    with pytest.raises(TypeError, match="jit_cache must be None or a folder name"):
+        SolverOptions(jit_cache=3)
+
+
+def test_a_compiler_that_fails_is_still_a_fallback_not_an_interrupt(tmp_path, fake_gcc,
+                                                                   monkeypatch, reference_u):
+    """gcc failing on the MPC's source (as a broken installation would): a warning, the
+    interpreter, the same plan; no KeyboardInterrupt."""
+    for key in ("PATH", "FAKE_GCC_LOG", "FAKE_GCC_PID"):
+        monkeypatch.setenv(key, fake_gcc[key])
+    monkeypatch.setenv("FAKE_GCC_MODE", "fail")
+    with pytest.warns(jit_mod.JITUnavailableWarning, match="JIT compilation failed"):
+        mpc = ShapeMPC(Sinusoid(), horizon=0.5, jit=True, jit_cache=str(tmp_path / "c"))
+    assert _compiles(tmp_path / "gcc.log")                   # it was tried
+    np.testing.assert_allclose(_first_inputs(mpc), reference_u, atol=1e-9)
+
+
+def _interrupt_compilation(cmd, cwd, env, pid_file):
+    """Run ``cmd`` in a session of its own, wait until the fake gcc hangs on the MPC's source,
+    send Ctrl-C to the session (as a terminal does); the finished process and gcc's pid."""
+    proc = subprocess.Popen(cmd, cwd=cwd, env=dict(env, FAKE_GCC_MODE="hang"),
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 600
+        while not pid_file.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert pid_file.exists(), "gcc was never called"
+        time.sleep(0.2)                                      # let the script reach its sleep
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode, out, err, int(pid_file.read_text())
+
+
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX process groups")
+def test_ctrl_c_during_compilation_interrupts_and_kills_the_compiler(tmp_path, fake_gcc):
+    code, _, err, gcc_pid = _interrupt_compilation([sys.executable, "-c", BUILD], tmp_path,
+                                                   fake_gcc, tmp_path / "gcc.pid")
+    assert code == -signal.SIGINT, err                       # an uncaught KeyboardInterrupt
+    assert "KeyboardInterrupt: the JIT compilation was interrupted" in err
+    assert "interpreted instead" not in err and "JITUnavailableWarning" not in err
+    assert not _alive(gcc_pid)                               # killed, although it ignores INT
+
+
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX process groups")
+def test_ctrl_c_during_compilation_in_the_command_line_exits_130(tmp_path, fake_gcc):
+    out_file = tmp_path / "out" / "run.npz"
+    cmd = [sys.executable, "-m", "snaketutor", "simulate", "--horizon", "0.5", "--duration",
+           "1", "--jit", "on", "--jit-cache", "relcache", "--out", str(out_file)]
+    code, out, err, gcc_pid = _interrupt_compilation(cmd, tmp_path, fake_gcc,
+                                                     tmp_path / "gcc.pid")
+    assert code == 130, err
+    assert err.strip().splitlines()[-1] == "interrupted (Ctrl-C); no file was written"
+    assert "Traceback" not in err and "interpreted instead" not in err
+    assert not out_file.exists() and not out_file.parent.exists()
+    assert not _alive(gcc_pid)
