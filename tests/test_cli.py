@@ -191,6 +191,48 @@ def test_unwritable_outputs_are_refused_before_the_run(tmp_path):
     assert blocker.read_text() == ""
 
 
+def test_every_destination_is_checked_before_the_run(tmp_path):
+    """A folder where a file goes, a figure's name taken by a folder, a CSV that cannot be
+    written: exit 2 naming the flag, before any work (nothing run, nothing written)."""
+    folder = tmp_path / "existing"
+    folder.mkdir()
+    (tmp_path / "looks.npz").mkdir()
+    figs = tmp_path / "figs"
+    (figs / "fig5_link_errors.png").mkdir(parents=True)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for argv, flag, why in (
+            (["simulate", *FAST, "--out", str(tmp_path / "looks.npz")], "--out", "a folder"),
+            (["simulate", *FAST, "--plot", str(figs)], "--plot", "is a folder"),
+            (["table1", "--quiet", "--cases", "T0.2", "--csv", str(folder)], "--csv",
+             "exists and is a folder"),
+            (["table1", "--quiet", "--cases", "T0.2", "--csv", str(blocker / "t.csv")], "--csv",
+             "is not a folder")):
+        code, out, err = run(argv)
+        assert code == 2, err
+        assert f"argument {flag}: " in err and why in err and "checked before the run" in err
+        assert "average link error" not in out and "T_mpc" not in out      # nothing was run
+    assert sorted(p.name for p in tmp_path.rglob("*")) == [
+        "a-file", "existing", "fig5_link_errors.png", "figs", "looks.npz"]
+
+
+def test_an_existing_output_is_replaced_whole(tmp_path):
+    target = tmp_path / "r.json"
+    target.write_text("old")
+    code, out, err = run(["simulate", *FAST, "--out", str(target)])
+    assert code == 0, err
+    assert len(json.loads(target.read_text())["t"]) == 11
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
+
+
+def test_the_jit_cache_flag_is_made_absolute_and_refused_empty(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    args = build_parser().parse_args(["simulate", "--jit-cache", "rel/cache"])
+    assert args.jit_cache == str(tmp_path / "rel" / "cache")
+    code, _, err = run(["simulate", *FAST, "--jit-cache="])
+    assert code == 2 and "argument --jit-cache: expected a folder name, got an empty one" in err
+
+
 def test_a_run_in_which_every_solve_failed_exits_non_zero():
     code, out, err = run(["simulate", *FAST, "--max-iter", "1", "--solver", "ipopt"])
     assert code == 1

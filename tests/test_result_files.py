@@ -652,3 +652,13 @@ def test_unwritable_destinations_are_named(tmp_path):
     assert unwritable_reason(blocker, folder=True) == f"{blocker} exists and is not a folder"
     assert unwritable_reason(blocker) == ""                               # replaced whole
     assert sorted(tmp_path.iterdir()) == sorted([folder, blocker])        # nothing left behind
+
+
+def test_a_table_that_fails_half_way_leaves_the_old_csv(tmp_path):
+    from snaketutor.tables import write_table1_csv
+
+    target = tmp_path / "table1.csv"
+    target.write_text("old\n")
+    with pytest.raises(TypeError, match="rows must be Table1Row objects"):
+        write_table1_csv([object()], target)
+    assert target.read_text() == "old\n" and list(tmp_path.iterdir()) == [target]
