@@ -39,7 +39,9 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - ``python -m snaketutor``         -- the command line (:mod:`snaketutor.cli`)
 
 Private: ``snaketutor._validation`` (the shared argument checks), ``snaketutor._jit`` and
-``snaketutor._jitcc`` (JIT compilation with gcc and its on-disk object cache).
+``snaketutor._jitcc`` (JIT compilation with gcc and its on-disk object cache),
+``snaketutor._files`` (files written whole or not at all, files read only when they are
+regular files) and ``snaketutor._npz`` (the result file's container, its checksums and caps).
 """
 
 from importlib import import_module

@@ -209,8 +209,8 @@ class SimulationResult:
     FORMAT = 3
 
     #: [bytes] The most a result's arrays and meta may hold, inflated, unless ``max_bytes``
-    #: says otherwise: 128 MiB, some 300 000 samples of the paper's robot with the kinematic
-    #: plant (about 420 bytes a sample), 100 000 with the dynamic one.
+    #: says otherwise: 128 MiB, some 280 000 samples of the paper's robot with the kinematic
+    #: plant (about 470 bytes a sample), 100 000 with the dynamic one (1.3 kB).
     MAX_BYTES = 1 << 27
 
     def save(self, filename, *, max_bytes: int = MAX_BYTES) -> FilePath:
