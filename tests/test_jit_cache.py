@@ -183,6 +183,7 @@ case "$*" in
     case "$FAKE_GCC_MODE" in
       hang) echo $$ > "$FAKE_GCC_PID"; trap '' INT; exec sleep 600;;
       fail) echo "fake gcc: refusing $*" >&2; exit 1;;
+      kill-wrapper) kill -KILL $PPID; exit 1;;
     esac;;
 esac
 exec {gcc} "$@"
@@ -267,6 +268,23 @@ def test_a_compiler_that_fails_is_still_a_fallback_not_an_interrupt(tmp_path, fa
         mpc = ShapeMPC(Sinusoid(), horizon=0.5, jit=True, jit_cache=str(tmp_path / "c"))
     assert _compiles(tmp_path / "gcc.log")                   # it was tried
     np.testing.assert_allclose(_first_inputs(mpc), reference_u, atol=1e-9)
+
+
+def test_a_wrapper_stopped_before_it_could_report_counts_as_interrupted(tmp_path, fake_gcc):
+    """Ctrl-C can reach the compiler wrapper before Python has installed its handler (it
+    then dies without a word); a compilation that failed and was never explained is taken
+    for an interrupt, never for a compiler that does not work. Shown with a wrapper killed
+    outright (SIGKILL, which no handler sees)."""
+    proc = subprocess.run([sys.executable, "-c", BUILD], cwd=tmp_path,
+                          env=dict(fake_gcc, FAKE_GCC_MODE="kill-wrapper"),
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == -signal.SIGINT, proc.stderr
+    assert "KeyboardInterrupt: the JIT compilation was interrupted" in proc.stderr
+    assert "interpreted instead" not in proc.stderr
+    assert jit_mod.compilation_interrupted([], RuntimeError("... Compilation failed. Tried"))
+    assert not jit_mod.compilation_interrupted([{"event": "failed", "code": 1}],
+                                               RuntimeError("Compilation failed. Tried"))
+    assert not jit_mod.compilation_interrupted([], RuntimeError("Cannot open function"))
 
 
 def _interrupt_compilation(cmd, cwd, env, pid_file):
