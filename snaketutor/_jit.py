@@ -269,12 +269,15 @@ def _report_refused(notes: list[dict]) -> None:
                           JITCacheWarning, stacklevel=4)
 
 
-def compilation_interrupted(notes: list[dict], failure: BaseException | None) -> bool:
-    """Whether a JIT build was stopped by Ctrl-C: the wrapper said so, or CasADi reports a
-    failed compilation that the wrapper never explained (it was stopped before it could)."""
+def compilation_interrupted(notes: list[dict], failure: BaseException | None, *,
+                            wrapped: bool = True) -> bool:
+    """Whether a JIT build was stopped by Ctrl-C: the wrapper said so, or (when the compiler
+    is the wrapper, ``wrapped``) CasADi reports a failed compilation that the wrapper never
+    explained: it was stopped before it could."""
     if any(note.get("event") == "interrupted" for note in notes):
         return True
-    return (isinstance(failure, RuntimeError) and "Compilation failed" in str(failure)
+    return (wrapped and isinstance(failure, RuntimeError)
+            and "Compilation failed" in str(failure)
             and not any(note.get("event") == "failed" for note in notes))
 
 
@@ -306,6 +309,7 @@ def generated_code_here(options: dict):
         os.chdir(here)
         notes = _notes(options)
         _report_refused(notes)
-        if not isinstance(failure, KeyboardInterrupt) and compilation_interrupted(notes,
-                                                                                  failure):
+        wrapped = "snaketutor._jitcc" in str(options["jit_options"].get("compiler", ""))
+        if not isinstance(failure, KeyboardInterrupt) and compilation_interrupted(
+                notes, failure, wrapped=wrapped):
             raise KeyboardInterrupt("the JIT compilation was interrupted") from None

@@ -8,6 +8,9 @@ the JIT cache. No timings are asserted.
 
 from __future__ import annotations
 
+import os
+import shlex
+import shutil
 import warnings
 
 import casadi as ca
@@ -273,22 +276,31 @@ def test_jit_without_a_compiler_warns_and_interprets(monkeypatch):
 
 
 def test_jit_compiler_cache_compiles_a_source_once(tmp_path, monkeypatch):
+    """gcc, found on PATH as the wrapper finds it, is a script that logs its calls and runs
+    the real one: the second compilation of a source comes from the cache."""
     if not jit_mod.compiler_available():
         pytest.skip("no C compiler")
     monkeypatch.setenv("SNAKETUTOR_JIT_CACHE", str(tmp_path / "cache"))
+    log, folder = tmp_path / "calls.log", tmp_path / "bin"
+    folder.mkdir()
+    (folder / "gcc").write_text(f'#!/bin/sh\necho "$*" >> {shlex.quote(str(log))}\n'
+                                f'exec {shlex.quote(shutil.which("gcc"))} "$@"\n')
+    (folder / "gcc").chmod(0o755)
+    monkeypatch.setenv("PATH", f"{folder}{os.pathsep}{os.environ['PATH']}")
     src = tmp_path / "f.c"
     src.write_text("double f(double x) { return 2.0 * x; }\n")
-    calls = []
-    real_call = _jitcc.subprocess.call
-    monkeypatch.setattr(_jitcc.subprocess, "call", lambda cmd: calls.append(cmd) or real_call(cmd))
+
+    def calls():
+        return [c for c in log.read_text().splitlines() if " -c " in c] if log.exists() else []
+
     for k in range(2):
         assert _jitcc.main(["-O1", "-fPIC", "-c", str(src), "-o", str(tmp_path / f"o{k}.o")]) == 0
-    assert len(calls) == 1                                     # the second came from the cache
+    assert len(calls()) == 1                                   # the second came from the cache
     assert (tmp_path / "o0.o").read_bytes() == (tmp_path / "o1.o").read_bytes()
     assert len(list((tmp_path / "cache").glob("*.o"))) == 1
     src.write_text("double f(double x) { return 3.0 * x; }\n")  # new source: compiled again
     assert _jitcc.main(["-O1", "-fPIC", "-c", str(src), "-o", str(tmp_path / "o2.o")]) == 0
-    assert len(calls) == 2
+    assert len(calls()) == 2
 
 
 def test_bad_jit_argument_is_refused():

@@ -285,6 +285,8 @@ def test_a_wrapper_stopped_before_it_could_report_counts_as_interrupted(tmp_path
     assert not jit_mod.compilation_interrupted([{"event": "failed", "code": 1}],
                                                RuntimeError("Compilation failed. Tried"))
     assert not jit_mod.compilation_interrupted([], RuntimeError("Cannot open function"))
+    assert not jit_mod.compilation_interrupted(                  # another compiler than ours
+        [], RuntimeError("Compilation failed. Tried"), wrapped=False)
 
 
 def _interrupt_compilation(cmd, cwd, env, pid_file):
