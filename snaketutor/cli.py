@@ -309,6 +309,8 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
     for flag, value in (("--joint-limit", args.joint_limit),):
         if not 0 < value < 180:
             sim_parser.error(f"argument {flag}: must be between 0 and 180 degrees, got {value:g}")
+    if args.plot is not None:
+        _plotting()                        # before the run: a broken matplotlib shows now
     try:
         path = path_from_spec(args.path)
     except (ValueError, TypeError) as exc:
@@ -420,23 +422,31 @@ def _current_and_estimate(args, sim_parser):
                                   measurement_noise=args.measurement_noise)
 
 
-def _plot(result, folder: FilePath, batch: FileBatch) -> None:
-    """Draw Figs. 4, 5 and 6 of ``result`` into the files :data:`FIGURE_FILES` of ``folder``,
-    staged in ``batch``."""
+def _plotting():
+    """matplotlib (without a display) and the figures of ``--plot``."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    from .figures import figure4_angles_velocities, figure5_link_errors, figure6_snapshots
+    from . import figures
+
+    return plt, figures
+
+
+def _plot(result, folder: FilePath, batch: FileBatch) -> None:
+    """Draw Figs. 4, 5 and 6 of ``result`` into the files :data:`FIGURE_FILES` of ``folder``,
+    staged in ``batch``."""
     from .scenario import SNAPSHOT_TIMES
+
+    plt, figures = _plotting()
 
     end = float(result.t[-1])
     times = [t for t in SNAPSHOT_TIMES if t <= end]       # the paper's times, if the run has them
     if len(times) < 2:
         times = [end * f for f in (0.2, 0.45, 0.7, 0.95)]
-    makers = (figure4_angles_velocities, figure5_link_errors,
-              lambda r: figure6_snapshots(r, times).figure)
+    makers = (figures.figure4_angles_velocities, figures.figure5_link_errors,
+              lambda r: figures.figure6_snapshots(r, times).figure)
     for name, make in zip(FIGURE_FILES, makers, strict=True):
         fig = make(result)
         try:
