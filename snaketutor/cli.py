@@ -491,22 +491,23 @@ def main(argv=None, *, stdout=None, stderr=None) -> int:
     """
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
-    parser = build_parser()
     session = _Session()
-    # argparse writes --help to sys.stdout and usage errors to sys.stderr
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        try:
-            args = parser.parse_args(argv)
-            if args.command == "simulate":
-                return _simulate(args, parser, stdout, stderr, session)
-            return _table1(args, parser, stdout, stderr, session)
-        except SystemExit as exc:          # argparse: --help (0) or an error (2)
-            return int(exc.code) if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-        except KeyboardInterrupt:
-            written = ", ".join(str(p) for p in session.written)
-            what = (f"the files written are complete: {written}" if written
-                    else "no file was written")
-            bar = session.progress
-            newline = "\n" if bar is not None and bar.unfinished else ""
-            print(f"{newline}interrupted (Ctrl-C); {what}", file=stderr)
-            return 130
+    try:
+        # argparse writes --help to sys.stdout and usage errors to sys.stderr
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            try:
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                if args.command == "simulate":
+                    return _simulate(args, parser, stdout, stderr, session)
+                return _table1(args, parser, stdout, stderr, session)
+            except SystemExit as exc:          # argparse: --help (0) or an error (2)
+                return (int(exc.code) if isinstance(exc.code, int)
+                        else (0 if exc.code is None else 2))
+    except KeyboardInterrupt:
+        written = ", ".join(str(p) for p in session.written)
+        what = f"the files written are complete: {written}" if written else "no file was written"
+        bar = session.progress
+        newline = "\n" if bar is not None and bar.unfinished else ""
+        print(f"{newline}interrupted (Ctrl-C); {what}", file=stderr)
+        return 130

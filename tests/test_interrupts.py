@@ -9,6 +9,7 @@ tests/test_jit_cache.py.)
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -166,7 +167,8 @@ def test_ctrl_c_in_the_command_line_leaves_all_outputs_or_none(tmp_path, when):
         else:
             _wait_for(err, b"100% (30/30)", proc)
             time.sleep(float(when.split("+")[1].split()[0]))
-        os.killpg(proc.pid, signal.SIGINT)
+        with contextlib.suppress(ProcessLookupError):         # it may have ended by now
+            os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=120)
         reader.join(timeout=30)
     finally:
