@@ -7,14 +7,19 @@ from deep inside numpy or a CasADi traceback.
 
 from __future__ import annotations
 
+import inspect
 import numbers
 import warnings
 
 import casadi as ca
 import numpy as np
 
+from .limits import ENVIRONMENT_VARIABLE, active_limits
+
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
 
+BOOLS = (bool, np.bool_)
+"""Booleans: never accepted where a number is asked for (True is not 1 m/s)."""
 
 
 def _beyond(value, maximum) -> str:
@@ -28,14 +33,104 @@ def is_symbolic(*values) -> bool:
     return any(isinstance(v, SYMBOLIC_TYPES) for v in values)
 
 
-def check_int(name: str, value, minimum: int | None = None) -> int:
-    """Return ``value`` as an ``int``; raise if it is not an integer (>= ``minimum``)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
+def check_int(name: str, value, minimum: int | None = None,
+              maximum: int | None = None) -> int:
+    """Return ``value`` as an ``int``; raise if it is not an integer (>= ``minimum``,
+    <= ``maximum``)."""
+    if isinstance(value, BOOLS) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {_shown(value)} "
+                        f"({type(value).__name__})")
     value = int(value)
     if minimum is not None and value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be an integer <= {maximum}, got {value}")
     return value
+
+
+def _shown(value) -> str:
+    """``repr(value)``, cut to 60 characters (a message must not print a huge array)."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_limit(limit: str, name: str, value: int, *, what: str = "") -> int:
+    """Return ``value`` when it is within the active limit ``limit`` of
+    :class:`snaketutor.limits.Limits`; raise a ValueError naming ``name``, the value and the
+    limit otherwise. ``what`` says what is counted when it is not the argument itself (e.g.
+    ``"duration / dt"``)."""
+    bound = getattr(active_limits(), limit)
+    if value > bound:
+        shown = f"{name} = {value}" if not what else f"{name}: {what} = {value}"
+        raise ValueError(f"{shown} is beyond the limit {limit} = {bound} "
+                         f"(snaketutor.limits.Limits); if you mean it, raise the limit: "
+                         f"limits=Limits({limit}=...), snaketutor.limits.override({limit}=...) "
+                         f"or the environment variable {ENVIRONMENT_VARIABLE}")
+    return value
+
+
+def check_links(name: str, value, minimum: int = 2) -> int:
+    """A number of links N: an integer >= ``minimum`` within the limit ``max_links``."""
+    return check_limit("max_links", name, check_int(name, value, minimum=minimum))
+
+
+def check_instance(name: str, value, kind, accepts: str):
+    """``value`` when it is an instance of ``kind`` (a class, a tuple of classes or a
+    runtime-checkable protocol); a class instead of an instance, or anything else, is refused
+    naming ``name`` and ``accepts`` (what the argument takes, in words)."""
+    if inspect.isclass(value):
+        raise TypeError(f"{name} must be {accepts}, got the class {value.__name__} itself: "
+                        f"pass an instance, e.g. {value.__name__}(...)")
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be {accepts}, got {_shown(value)} "
+                        f"({type(value).__name__})")
+    return value
+
+
+def check_callable(name: str, value, n_args: int, form: str):
+    """``value`` when it can be called with ``n_args`` positional arguments (``form`` shows
+    the call, e.g. ``"progress(done, total)"``); a class, a non-callable or a callable of
+    another arity is refused before it is ever called. A callable whose signature cannot be
+    read (some built-ins) is accepted."""
+    if inspect.isclass(value):
+        raise TypeError(f"{name} must be a callable {form}, got the class {value.__name__} "
+                        f"itself: pass an instance or a function")
+    if not callable(value):
+        raise TypeError(f"{name} must be a callable {form}, got {_shown(value)} "
+                        f"({type(value).__name__})")
+    try:
+        signature = inspect.signature(value)
+    except (TypeError, ValueError):
+        return value
+    try:
+        signature.bind(*range(n_args))
+    except TypeError as exc:
+        raise TypeError(f"{name} must be a callable {form} taking {n_args} positional "
+                        f"argument{'s' if n_args != 1 else ''}; {_callable_name(value)}"
+                        f"{signature} cannot be called so ({exc})") from None
+    return value
+
+
+def _callable_name(value) -> str:
+    return getattr(value, "__name__", type(value).__name__)
+
+
+def check_text(name: str, value, *, empty: bool = False) -> str:
+    """``value`` when it is a string (a non-empty one unless ``empty``)."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be text (a str), got {_shown(value)} "
+                        f"({type(value).__name__})")
+    if not empty and not value.strip():
+        raise ValueError(f"{name} must not be empty")
+    return value
+
+
+def check_flag(name: str, value) -> bool:
+    """``value`` when it is a boolean (True or False)."""
+    if not isinstance(value, BOOLS):
+        raise TypeError(f"{name} must be True or False, got {_shown(value)} "
+                        f"({type(value).__name__})")
+    return bool(value)
 
 
 MAX_MAGNITUDE = 1e9
@@ -47,8 +142,9 @@ def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = 
                maximum: float = MAX_MAGNITUDE) -> float:
     """Return ``value`` as a finite ``float``; optionally require it to be > 0 or >= 0; its
     magnitude must be at most ``maximum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    if isinstance(value, BOOLS) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {_shown(value)} "
+                        f"({type(value).__name__})")
     value = float(value)
     if not np.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")
@@ -69,8 +165,11 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
 
     With ``last_dim`` the array must have at least one axis whose last length is ``last_dim``.
     """
-    if isinstance(value, (str, bytes)):
+    if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}")
+    if _holds_bool(value):
+        raise TypeError(f"{name} must be real numbers, got booleans (True is not 1): "
+                        f"{_shown(value)}")
     try:
         if np.iscomplexobj(value):
             raise np.exceptions.ComplexWarning
@@ -94,6 +193,19 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
         raise ValueError(f"{name} must contain values of at most {maximum:g} in magnitude, got "
                          f"{_beyond(np.abs(arr).max(), maximum)}")
     return arr
+
+
+def _holds_bool(value, depth: int = 0) -> bool:
+    """Whether an array or a (nested) sequence holds booleans."""
+    if isinstance(value, BOOLS):
+        return True
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "b":
+            return True
+        return value.dtype.kind == "O" and any(_holds_bool(v, depth + 1) for v in value.flat)
+    if isinstance(value, (list, tuple)) and depth < 32:
+        return any(_holds_bool(v, depth + 1) for v in value)
+    return False
 
 
 def check_broadcast(names: tuple[str, str], a: np.ndarray, b: np.ndarray) -> tuple:
@@ -143,7 +255,51 @@ def whole_multiple(name: str, value: float, step: float, step_name: str = "dt") 
 
 
 def check_progress(progress) -> None:
-    """``progress`` must be None or a callable ``progress(done, total)``."""
-    if progress is not None and not callable(progress):
-        raise TypeError(f"progress must be None or a callable progress(done, total), got "
-                        f"{type(progress).__name__}")
+    """``progress`` must be None or a callable ``progress(done, total)`` (checked before a
+    run starts: a class, or a function of another arity, is refused at once)."""
+    if progress is not None:
+        check_callable("progress", progress, 2, "progress(done, total)")
+
+
+def check_window(name: str, window) -> tuple[float, float, float, float]:
+    """A plotting or sampling window ``(x_min, x_max, y_min, y_max)`` [m]: four finite real
+    numbers with ``x_min < x_max`` and ``y_min < y_max``."""
+    arr = as_finite_array(name, window)
+    if arr.shape != (4,):
+        raise ValueError(f"{name} must be (x_min, x_max, y_min, y_max) in metres, got shape "
+                         f"{arr.shape}")
+    x0, x1, y0, y1 = (float(v) for v in arr)
+    if not (x1 > x0 and y1 > y0):
+        raise ValueError(f"{name} must have x_min < x_max and y_min < y_max, got "
+                         f"{(x0, x1, y0, y1)}")
+    return x0, x1, y0, y1
+
+
+def check_resolution(name: str, value, *, minimum: int = 2, dims: int = 2) -> int:
+    """A grid resolution: an integer >= ``minimum`` whose ``value ** dims`` points are within
+    the limit ``max_grid_points``."""
+    value = check_int(name, value, minimum=minimum)
+    check_limit("max_grid_points", name, value ** dims,
+                what=f"{name}^{dims} grid points" if dims > 1 else "grid points")
+    return value
+
+
+def check_figsize(name: str, value):
+    """None, or a figure size ``(width, height)`` in inches, each in (0, 100]."""
+    if value is None:
+        return None
+    arr = as_finite_array(name, value)
+    if arr.shape != (2,) or not np.all(arr > 0) or np.any(arr > 100):
+        raise ValueError(f"{name} must be (width, height) in inches, each > 0 and <= 100, "
+                         f"got {_shown(value)}")
+    return float(arr[0]), float(arr[1])
+
+
+def check_axes(name: str, ax, *, optional: bool = True):
+    """None (when ``optional``) or a matplotlib Axes."""
+    if ax is None and optional:
+        return None
+    from matplotlib.axes import Axes
+
+    return check_instance(name, ax, Axes, "a matplotlib Axes" + (" or None" if optional
+                                                                  else ""))

@@ -86,6 +86,50 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
     pass
 
 
+def _add_limit_flag(sub) -> None:
+    from .limits import Limits
+
+    sub.add_argument("--limit", action="append", default=[], metavar="NAME=VALUE",
+                     help="raise (or lower) a bound on the work of the run, e.g. "
+                          "max_samples=60000; NAME one of " + ", ".join(Limits.field_names())
+                          + " (snaketutor.limits.Limits, where the defaults are explained)")
+
+
+def _limits_from(args, sub_parser):
+    """The limits of the run: the active ones with every ``--limit NAME=VALUE`` applied."""
+    from .limits import active_limits, limits_from_text
+
+    if any(not entry.strip() for entry in args.limit):
+        sub_parser.error("argument --limit: expected NAME=VALUE, got an empty value")
+    try:
+        return limits_from_text(",".join(args.limit), "argument --limit",
+                                base=active_limits())
+    except (TypeError, ValueError) as exc:
+        sub_parser.error(str(exc))
+
+
+def _with_flag(message: str, sub_parser) -> str:
+    """A package error as the command line reports it: prefixed ``argument --flag:`` when it
+    begins with the name of a setting that has a flag (``horizon must be ...``)."""
+    first = message.split(" ", 1)[0].rstrip(":,")
+    for action in sub_parser._actions:
+        if action.dest == first and action.option_strings:
+            return f"argument {action.option_strings[0]}: {message}"
+    return message
+
+
+def _degrees(sub_parser, flag: str, value: float, *, positive: bool = False,
+             below: float | None = None) -> None:
+    """A flag in degrees checked in degrees (before it becomes radians)."""
+    if positive and not value > 0:
+        sub_parser.error(f"argument {flag}: must be > 0 degrees, got {value:g}")
+    if below is not None and not value < below:
+        sub_parser.error(f"argument {flag}: must be below {below:g} degrees, got {value:g}")
+    if abs(value) > 1e9:
+        sub_parser.error(f"argument {flag}: must be at most 1e+09 degrees in magnitude, got "
+                         f"{value:g}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m snaketutor`` (two subcommands)."""
     from .paths import PATH_SPECS
@@ -200,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "fig6_snapshots.png into DIR (created if needed)")
     o.add_argument("--json", action="store_true", help="print the metrics as JSON")
     o.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    _add_limit_flag(sim)
 
     tab = sub.add_parser(
         "table1", formatter_class=_Formatter,
@@ -217,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="l [m] (not stated in the paper)")
     tab.add_argument("--csv", default=None, metavar="FILE", help="also write the table as CSV")
     tab.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    _add_limit_flag(tab)
     parser.subcommands = {"simulate": sim, "table1": tab}   # for errors named by subcommand
     return parser
 
@@ -252,24 +298,32 @@ def _print_metrics(metrics: dict, stream) -> None:
 def _simulate(args, parser, stdout, stderr) -> int:
     import numpy as np
 
+    from .limits import override
     from .mpc import ShapeMPC
     from .obstacles import load_obstacles
     from .paths import path_from_spec
     from .progress import TextProgress
-    from .simulation import simulate
+    from .simulation import FAILURE_WARNING_FRACTION, simulate
 
     sim_parser = parser.subcommands["simulate"]
     if args.out is not None and FilePath(args.out).suffix not in (".npz", ".json"):
         sim_parser.error(f"argument --out: {args.out!r} must end in .npz or .json")
     for flag, target, folder in (("--out", args.out, False), ("--plot", args.plot, True)):
+        if target is not None and not target.strip():
+            sim_parser.error(f"argument {flag}: must name a {'folder' if folder else 'file'}, "
+                             "got an empty name")
         if target is not None:
             why = _unwritable(FilePath(target), folder)
             if why:
                 sim_parser.error(f"argument {flag}: {target!r} cannot be written ({why}); "
                                  "checked before the run")
-    for flag, value in (("--joint-limit", args.joint_limit),):
-        if not 0 < value < 180:
-            sim_parser.error(f"argument {flag}: must be between 0 and 180 degrees, got {value:g}")
+    if not 0 < args.joint_limit < 180:
+        sim_parser.error(f"argument --joint-limit: must be between 0 and 180 degrees, got "
+                         f"{args.joint_limit:g}")
+    _degrees(sim_parser, "--angular-rate-limit", args.angular_rate_limit, positive=True)
+    if args.current_rotate is not None:
+        _degrees(sim_parser, "--current-rotate", args.current_rotate)
+    limits = _limits_from(args, sim_parser)
     try:
         path = path_from_spec(args.path)
     except (ValueError, TypeError) as exc:
@@ -292,18 +346,19 @@ def _simulate(args, parser, stdout, stderr) -> int:
         extra["link_weights"] = args.link_weights
     try:
         jit = {"auto": None, "on": True, "off": False}[args.jit]
-        mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
-        q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
-        progress = None if args.quiet else TextProgress("simulate", stream=stderr)
         current, estimate = _current_and_estimate(args, sim_parser)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", RuntimeWarning)
-            result = simulate(mpc, q0, args.duration, current, estimate=estimate,
-                              seed=args.seed, progress=progress,
-                              measurement_noise=args.measurement_noise,
-                              obstacles=field or None)
+        with override(limits):
+            mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
+            q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
+            progress = None if args.quiet else TextProgress("simulate", stream=stderr)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", RuntimeWarning)
+                result = simulate(mpc, q0, args.duration, current, estimate=estimate,
+                                  seed=args.seed, progress=progress,
+                                  measurement_noise=args.measurement_noise,
+                                  obstacles=field or None)
     except (ValueError, TypeError) as exc:
-        sim_parser.error(str(exc))
+        sim_parser.error(_with_flag(str(exc), sim_parser))
     for w in caught:
         print(f"warning: {str(w.message).splitlines()[0]}", file=stderr)
     n_solves = len(result.solve_times)
@@ -312,6 +367,7 @@ def _simulate(args, parser, stdout, stderr) -> int:
         print(f"error: every one of the {n_solves} solves failed, so the run says nothing "
               f"about the controller; the first failure: {first}", file=stderr)
         return 1
+    too_many = len(result.failures) > FAILURE_WARNING_FRACTION * n_solves
     if args.json:
         print(json.dumps(result.metrics, indent=2), file=stdout)
     else:
@@ -339,6 +395,11 @@ def _simulate(args, parser, stdout, stderr) -> int:
     if args.plot is not None:
         for name in _plot(result, FilePath(args.plot)):
             print(f"wrote {name}", file=stdout)
+    if too_many:
+        print(f"error: {len(result.failures)} of the {n_solves} solves failed (more than "
+              f"{FAILURE_WARNING_FRACTION:.0%}), so the metrics describe the fallback inputs "
+              "more than the controller (exit code 1)", file=stderr)
+        return 1
     return 0
 
 
@@ -428,17 +489,20 @@ def _plot(result, folder: FilePath) -> list[FilePath]:
 
 
 def _table1(args, parser, stdout, stderr) -> int:
+    from .limits import override
     from .progress import TextProgress
     from .studies.table1 import table1
     from .tables import format_table1, write_table1_csv
 
     tab_parser = parser.subcommands["table1"]
+    limits = _limits_from(args, tab_parser)
     progress = None if args.quiet else TextProgress("table1", stream=stderr)
     try:
-        rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
-                      half_length=args.half_length, keep_results=False)
+        with override(limits):
+            rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
+                          half_length=args.half_length, keep_results=False)
     except (ValueError, TypeError) as exc:
-        tab_parser.error(str(exc))
+        tab_parser.error(_with_flag(str(exc), tab_parser))
     print(format_table1(rows), file=stdout)
     print(f"\n(our numbers: {args.duration:g} s per case; solve times are wall times on this "
           f"machine)", file=stdout)
@@ -456,6 +520,14 @@ def main(argv=None, *, stdout=None, stderr=None) -> int:
     0 on success; 2 for a bad flag or value (argparse's convention), with the message on
     stderr.
     """
+    for name, stream in (("stdout", stdout), ("stderr", stderr)):
+        if stream is not None and not callable(getattr(stream, "write", None)):
+            raise TypeError(f"{name} must be None or a text stream with a write method, got "
+                            f"{type(stream).__name__}")
+    if argv is not None and (not isinstance(argv, (list, tuple)) or not all(
+            isinstance(a, str) for a in argv)):
+        raise TypeError(f"argv must be None or a list of strings (the arguments after the "
+                        f"program's name), got {str(argv)[:60]!r}")
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
     parser = build_parser()

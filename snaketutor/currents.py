@@ -28,7 +28,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import as_finite_array, check_current, check_int, check_real
+from ._validation import (
+    as_finite_array,
+    check_callable,
+    check_current,
+    check_int,
+    check_limit,
+    check_real,
+    check_text,
+)
+from .limits import using
 from .scenario import PAPER_CURRENT
 
 __all__ = ["StepCurrent", "RotatingCurrent", "TidalCurrent", "RandomWalkCurrent",
@@ -159,16 +168,22 @@ class RandomWalkCurrent:
         ``V_0`` [m/s], default the paper's current.
     seed : int
         Seed of ``numpy.random.default_rng``.
+    limits : snaketutor.limits.Limits, optional
+        ``duration / dt`` intervals at most ``max_random_walk_steps`` (all drawn at once);
+        default the active limits.
     """
 
     def __init__(self, process_std: float = 0.2, dt: float = 0.1, duration: float = 15.0,
-                 start=PAPER_CURRENT, seed: int = 0):
+                 start=PAPER_CURRENT, seed: int = 0, *, limits=None):
         self.process_std = check_real("process_std", process_std, nonnegative=True)
         self.dt = check_real("dt", dt, positive=True)
         self.duration = check_real("duration", duration, positive=True)
         self.start = _pair("start", start)
         self.seed = check_int("seed", seed, minimum=0)
-        n = int(math.ceil(self.duration / self.dt - 1e-9)) + 1
+        with using(limits):
+            n = check_limit("max_random_walk_steps", "duration",
+                            int(math.ceil(self.duration / self.dt - 1e-9)) + 1,
+                            what="duration / dt intervals")
         rng = np.random.default_rng(self.seed)
         self._a = rng.normal(0.0, self.process_std, (n, 2))
         self._v = np.vstack([self.start, self.start + self.dt * np.cumsum(self._a, axis=0)])
@@ -198,6 +213,10 @@ def is_time_varying(current) -> bool:
 def evaluate_current(current: Callable, t: float, name: str = "current") -> np.ndarray:
     """``current(t)`` checked: a finite array of shape (2,), or a ValueError naming ``name``
     and ``t``."""
+    check_text("name", name)
+    if not callable(current) or isinstance(current, type):
+        check_callable(name, current, 1, f"{name}(t) -> (V_cx, V_cy)")
+    t = check_real("t", t)
     try:
         value = current(t)
     except Exception as exc:   # the user's function failed: say where
@@ -223,7 +242,9 @@ def check_current_profile(name: str, current):
         When a constant is not a finite pair, or a function's value at ``t = 0`` is not (the
         message names ``name``).
     """
+    check_text("name", name)
     if callable(current):
+        check_callable(name, current, 1, f"{name}(t) -> (V_cx, V_cy)")
         evaluate_current(current, 0.0, name)
         return current
     return check_current(name, current)
@@ -231,7 +252,9 @@ def check_current_profile(name: str, current):
 
 def current_samples(current, t) -> np.ndarray:
     """The current at the times ``t`` (array of shape (n,)) as an array (n, 2)."""
-    t = np.atleast_1d(np.asarray(t, dtype=float))
+    t = np.atleast_1d(as_finite_array("t", t))
+    if t.ndim != 1:
+        raise ValueError(f"t must be a 1-D array of times [s], got shape {t.shape}")
     if not callable(current):
         return np.tile(check_current("current", current), (t.size, 1))
     return np.array([evaluate_current(current, float(ti)) for ti in t])
@@ -244,6 +267,7 @@ def parse_current_step(text: str, before=PAPER_CURRENT) -> StepCurrent:
     >>> parse_current_step("6:0.25,-0.2")
     StepCurrent(t_step=6.0, after=(0.25, -0.2), before=(-0.2, 0.1))
     """
+    check_text("text", text)
     try:
         t_text, v_text = text.split(":")
         vx, vy = (float(v) for v in v_text.split(","))

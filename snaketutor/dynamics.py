@@ -42,7 +42,10 @@ import numpy as np
 from ._validation import (
     as_finite_array,
     check_current,
+    check_flag,
     check_int,
+    check_limit,
+    check_links,
     check_real,
 )
 from .kinematics import k_matrix, link_velocities
@@ -111,7 +114,7 @@ def fluid_parameters(half_length: float = 0.2, a: float = 0.03, b: float = 0.05,
 
 
 def _pair(name, value, default):
-    if value is None:
+    if value is None and default is not None:
         value = default
     arr = as_finite_array(name, value)
     if arr.shape != (2,) or np.any(arr < 0):
@@ -144,6 +147,23 @@ def link_fluid_forces(theta, link_velocity, link_acceleration, theta_dot, curren
     f_added, f_drag : ndarray, shape (2, N)
         [N], the x- and y-forces on every link.
     """
+    theta = as_finite_array("theta", theta)
+    if theta.ndim != 1 or theta.size == 0:
+        raise ValueError(f"theta must be the N link angles, shape (N,), got {theta.shape}")
+    n = theta.size
+    theta_dot = as_finite_array("theta_dot", theta_dot)
+    link_velocity = as_finite_array("link_velocity", link_velocity)
+    link_acceleration = as_finite_array("link_acceleration", link_acceleration)
+    for name, arr, shape in (("theta_dot", theta_dot, (n,)),
+                             ("link_velocity", link_velocity, (2, n)),
+                             ("link_acceleration", link_acceleration, (2, n))):
+        if arr.shape != shape:
+            raise ValueError(f"{name} must have shape {shape}, as theta has {n} links, got "
+                             f"{arr.shape}")
+    current = check_current("current", current)
+    added_mass = check_real("added_mass", added_mass, nonnegative=True)
+    linear_drag = _pair("linear_drag", linear_drag, None)
+    quadratic_drag = _pair("quadratic_drag", quadratic_drag, None)
     s, c = np.sin(theta), np.cos(theta)
     mu = added_mass
     Vx, Vy = current
@@ -227,10 +247,9 @@ class SnakeDynamics:
     def __init__(self, n_links: int = 6, half_length: float = 0.2, *, mass=None, inertia=None,
                  added_mass=None, added_inertia=None, linear_drag=None, quadratic_drag=None,
                  rotational_drag=None, fluid: bool = True):
-        self.n_links = check_int("n_links", n_links, minimum=2)
+        self.n_links = check_links("n_links", n_links)
         self.half_length = check_real("half_length", half_length, positive=True)
-        if not isinstance(fluid, bool):
-            raise TypeError(f"fluid must be True or False, got {fluid!r}")
+        check_flag("fluid", fluid)
         self.fluid = fluid
         ref = fluid_parameters(self.half_length)
         self.mass = check_real("mass", ref.mass if mass is None else mass, positive=True)
@@ -387,7 +406,8 @@ class SnakeDynamics:
         q, qdot, tau = self._q("q", q), self._q("qdot", qdot), self._q("forces", forces)
         dt = check_real("dt", dt, positive=True)
         vc = check_current("current", current)
-        substeps = check_int("substeps", substeps, minimum=1)
+        substeps = check_limit("max_integration_steps", "substeps",
+                               check_int("substeps", substeps, minimum=1))
         x = np.concatenate([q, qdot])
         h = dt / substeps
         for _ in range(substeps):

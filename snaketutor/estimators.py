@@ -30,7 +30,7 @@ import inspect
 
 import numpy as np
 
-from ._validation import check_int, check_real
+from ._validation import as_finite_array, check_int, check_real
 from .currents import check_current_profile, evaluate_current
 from .kalman import KalmanCurrent
 from .scenario import STOCHASTIC_STD
@@ -44,6 +44,16 @@ def _current_at(current, t: float) -> np.ndarray:
     if callable(current):
         return evaluate_current(current, t)
     return current.copy()
+
+
+def _measured(t, measurement):
+    """``(t, measurement)`` checked: a time [s] and a finite configuration (p, theta)."""
+    t = check_real("t", t)
+    y = as_finite_array("measurement", measurement)
+    if y.ndim != 1 or y.size < 4:
+        raise ValueError(f"measurement must be a configuration (p_x, p_y, theta_1..theta_N), "
+                         f"N >= 2, got shape {y.shape}")
+    return t, y
 
 
 class _ExactState:
@@ -69,9 +79,11 @@ class KnownCurrent(_ExactState):
 
     def __init__(self, current, seed: int = 0):
         self.current = check_current_profile("current", current)
+        check_int("seed", seed, minimum=0)
 
     def estimate(self, t: float, measurement):
-        return measurement, _current_at(self.current, t)
+        t, y = _measured(t, measurement)
+        return y, _current_at(self.current, t)
 
 
 class StochasticCurrent(_ExactState):
@@ -96,10 +108,14 @@ class StochasticCurrent(_ExactState):
         self.reset(None)
 
     def reset(self, q0) -> None:
+        """Restart the draws (``q0``, the start, is not needed: None or a configuration)."""
+        if q0 is not None:
+            as_finite_array("q0", q0)
         self._rng = np.random.default_rng(self.seed)
 
     def estimate(self, t: float, measurement):
-        return measurement, self._rng.normal(_current_at(self.current, t), self.std)
+        t, y = _measured(t, measurement)
+        return y, self._rng.normal(_current_at(self.current, t), self.std)
 
 
 class UnknownCurrent(_ExactState):
@@ -115,9 +131,11 @@ class UnknownCurrent(_ExactState):
 
     def __init__(self, current=(0.0, 0.0), seed: int = 0):
         check_current_profile("current", current)
+        check_int("seed", seed, minimum=0)
 
     def estimate(self, t: float, measurement):
-        return measurement, np.zeros(2)
+        _, y = _measured(t, measurement)
+        return y, np.zeros(2)
 
 
 ESTIMATORS = {
@@ -137,6 +155,7 @@ def make_estimator(name: str, current, seed: int = 0, measurement_noise: float =
     if not isinstance(name, str) or name not in ESTIMATORS:
         raise ValueError(f"estimate must be one of {tuple(ESTIMATORS)}, got {name!r}")
     cls = ESTIMATORS[name]
+    seed = check_int("seed", seed, minimum=0)
     noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
     if "measurement_noise" in inspect.signature(cls).parameters:
         return cls(current, seed=seed, measurement_noise=noise)

@@ -41,11 +41,12 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 from scipy import stats
 
-from ._validation import as_finite_array, check_current, check_int, check_real
+from ._validation import as_finite_array, check_current, check_int, check_real, check_text
 
 __all__ = ["KalmanCurrent", "DEFAULT_PROCESS_STD", "MIN_MEASUREMENT_STD",
            "DEFAULT_INITIAL_CURRENT_STD", "transition_matrices", "scalar_steady_gain",
-           "alpha_beta_gains", "steady_noise_std", "nees", "nees_bounds"]
+           "alpha_beta_gains", "steady_noise_std", "nees", "nees_bounds", "check_covariance",
+           "SYMMETRY_TOLERANCE"]
 
 DEFAULT_PROCESS_STD = 0.2
 """[m/s^2] the filter's default sigma_a: how fast it believes the current may change."""
@@ -140,6 +141,9 @@ def steady_noise_std(dt: float, process_std: float, measurement_std: float) -> f
     """
     from scipy.linalg import solve_discrete_lyapunov
 
+    if check_real("process_std", process_std, nonnegative=True) == 0:
+        raise ValueError("process_std must be > 0 here: with sigma_a = 0 the steady-state "
+                         "filter stops updating and its error has no steady state")
     alpha, beta_dt = alpha_beta_gains(dt, process_std, measurement_std)
     F = np.array([[1.0, dt], [0.0, 1.0]])
     K = np.array([[alpha], [beta_dt]])
@@ -160,10 +164,51 @@ def nees(errors, covariances) -> np.ndarray:
     """
     e = as_finite_array("errors", errors)
     P = as_finite_array("covariances", covariances)
+    if e.ndim == 0 or e.shape[-1] == 0:
+        raise ValueError(f"errors must have shape (..., n) with n >= 1, got {e.shape}")
     if P.shape != e.shape + e.shape[-1:]:
         raise ValueError(f"covariances must have shape {e.shape + e.shape[-1:]} for errors "
                          f"of shape {e.shape}, got {P.shape}")
+    check_covariance("covariances", P)
     return np.einsum("...i,...i->...", e, np.linalg.solve(P, e[..., None])[..., 0])
+
+
+SYMMETRY_TOLERANCE = 1e-9
+"""A covariance counts as symmetric when ``|P - P^T| <= 1e-9 max|P|`` entry by entry: far
+above the round-off of a filter's update (a few ulp of ``max|P|``), far below any asymmetry
+that would be a mistake."""
+
+
+def _index(P, i: int) -> str:
+    """``[i, j]``: where the ``i``-th matrix of the flattened batch of ``P`` sits."""
+    batch = P.shape[:-2]
+    return "" if not batch else str([int(j) for j in np.unravel_index(i, batch)]).replace(" ", "")
+
+
+def check_covariance(name: str, P) -> np.ndarray:
+    """``P`` (shape (..., n, n)) when every matrix is symmetric (within
+    :data:`SYMMETRY_TOLERANCE`) and positive definite (it has a Cholesky factor); otherwise a
+    ValueError naming ``name`` and the first matrix that is not."""
+    check_text("name", name)
+    P = as_finite_array(name, P)
+    if P.ndim < 2 or P.shape[-1] != P.shape[-2]:
+        raise ValueError(f"{name} must be square matrices (..., n, n), got shape {P.shape}")
+    flat = P.reshape((-1,) + P.shape[-2:])
+    scale = np.abs(flat).max(axis=(1, 2), initial=0.0)
+    asymmetry = np.abs(flat - flat.transpose(0, 2, 1)).max(axis=(1, 2), initial=0.0)
+    bad = np.nonzero(asymmetry > SYMMETRY_TOLERANCE * scale)[0]
+    if bad.size:
+        i = bad[0]
+        raise ValueError(f"{name}{_index(P, i)} must be symmetric (a covariance), got an "
+                         f"asymmetry of {asymmetry[i]:.3g}")
+    try:
+        np.linalg.cholesky(flat)
+    except np.linalg.LinAlgError:
+        smallest = np.linalg.eigvalsh(flat).min(axis=1)
+        i = int(np.argmax(smallest <= 0)) if np.any(smallest <= 0) else int(np.argmin(smallest))
+        raise ValueError(f"{name}{_index(P, i)} must be positive definite (a covariance): its "
+                         f"smallest eigenvalue is {smallest[i]:.3g}") from None
+    return P
 
 
 def nees_bounds(dim: int, runs: int = 1, confidence: float = 0.95):
@@ -244,7 +289,10 @@ class KalmanCurrent:
                 f"process_std={self.process_std:g})")
 
     def reset(self, q0) -> None:
-        """Forget everything: the next measurement starts the filter."""
+        """Forget everything: the next measurement starts the filter (``q0``, the start, is
+        not needed: None or a finite configuration)."""
+        if q0 is not None:
+            as_finite_array("q0", q0)
         self.filter = None
         self.history = []
         self._u = np.zeros(2)
@@ -269,14 +317,18 @@ class KalmanCurrent:
     def estimate(self, t: float, measurement):
         """Predict to ``t`` with the last applied input, update with the measured ``p``;
         return ``(q_hat, V_c_hat)``."""
+        t = check_real("t", t)
         y = as_finite_array("measurement", measurement)
+        if y.ndim != 1 or y.size < 4:
+            raise ValueError(f"measurement must be a configuration (p_x, p_y, theta_1.."
+                             f"theta_N), N >= 2, got shape {y.shape}")
         z = y[:2]
         innovation = np.zeros(2)
         if self.filter is None:
             self._start(z)
         else:
             kf = self.filter
-            dt = float(t) - self._t
+            dt = t - self._t
             if dt <= 0:
                 raise ValueError(f"t must increase between estimates, got {t} after {self._t}")
             if self._dt is None or abs(dt - self._dt) > 1e-12:
@@ -296,4 +348,8 @@ class KalmanCurrent:
     def applied(self, u) -> None:
         """Remember ``u_p``, the commanded velocity of the centre of mass, for the next
         prediction."""
-        self._u = as_finite_array("u", u)[:2].copy()
+        u = as_finite_array("u", u)
+        if u.ndim != 1 or u.size < 4:
+            raise ValueError(f"u must be the input (u_px, u_py, u_theta1..), shape (N+2,), got "
+                             f"shape {u.shape}")
+        self._u = u[:2].copy()

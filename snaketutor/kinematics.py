@@ -23,7 +23,9 @@ import numpy as np
 from ._validation import (
     as_finite_array,
     check_int,
+    check_links,
     check_real,
+    check_text,
     is_symbolic,
     symbolic_length,
 )
@@ -71,7 +73,7 @@ def addition_matrix(n: int) -> np.ndarray:
     array([[1., 1., 0.],
            [0., 1., 1.]])
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     return np.eye(n - 1, n) + np.eye(n - 1, n, k=1)
 
 
@@ -100,7 +102,7 @@ def difference_matrix(n: int) -> np.ndarray:
     array([[ 1., -1.,  0.],
            [ 0.,  1., -1.]])
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     return np.eye(n - 1, n) - np.eye(n - 1, n, k=1)
 
 
@@ -139,7 +141,7 @@ def k_matrix(n: int) -> np.ndarray:
     array([[ 0.5, -0.5],
            [ 0.5, -0.5]])
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     return _k_matrix_cached(n).copy()
 
 
@@ -149,6 +151,7 @@ def n_links_of(q, n_links: int | None = None, name: str = "q") -> int:
     Raises a clear error when ``q`` is too short (fewer than 2 links), is not a vector, or
     (when ``n_links`` is given) does not have length ``n_links + 2``.
     """
+    check_text("name", name)
     if n_links is not None:
         n_links = check_int("n_links", n_links, minimum=2)
     if is_symbolic(q):

@@ -37,7 +37,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_int, check_progress
+from ._validation import check_callable, check_int, check_limit, check_links, check_progress
 from .mpc import MPCSolveError
 
 __all__ = ["Controller", "Plant", "Estimator", "Sample", "ClosedLoop", "input_after_failure",
@@ -171,12 +171,31 @@ def _lookup(obj, name):
         return None
 
 
+def _check_observers(observers, n_args: int, form: str) -> tuple:
+    """``observers`` as a tuple of callables that take ``n_args`` positional arguments."""
+    if isinstance(observers, (str, bytes)) or not isinstance(observers, Iterable) or \
+            callable(observers):
+        raise TypeError(f"observers must be a list of callables {form}, got "
+                        f"{type(observers).__name__}")
+    observers = tuple(observers)
+    for i, observe in enumerate(observers):
+        check_callable(f"observers[{i}]", observe, n_args, form)
+    return observers
+
+
 def input_after_failure(last_plan, since: int, n_links: int) -> np.ndarray:
     """The input applied when a solve fails: the last successful plan's input ``since``
     samples after it was made (its last input once it runs out), zero without any plan."""
+    since = check_int("since", since, minimum=0)
+    n_links = check_links("n_links", n_links)
     if last_plan is None:
         return np.zeros(n_links + 2)
-    return last_plan.u[min(since, len(last_plan.u) - 1)]
+    u = getattr(last_plan, "u", None)
+    if inspect.isclass(last_plan) or not isinstance(u, np.ndarray) or u.ndim != 2 or \
+            len(u) == 0 or u.shape[1] != n_links + 2:
+        raise TypeError(f"last_plan must be None or a plan whose inputs u have shape (M, "
+                        f"{n_links + 2}) (an MPCPlan), got {type(last_plan).__name__}")
+    return u[min(since, len(u) - 1)]
 
 
 class ClosedLoop:
@@ -203,6 +222,10 @@ class ClosedLoop:
     def __init__(self, controller, plant, estimator, q0, *, failures=(MPCSolveError,)):
         for name, obj, members in (("controller", controller, _CONTROLLER),
                                    ("plant", plant, _PLANT), ("estimator", estimator, _ESTIMATOR)):
+            if inspect.isclass(obj):
+                raise TypeError(f"{name} must be an object with the {name.capitalize()} "
+                                f"protocol of snaketutor.loop, got the class {obj.__name__} "
+                                f"itself: pass an instance, e.g. {obj.__name__}(...)")
             missing = [m for m in members if _lookup(obj, m) is None]
             if missing:
                 raise TypeError(f"{name} must implement the {name.capitalize()} protocol of "
@@ -262,8 +285,10 @@ class ClosedLoop:
     def run(self, steps: int, *, observers: Sequence[Callable[[Sample], None]] = (),
             progress=None) -> list[Sample]:
         """Step the loop ``steps`` times; each sample goes to every observer, then
-        ``progress(done, steps)`` is called. Returns the samples."""
-        steps = check_int("steps", steps, minimum=1)
+        ``progress(done, steps)`` is called. Returns the samples. ``steps`` is at most the
+        limit ``max_samples`` (:class:`snaketutor.limits.Limits`)."""
+        steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=1))
+        observers = _check_observers(observers, 1, "observe(sample)")
         check_progress(progress)
         samples = []
         for i in range(steps):
@@ -284,10 +309,14 @@ def run_lockstep(loops: Iterable[ClosedLoop], steps: int, *, observers=(),
     ``observers`` are called as ``observe(i, sample)`` with the loop's index; ``progress`` as
     ``progress(done, steps)`` after every round. Returns each loop's samples.
     """
+    if isinstance(loops, (str, bytes)) or not isinstance(loops, Iterable):
+        raise TypeError(f"loops must be a non-empty list of ClosedLoop objects, got "
+                        f"{type(loops).__name__}")
     loops = list(loops)
     if not loops or not all(isinstance(loop, ClosedLoop) for loop in loops):
         raise TypeError("loops must be a non-empty list of ClosedLoop objects")
-    steps = check_int("steps", steps, minimum=1)
+    steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=1))
+    observers = _check_observers(observers, 2, "observe(i, sample)")
     check_progress(progress)
     out = [[] for _ in loops]
     for k in range(steps):

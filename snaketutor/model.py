@@ -28,7 +28,8 @@ import numpy as np
 from ._validation import (
     SYMBOLIC_TYPES,
     as_finite_array,
-    check_int,
+    check_callable,
+    check_links,
     check_real,
     is_symbolic,
     symbolic_length,
@@ -74,7 +75,7 @@ def current_vector(n_links: int, current):
     >>> current_vector(3, (-0.2, 0.1))
     array([-0.2,  0.1,  0. ,  0. ,  0. ])
     """
-    n = check_int("n_links", n_links, minimum=2)
+    n = check_links("n_links", n_links)
     cx, cy, symbolic = _current_pair(current)
     if symbolic:
         kind = type(current)
@@ -200,11 +201,10 @@ def rk4_step(f, q, u, dt, *args):
     >>> rk4_step(kinematic_model, [0, 0, 0, 0], [1.0, 0, 0, 0.5], 0.1, (-0.2, 0.1))
     array([0.08, 0.01, 0.  , 0.05])
     """
-    if not callable(f):
-        raise TypeError(f"f must be callable as f(q, u, *args), got {type(f).__name__}")
+    check_callable("f", f, 2 + len(args), "f(q, u, *args)")
     dt = check_real("dt", dt, positive=True)
     if not is_symbolic(q) and not isinstance(q, ca.DM):
-        q = np.asarray(q, dtype=float)
+        q = as_finite_array("q", q)
     k1 = f(q, u, *args)
     k2 = f(q + (0.5 * dt) * k1, u, *args)
     k3 = f(q + (0.5 * dt) * k2, u, *args)
@@ -248,7 +248,8 @@ def simulate_open_loop(q0, inputs, dt, current=(0.0, 0.0)):
     inputs = as_finite_array("inputs", inputs)
     if inputs.ndim != 2 or inputs.shape[1] != q0.shape[0]:
         raise ValueError(
-            f"inputs must have shape (M, {q0.shape[0]}) (one input per step), got {inputs.shape}"
+            f"inputs must have shape (M, {q0.shape[0]}) (one input per step, as long as q0), "
+            f"got {inputs.shape}"
         )
     dt = check_real("dt", dt, positive=True)
     _current_pair(current)

@@ -43,12 +43,16 @@ import numpy as np
 from ._validation import (
     as_finite_array,
     check_current,
+    check_instance,
     check_int,
+    check_limit,
+    check_links,
     check_real,
     whole_multiple,
 )
 from .guidance import guidance_vector
 from .kinematics import head_position, head_velocity, relative_angles
+from .limits import using
 from .model import kinematic_model, rk4_step
 from .obstacles import (
     OBSTACLE_MARGIN,
@@ -69,7 +73,7 @@ from .solvers import (
 )
 
 __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError",
-           "ConstraintReport", "SolveStatus"]
+           "ConstraintReport", "SolveStatus", "MAX_WEIGHT"]
 
 
 def _paper_weights(n_links: int) -> tuple[float, ...]:
@@ -86,6 +90,16 @@ def _head_weights(n_links: int) -> tuple[float, ...]:
 LINK_WEIGHTS = {"paper": _paper_weights, "head": _head_weights}
 """The named choices of ``ShapeMPC(..., link_weights=...)``: the diagonals of Q (12a) and
 F (12b)."""
+
+MAX_WEIGHT = 1e6
+"""The largest weight of the cost (an entry of Q, F, R, or w_N): larger ones are refused.
+
+The back-ends stop when the KKT error, a sum of gradient terms of the size of the weights,
+falls below the tolerance (``SolverOptions.tol``, 1e-8 by default). The round-off of those
+terms is about ``w eps`` (``eps`` = 2.2e-16): from ``w`` ~ 5e7 on it exceeds the tolerance,
+and no solve can converge. 1e6 keeps a factor of 50 (``w eps`` ~ 2e-10). Measured on the
+paper's setting (T = 1 s, 30 samples): Q and F scaled by 1e6 (head weight 1.5e7), every solve
+converged; by 1e8, 13 of 30 failed; at 1e300 every solve fails ("singular KKT system")."""
 
 
 @dataclass(frozen=True)
@@ -128,20 +142,21 @@ class MPCSettings:
     :class:`snaketutor.solvers.SolverOptions`. Not stated in the paper."""
 
     def __post_init__(self):
-        n = check_int("n_links", self.n_links, minimum=2)
+        n = check_links("n_links", self.n_links)
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         set_("n_links", n)
         set_("half_length", check_real("half_length", self.half_length, positive=True))
         horizon = check_real("horizon", self.horizon, positive=True)
         dt = check_real("dt", self.dt, positive=True)
-        whole_multiple("horizon", horizon, dt)
+        check_limit("max_horizon_steps", "horizon", whole_multiple("horizon", horizon, dt),
+                    what="horizon / dt steps")
         set_("horizon", horizon)
         set_("dt", dt)
         set_("Q", self._weights("Q", self.Q, n, _paper_weights(n)))
         set_("F", self._weights("F", self.F, n, _paper_weights(n)))
         default_R = (0.01, 0.01) + (30.0 * math.pi / 180.0,) * n
         set_("R", self._weights("R", self.R, n + 2, default_R))
-        set_("w_N", check_real("w_N", self.w_N, nonnegative=True))
+        set_("w_N", check_real("w_N", self.w_N, nonnegative=True, maximum=MAX_WEIGHT))
         set_("k", check_real("k", self.k, positive=True))
         if isinstance(self.h, bool) or self.h not in (1, -1):
             raise ValueError(f"h must be +1 or -1 (the direction of travel in (9)), got {self.h!r}")
@@ -163,20 +178,27 @@ class MPCSettings:
     def _weights(name, value, size, default):
         if value is None:
             return tuple(default)
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
+        if isinstance(value, (str, bytes)):
             raise TypeError(f"{name} must be a sequence of {size} real weights, "
-                            f"got {value!r}") from None
+                            f"got {str(value)[:60]!r}")
+        arr = as_finite_array(name, value)
+        if arr.ndim == 0:
+            raise TypeError(f"{name} must be a sequence of {size} real weights, got the "
+                            f"number {float(arr):g}")
         if arr.ndim == 2 and arr.shape == (size, size) and np.allclose(arr, np.diag(np.diag(arr))):
             arr = np.diag(arr)  # a diagonal matrix is accepted too
         if arr.ndim != 1 or arr.size != size:
             raise ValueError(
                 f"{name} must have {size} entries (its diagonal), got shape {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-            raise ValueError(f"{name} must contain finite, non-negative weights, "
-                             f"got {arr.tolist()}")
+        if np.any(arr < 0):
+            raise ValueError(f"{name} must contain non-negative weights, got {arr.tolist()}")
+        if arr.max() > MAX_WEIGHT:
+            i = int(np.argmax(arr))
+            raise ValueError(f"{name}[{i}] = {arr[i]:g} is larger than {MAX_WEIGHT:g}, the "
+                             f"largest weight the solvers resolve (snaketutor.mpc.MAX_WEIGHT: "
+                             f"the round-off of such a term reaches the tolerance, so every "
+                             f"solve would fail); scale the weights down together")
         return tuple(float(v) for v in arr)
 
     @property
@@ -251,6 +273,8 @@ class ConstraintReport:
 
     def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
         """Sentences naming each violated constraint (largest first), at most ``limit``."""
+        tol = check_real("tol", tol, nonnegative=True)
+        limit = check_int("limit", limit, minimum=1)
         items = []
         if self.initial_state > tol:
             items.append((self.initial_state,
@@ -391,6 +415,11 @@ class ShapeMPC:
         ``"head"``, the classical head-only following the paper argues against (the head's
         weight 15, every body link 0: only the head's error and velocity in the cost). Not
         with ``Q`` or ``F`` given.
+    limits : snaketutor.limits.Limits, optional
+        The bounds on the problem's size (default the active ones,
+        :func:`snaketutor.limits.active_limits`): ``max_links``, ``max_horizon_steps``,
+        ``max_obstacles`` and ``max_obstacle_rows`` (discs x links x steps), checked before
+        anything is built.
     **settings
         Any other field of :class:`MPCSettings` (``Q``, ``F``, ``R``, ``w_N``, ``k``, ``h``,
         ``joint_limit``, ``angular_rate_limit``, ``linear_rate_limit``, ``solver_options``),
@@ -417,7 +446,13 @@ class ShapeMPC:
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,
                  jit: bool | None = None, obstacles=(), obstacle_margin: float = OBSTACLE_MARGIN,
-                 link_weights: str = "paper", **settings):
+                 link_weights: str = "paper", limits=None, **settings):
+        with using(limits):
+            self._init(path, n_links, half_length, horizon, dt, solver, jit, obstacles,
+                       obstacle_margin, link_weights, settings)
+
+    def _init(self, path, n_links, half_length, horizon, dt, solver, jit, obstacles,
+              obstacle_margin, link_weights, settings):
         check_path(path)
         self.path = path
         if not isinstance(link_weights, str) or link_weights not in LINK_WEIGHTS:
@@ -428,7 +463,7 @@ class ShapeMPC:
             if given:
                 raise ValueError(f"link_weights={link_weights!r} sets Q and F; do not give "
                                  f"{' and '.join(given)} as well")
-            weights = LINK_WEIGHTS[link_weights](check_int("n_links", n_links, minimum=2))
+            weights = LINK_WEIGHTS[link_weights](check_links("n_links", n_links))
             settings = dict(settings, Q=weights, F=weights)
         self.link_weights = link_weights
         """The name of the link weights (Q, F): ``"paper"`` or ``"head"``."""
@@ -438,6 +473,10 @@ class ShapeMPC:
         """[m] the clearance every planned link keeps from every obstacle."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
+        if self.obstacles:
+            check_limit("max_obstacle_rows", "obstacles",
+                        len(self.obstacles) * self.settings.n_links * self.settings.steps,
+                        what="the OCP's obstacle constraints (discs x links x horizon steps)")
         spec = BACKENDS.check(solver)
         if self.obstacles and not spec.obstacles:
             raise ValueError(f"solver {solver!r} does not handle obstacle constraints; with "
@@ -575,18 +614,21 @@ class ShapeMPC:
         """Forget the previous plan: the next solve starts cold."""
         self._previous = None
 
-    def _check_state(self, q, current):
+    def _check_state(self, q, current, name: str = "q"):
         n = self.n_links
-        q = as_finite_array("q", q)
+        q = as_finite_array(name, q)
         if q.shape != (n + 2,):
             raise ValueError(
-                f"q must be a configuration (p_x, p_y, theta_1..theta_{n}) of length {n + 2}, "
+                f"{name} must be a configuration (p_x, p_y, theta_1..theta_{n}) of length {n + 2}, "
                 f"got shape {q.shape}"
             )
         return q, check_current("current", current)
 
     def initial_guess(self, q, current):
         """The guess of a cold solve: the robot keeps its shape and drifts with the current."""
+        return self._initial_guess(*self._check_state(q, current))
+
+    def _initial_guess(self, q, current):
         M, n, dt = self.steps, self.n_links, self.settings.dt
         drift = np.r_[current, np.zeros(n)]
         qs = q[None, :] + dt * np.arange(M + 1)[:, None] * drift[None, :]
@@ -594,6 +636,13 @@ class ShapeMPC:
 
     def shifted_guess(self, q, current):
         """The warm start: the previous plan shifted by one sample, starting at ``q``."""
+        q, current = self._check_state(q, current)
+        if self._previous is None:
+            raise ValueError("shifted_guess needs a previous plan: there is none (the last "
+                             "solve failed, or none was made since reset())")
+        return self._shifted_guess(q, current)
+
+    def _shifted_guess(self, q, current):
         prev = self._previous
         drift = np.r_[current, np.zeros(self.n_links)]
         qs = np.vstack([q, prev.q[2:], prev.q[-1] + self.settings.dt * (prev.u[-1] + drift)])
@@ -622,9 +671,9 @@ class ShapeMPC:
             are violated at its last iterate, by joint or input and by step.
         """
         q, current = self._check_state(q, current)
-        cold = self.initial_guess(q, current)
+        cold = self._initial_guess(q, current)
         previous = self._previous
-        qs, us = self.shifted_guess(q, current) if previous is not None else cold
+        qs, us = self._shifted_guess(q, current) if previous is not None else cold
         request = SolveRequest(q, current, qs, us,
                                previous.multipliers if previous is not None else None, cold)
         try:
@@ -657,6 +706,15 @@ class ShapeMPC:
                        joint_angles=phis, multipliers=solution.multipliers)
 
     # ------------------------------------------------------------------ checking
+    def _check_plan(self, plan) -> MPCPlan:
+        """``plan`` when it is an :class:`MPCPlan` of this MPC's size."""
+        check_instance("plan", plan, MPCPlan, "an MPCPlan (what ShapeMPC.solve returns)")
+        shape = (self.steps + 1, self.n_links + 2)
+        if np.shape(plan.q) != shape or np.shape(plan.u) != (self.steps, shape[1]):
+            raise ValueError(f"plan must be a plan of this MPC (q of shape {shape}), got q of "
+                             f"shape {np.shape(plan.q)}")
+        return plan
+
     def constraint_report(self, plan: MPCPlan, q0=None,
                           active_tol: float = 1e-6) -> ConstraintReport:
         """Check a plan against every constraint of (11) and list the active ones.
@@ -670,7 +728,9 @@ class ShapeMPC:
             A limit counts as active when the value is within this distance of it.
         """
         s, f = self.settings, self._functions
-        q0 = plan.q[0] if q0 is None else np.asarray(q0, dtype=float)
+        plan = self._check_plan(plan)
+        q0 = plan.q[0] if q0 is None else self._check_state(q0, plan.current, "q0")[0]
+        active_tol = check_real("active_tol", active_tol, nonnegative=True)
         M = len(plan.u)
         nxt = np.asarray(f["dynamics"].map(M)(plan.q[:-1].T, plan.u.T,
                                               np.tile(plan.current, (M, 1)).T)).T
@@ -713,6 +773,7 @@ class ShapeMPC:
         -------
         ndarray, shape (M, n_obstacles, N)
         """
+        plan = self._check_plan(plan)
         if not self.obstacles:
             raise ValueError("this ShapeMPC has no obstacles (obstacles=() )")
         M, n, k = self.steps, self.n_links, len(self.obstacles)
@@ -730,6 +791,7 @@ class ShapeMPC:
         """The value of each term of (11a) along a plan: the three parts of the summed stage
         cost (each multiplied by delta) and the terminal cost; they add up to ``plan.cost``."""
         f, s = self._functions, self.settings
+        plan = self._check_plan(plan)
         M = len(plan.u)
         terms = f["stage_terms"].map(M)(plan.q[:-1].T, plan.u.T, np.tile(plan.current, (M, 1)).T)
         link, inp, head = (s.dt * float(np.sum(np.asarray(t))) for t in terms)
@@ -761,7 +823,21 @@ class ShapeMPC:
             )
         if self.obstacles:
             lines.extend(self._explain_obstacles(q, plan))
+        lines.extend(self._explain_weights())
         return "\n".join(lines)
+
+    def _explain_weights(self) -> list[str]:
+        """The cost's largest weight, named, when it is large enough to matter numerically."""
+        s = self.settings
+        weights = [(f"{name}[{i}]", w) for name in ("Q", "F", "R")
+                   for i, w in enumerate(getattr(s, name))] + [("w_N", s.w_N)]
+        name, largest = max(weights, key=lambda item: item[1])
+        if largest < 1e4:
+            return []
+        return [f"  The largest weight of the cost, {name} = {largest:g}, is far above the "
+                f"others' scale: the round-off of its terms (about {largest * 2.2e-16:.1g}) "
+                f"against the tolerance {s.solver_options.tol:g} makes the KKT system "
+                f"ill-conditioned; scale the weights down together."]
 
     def _explain_obstacles(self, q, plan) -> list[str]:
         """The obstacles in a failed solve, in words: which obstacle, which link, which step.

@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import json
 import numbers
+import os
+import stat
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path as FilePath
@@ -41,8 +43,9 @@ from pathlib import Path as FilePath
 import casadi as ca
 import numpy as np
 
-from ._validation import as_finite_array, check_real, is_symbolic
+from ._validation import as_finite_array, check_limit, check_real, check_text, is_symbolic
 from .kinematics import link_ends
+from .limits import active_limits, using
 
 __all__ = ["Disc", "OBSTACLE_MARGIN", "check_obstacles", "segment_distance_squared",
            "link_clearances", "clearance", "clearance_constraints", "check_start_clear",
@@ -81,7 +84,7 @@ class Disc:
     radius: float
 
     def __post_init__(self):
-        if isinstance(self.center, (str, bytes)) or np.ndim(self.center) != 1:
+        if isinstance(self.center, (str, bytes)):
             raise TypeError(f"center must be a pair (x, y) of finite numbers [m], got "
                             f"{self.center!r}")
         c = as_finite_array("center", self.center)
@@ -103,7 +106,9 @@ class Disc:
 def check_obstacles(name: str, obstacles) -> tuple[Disc, ...]:
     """``obstacles`` as a tuple of :class:`Disc`; a dict ``{"center": .., "radius": ..}`` is
     accepted for a disc. A single Disc, a string or anything that is not a sequence of
-    obstacles raises an error naming ``name`` and the offending entry."""
+    obstacles raises an error naming ``name`` and the offending entry; so does a field of more
+    than ``max_obstacles`` discs (:class:`snaketutor.limits.Limits`)."""
+    check_text("name", name)
     if obstacles is None:
         return ()
     if isinstance(obstacles, (Disc, dict)):
@@ -113,7 +118,11 @@ def check_obstacles(name: str, obstacles) -> tuple[Disc, ...]:
         raise TypeError(f"{name} must be a list of obstacles (Disc), got "
                         f"{type(obstacles).__name__}")
     out = []
+    bound = active_limits().max_obstacles
     for i, ob in enumerate(obstacles):
+        if i >= bound:
+            size = len(obstacles) if hasattr(obstacles, "__len__") else f"more than {bound}"
+            check_limit("max_obstacles", name, bound + 1, what=f"{size} obstacles, at least")
         if isinstance(ob, Disc):
             out.append(ob)
         elif isinstance(ob, dict):
@@ -157,6 +166,10 @@ def segment_distance_squared(ax, ay, bx, by, cx, cy, length_squared):
     >>> float(segment_distance_squared(0.0, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0))
     1.0
     """
+    if not is_symbolic(ax, ay, bx, by, cx, cy):
+        ax, ay, bx, by, cx, cy = (as_finite_array(name, v) for name, v in (
+            ("ax", ax), ("ay", ay), ("bx", bx), ("by", by), ("cx", cx), ("cy", cy)))
+    length_squared = check_real("length_squared", length_squared, positive=True)
     dx, dy = bx - ax, by - ay
     wx, wy = cx - ax, cy - ay
     if is_symbolic(ax, ay, bx, by):
@@ -287,6 +300,7 @@ def clearance(q, obstacles, half_length, n_links: int | None = None):
 def check_start_clear(name: str, q, obstacles, half_length) -> None:
     """Raise a ValueError naming ``name``, the link and the obstacle when the configuration
     ``q`` overlaps an obstacle (a run cannot start inside one)."""
+    check_text("name", name)
     obs = check_obstacles("obstacles", obstacles)
     if not obs:
         return
@@ -299,11 +313,17 @@ def check_start_clear(name: str, q, obstacles, half_length) -> None:
 
 
 def obstacles_from_json(text: str, source: str = "obstacles") -> tuple[Disc, ...]:
-    """Discs from JSON text: a list of ``{"center": [x, y], "radius": r}``."""
+    """Discs from JSON text: a list of ``{"center": [x, y], "radius": r}`` (at most
+    ``max_obstacle_file_bytes`` characters and ``max_obstacles`` discs)."""
+    check_text("text", text, empty=True)
+    check_text("source", source)
+    check_limit("max_obstacle_file_bytes", source, len(text), what="text size [characters]")
     try:
         data = json.loads(text)
     except ValueError as exc:
         raise ValueError(f"{source}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"{source}: not an obstacle list (JSON nested too deeply)") from None
     if not isinstance(data, list):
         raise ValueError(f"{source}: must be a JSON list of discs "
                          f'[{{"center": [x, y], "radius": r}}, ...], got a '
@@ -322,15 +342,39 @@ def obstacles_from_json(text: str, source: str = "obstacles") -> tuple[Disc, ...
         raise ValueError(str(exc)) from None
 
 
-def load_obstacles(filename) -> tuple[Disc, ...]:
+def load_obstacles(filename, *, limits=None) -> tuple[Disc, ...]:
     """Discs from a JSON file (a list of ``{"center": [x, y], "radius": r}``).
+
+    The file must be a regular file of at most ``max_obstacle_file_bytes`` (checked before it
+    is read) holding at most ``max_obstacles`` discs (:class:`snaketutor.limits.Limits`;
+    ``limits`` overrides the active ones for this call).
 
     Raises
     ------
     FileNotFoundError
         When there is no such file.
     ValueError
-        When the file is not such a list; the message names the file and the entry.
+        When the file is not such a list, not a regular file, or too large; the message names
+        the file and the entry.
     """
+    if not isinstance(filename, (str, os.PathLike)):
+        raise TypeError(f"filename must be a file name (str or path), got "
+                        f"{type(filename).__name__}")
+    if isinstance(filename, str):
+        check_text("filename", filename)
     path = FilePath(filename)
-    return obstacles_from_json(path.read_text(), str(path))
+    with using(limits):
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{path}: not a regular file (an obstacle file is a JSON list "
+                             f"of discs)")
+        check_limit("max_obstacle_file_bytes", str(path), info.st_size, what="file size [bytes]")
+        with open(path, "rb") as fh:                 # never more than the limit, even if it grew
+            data = fh.read(active_limits().max_obstacle_file_bytes + 1)
+        check_limit("max_obstacle_file_bytes", str(path), len(data), what="file size [bytes]")
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") \
+                from None
+        return obstacles_from_json(text, str(path))

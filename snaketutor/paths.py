@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import numbers
 import signal
 import threading
 import warnings
@@ -42,7 +41,10 @@ from ._validation import (
     SYMBOLIC_TYPES,
     as_finite_array,
     check_broadcast,
+    check_int,
     check_real,
+    check_resolution,
+    check_window,
 )
 from .expressions import ALLOWED_FUNCTIONS, parse_expression, x, y
 
@@ -358,6 +360,9 @@ class Path:
 def check_path(path) -> Path:
     """Return ``path`` if it is a :class:`Path`; otherwise raise a ``TypeError`` that says what
     is accepted. The one check every public function taking a path uses."""
+    if isinstance(path, type) and issubclass(path, Path):
+        raise TypeError(f"path must be a snaketutor.paths.Path, got the class {path.__name__} "
+                        f"itself: pass an instance, e.g. {path.__name__}()")
     if not isinstance(path, Path):
         raise TypeError(
             "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
@@ -623,16 +628,9 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
     import contourpy
 
     check_path(path)
-    try:
-        x0, x1, y0, y1 = (check_real("window", float(v)) for v in window)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"window must be (x_min, x_max, y_min, y_max) of finite numbers: "
-                         f"{exc}") from None
-    if not (x1 > x0 and y1 > y0):
-        raise ValueError(f"window must have x_min < x_max and y_min < y_max, got {tuple(window)}")
-    if (isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral)
-            or resolution < 10):
-        raise ValueError(f"resolution must be an integer >= 10, got {resolution!r}")
+    x0, x1, y0, y1 = check_window("window", window)
+    resolution = check_resolution("resolution", resolution, minimum=10)
+    newton_steps = check_int("newton_steps", newton_steps, minimum=0, maximum=1000)
     px = _as_numeric("x", x)
     py = _as_numeric("y", y)
     px, py = np.broadcast_arrays(np.asarray(px, float), np.asarray(py, float))

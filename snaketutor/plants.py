@@ -24,7 +24,10 @@ from ._validation import (
     as_finite_array,
     check_configuration,
     check_current,
+    check_instance,
     check_int,
+    check_limit,
+    check_links,
     check_real,
 )
 from .currents import check_current_profile, evaluate_current
@@ -32,7 +35,7 @@ from .dynamics import ComputedTorque, SnakeDynamics
 from .model import kinematic_model, rk4_step
 
 __all__ = ["KinematicPlant", "DynamicPlant", "DynamicStep", "PLANTS", "NOISE_STREAM",
-           "GAUSS_NODES"]
+           "GAUSS_NODES", "MAX_SUBSTEPS"]
 
 PLANTS = ("kinematic", "dynamic")
 """The plants :func:`snaketutor.simulation.simulate` knows by name."""
@@ -43,6 +46,10 @@ stream independent of the stochastic estimate's ``default_rng(seed)``."""
 
 GAUSS_NODES = (0.5 - math.sqrt(3) / 6, 0.5 + math.sqrt(3) / 6)
 """The two Gauss-Legendre nodes on [0, 1] at which a time-varying current is evaluated."""
+
+MAX_SUBSTEPS = 100
+"""The most RK4 steps per controller tick of :class:`DynamicPlant`: each is unrolled into the
+tick's CasADi function, whose build time grows with them (the default is 2)."""
 
 
 class KinematicPlant:
@@ -79,7 +86,7 @@ class KinematicPlant:
 
     def __init__(self, n_links: int, dt: float, current, measurement_noise: float = 0.0,
                  seed: int = 0):
-        self.n_links = check_int("n_links", n_links, minimum=2)
+        self.n_links = check_links("n_links", n_links)
         self.dt = check_real("dt", dt, positive=True)
         self.current = check_current_profile("current", current)
         self.measurement_noise = check_real("measurement_noise", measurement_noise,
@@ -107,6 +114,8 @@ class KinematicPlant:
 
     def true_current(self, t: float | None = None) -> np.ndarray:
         """The true current [m/s] at ``t`` (default now)."""
+        if t is not None:
+            t = check_real("t", t)
         if callable(self.current):
             return evaluate_current(self.current, self.t if t is None else t)
         return self.current.copy()
@@ -209,16 +218,13 @@ class DynamicPlant:
 
     def __init__(self, robot, dt: float, current, *, controller=None,
                  control_rate: float = 100.0, substeps: int = 2):
-        if not isinstance(robot, SnakeDynamics):
-            raise TypeError(f"robot must be a SnakeDynamics, got {type(robot).__name__}")
+        check_instance("robot", robot, SnakeDynamics, "a SnakeDynamics")
         self.robot = robot
         self.n_links = robot.n_links
         self.dt = check_real("dt", dt, positive=True)
         self.current = check_current("current", current)
         controller = ComputedTorque(robot) if controller is None else controller
-        if not isinstance(controller, ComputedTorque):
-            raise TypeError(f"controller must be a ComputedTorque, got "
-                            f"{type(controller).__name__}")
+        check_instance("controller", controller, ComputedTorque, "a ComputedTorque")
         if controller.model.n_links != self.n_links:
             raise ValueError(f"controller must be built for {self.n_links} links, got a model "
                              f"of {controller.model.n_links}")
@@ -229,8 +235,9 @@ class DynamicPlant:
             raise ValueError(f"control_rate must make dt * control_rate a whole number of "
                              f"controller ticks per sample, got {self.control_rate:g} Hz with "
                              f"dt = {self.dt:g} s ({ticks:.6g} ticks)")
-        self.n_control = int(round(ticks))
-        self.substeps = check_int("substeps", substeps, minimum=1)
+        self.n_control = check_limit("max_integration_steps", "control_rate",
+                                     int(round(ticks)), what="dt * control_rate ticks")
+        self.substeps = check_int("substeps", substeps, minimum=1, maximum=MAX_SUBSTEPS)
         self._interval = self._build_tick()
         self._q = np.zeros(self.n_links + 2)
         self._qd = np.zeros(self.n_links + 2)
@@ -286,6 +293,12 @@ class DynamicPlant:
         m = self.n_links + 2
         u = check_configuration("u", u, self.n_links)
         if plan is not None:
+            if isinstance(plan, type) or np.shape(getattr(plan, "q", None))[1:] != (m,) or \
+                    len(getattr(plan, "q", ())) < 2 or np.shape(getattr(plan, "current", None)) \
+                    != (2,):
+                raise TypeError(f"plan must be None or a plan with q (shape (M+1, {m})) and "
+                                f"current (V_cx, V_cy), e.g. an MPCPlan; got "
+                                f"{type(plan).__name__}")
             self._current_hat = np.asarray(plan.current, dtype=float)
             q_ref0 = np.asarray(plan.q[0], dtype=float)
             v_ref = (np.asarray(plan.q[1], dtype=float) - q_ref0) / self.dt

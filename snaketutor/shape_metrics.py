@@ -28,12 +28,19 @@ References
 
 from __future__ import annotations
 
-import numbers
-
 import casadi as ca
 import numpy as np
 
-from ._validation import as_finite_array, check_int, check_real, is_symbolic
+from ._validation import (
+    as_finite_array,
+    check_int,
+    check_limit,
+    check_links,
+    check_real,
+    check_resolution,
+    check_window,
+    is_symbolic,
+)
 from .kinematics import link_ends, link_positions, n_links_of
 from .paths import check_path, distance_to_path
 
@@ -71,22 +78,7 @@ def _check_q(q, n_links, *, numeric_only: bool = False):
 
 
 def _check_window(window):
-    if window is None:
-        return None
-    try:
-        values = tuple(float(v) for v in window)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"window must be None or (x_min, x_max, y_min, y_max) in metres, got {window!r}"
-        ) from None
-    if len(values) != 4 or not all(np.isfinite(values)):
-        raise ValueError(
-            "window must be None or four finite numbers (x_min, x_max, y_min, y_max), "
-            f"got {window!r}"
-        )
-    if not (values[1] > values[0] and values[3] > values[2]):
-        raise ValueError(f"window must have x_min < x_max and y_min < y_max, got {window!r}")
-    return values
+    return None if window is None else check_window("window", window)
 
 
 # --------------------------------------------------------------------------------------------
@@ -274,10 +266,7 @@ def _distances(path, px, py, window, resolution):
 
 
 def _check_resolution(resolution):
-    if (isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral)
-            or resolution < 10):
-        raise ValueError(f"resolution must be an integer >= 10, got {resolution!r}")
-    return int(resolution)
+    return check_resolution("resolution", resolution, minimum=10)
 
 
 def link_distances(path, q, l, n_links: int | None = None, *, window=None,
@@ -442,6 +431,7 @@ def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, sca
     l = check_real("l", l, positive=True)
     samples = check_int("samples", samples, minimum=1)
     scan = check_int("scan", scan, minimum=2)
+    check_limit("max_grid_points", "scan", samples * scan, what="samples x scan points")
     window = _check_window(window)
     resolution = _check_resolution(resolution)
 
@@ -550,14 +540,14 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = -1, sca
     array([1.06066 , 1.06066 , 0.785398, 0.785398, 0.785398])
     """
     check_path(path)
-    n = check_int("n_links", n_links, minimum=2)
+    n = check_links("n_links", n_links)
     l = check_real("l", l, positive=True)
     start = as_finite_array("start", start)
     if start.shape != (2,):
         raise ValueError(f"start must be a point (x, y) in metres, got shape {start.shape}")
     if isinstance(h, bool) or h not in (1, -1):
         raise ValueError(f"h must be +1 or -1 (the direction of travel, as in (9)), got {h!r}")
-    scan = check_int("scan", scan, minimum=3)
+    scan = check_resolution("scan", scan, minimum=3, dims=1)
     joint = _project_to_path(path, start)
     _, gx, gy = path.phi_and_grad(joint[0], joint[1])
     psi = float(np.arctan2(h * float(gx), -h * float(gy)))   # h R(pi/2) grad Phi = h (-gy, gx)

@@ -25,14 +25,19 @@ import numpy as np
 
 from ._validation import (
     check_configuration,
+    check_instance,
     check_int,
+    check_limit,
+    check_progress,
     check_real,
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
 from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
+from .kalman import KalmanCurrent
 from .kinematics import relative_angles
+from .limits import using
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
 from .obstacles import check_obstacles, check_start_clear, clearance
@@ -41,7 +46,7 @@ from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initi
 
 __all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
-           "input_after_failure"]
+           "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning"]
 
 ESTIMATES = tuple(ESTIMATORS)
 """How the MPC's current estimate V_c_hat is formed (Section 4): the names of
@@ -49,6 +54,15 @@ ESTIMATES = tuple(ESTIMATORS)
 
 ACTIVE_TOLERANCE = math.radians(0.1)
 """[rad] a relative-angle constraint counts as active within 0.1 deg of phi_max (our reading)."""
+
+FAILURE_WARNING_FRACTION = 0.25
+"""A run in which more than this fraction of the solves failed ends with a
+:class:`FailedSolvesWarning` (the command line then exits with code 1): its metrics describe
+the fallback inputs more than the controller."""
+
+
+class FailedSolvesWarning(RuntimeWarning):
+    """More than :data:`FAILURE_WARNING_FRACTION` of a run's solves failed."""
 
 
 def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limit,
@@ -439,9 +453,8 @@ def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float 
             robot = SnakeDynamics(s.n_links, s.half_length)
             return DynamicPlant(robot, s.dt, true_current), "dynamic"
         raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
-    if not isinstance(plant, Plant):
-        raise ValueError(f"plant must be one of {PLANTS} or a Plant object (dt, reset, state, "
-                         f"measure, step), got {type(plant).__name__}")
+    check_instance("plant", plant, Plant, f"one of {PLANTS} or a Plant object (dt, reset, "
+                   "state, measure, step)")
     if measurement_noise > 0:
         raise ValueError("measurement_noise applies to the plants made by name; a Plant "
                          "object measures as it does itself: give measurement_noise = 0")
@@ -475,7 +488,8 @@ def _json_safe(value):
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
              estimate="known", seed: int = 0, progress=None, obstacles=None, *,
-             measurement_noise: float = 0.0, plant="kinematic") -> SimulationResult:
+             measurement_noise: float = 0.0, plant="kinematic",
+             limits=None) -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
     robot's dynamics under a low-level controller, ``plant="dynamic"``).
 
@@ -524,11 +538,33 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
         plant with a ``current`` must have ``current`` as its true current. A plant with a
         ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
-        errors recorded.
+        errors recorded. The Kalman filter (``estimate="kalman"`` or a
+        :class:`~snaketutor.kalman.KalmanCurrent`) needs the kinematic plant: its model is (3),
+        and with any other plant it is refused (see Raises).
+    limits : snaketutor.limits.Limits, optional
+        The bounds on the work of this call (default the active ones,
+        :func:`snaketutor.limits.active_limits`): ``duration / delta`` samples at most
+        ``max_samples``.
 
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    TypeError, ValueError
+        For an argument that is not accepted (checked before the first sample; the message
+        names it), for more samples than the limit ``max_samples``, and for the Kalman filter
+        with a plant that is not a :class:`~snaketutor.plants.KinematicPlant`: the filter's
+        model (3) takes the commanded velocity ``u_p`` as the centre of mass's rate, while the
+        dynamic plant's low-level controller realises the plan's reference, so the current is
+        not observable as the filter models it (measured on the paper's setting: 148 of 150
+        solves failed, the joints reached 134-156 deg).
+
+    Warns
+    -----
+    FailedSolvesWarning
+        When more than :data:`FAILURE_WARNING_FRACTION` of the solves failed.
 
     Notes
     -----
@@ -538,35 +574,50 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     first successful plan there is no plan to fall back on: the input is zero (the robot drifts
     with the current).
     """
-    if not isinstance(mpc, ShapeMPC):
-        raise TypeError(f"mpc must be a ShapeMPC, got {type(mpc).__name__}")
+    with using(limits):
+        return _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+                         measurement_noise, plant)
+
+
+def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+              measurement_noise, plant) -> SimulationResult:
+    check_instance("mpc", mpc, ShapeMPC, "a ShapeMPC")
     s = mpc.settings
     n = s.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
     duration = check_real("duration", duration, positive=True)
-    K = whole_multiple("duration", duration, s.dt)
+    K = check_limit("max_samples", "duration", whole_multiple("duration", duration, s.dt),
+                    what="duration / dt samples")
     true_current = check_current_profile("current", current)
     seed = check_int("seed", seed, minimum=0)
     noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
+    check_progress(progress)
     field_ = mpc.obstacles if obstacles is None else check_obstacles("obstacles", obstacles)
     check_start_clear("q0", q, field_, s.half_length)
     if isinstance(estimate, str):
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
-    elif isinstance(estimate, Estimator):
-        estimator = estimate
-        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     else:
-        raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
-                         f"{estimate!r}")
+        estimator = check_instance("estimate", estimate, Estimator,
+                                   f"one of {ESTIMATES} or an Estimator object (reset, "
+                                   "estimate, applied)")
+        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
                                     seed=seed)
+    if isinstance(estimator, KalmanCurrent) and not isinstance(plant, KinematicPlant):
+        raise ValueError(
+            f"estimate={estimate_name!r} (the Kalman filter) works with the kinematic plant "
+            f"only, not with plant={plant_name!r}: the filter's model (3) takes the commanded "
+            "velocity u_p as the rate of the centre of mass, while the dynamic plant's "
+            "low-level controller realises the plan's reference, so the current is not "
+            "observable as the filter models it (on the paper's setting 148 of 150 solves "
+            "failed). Use plant='kinematic', or estimate='known', 'stochastic' or 'unknown'.")
     loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):
         if sample.failure is not None:
             warnings.warn(f"t = {sample.t:.2f} s: {sample.failure}; applying the previous "
-                          f"plan's next input", RuntimeWarning, stacklevel=4)
+                          f"plan's next input", RuntimeWarning, stacklevel=5)
 
     steps = []
     observers = [warn]
@@ -595,6 +646,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
+    if len(failures) > FAILURE_WARNING_FRACTION * K:
+        warnings.warn(f"{len(failures)} of the {K} solves failed (more than "
+                      f"{FAILURE_WARNING_FRACTION:.0%}): the run's metrics describe the "
+                      f"fallback inputs more than the controller; the first failure, at "
+                      f"t = {failures[0][0] * s.dt:.2f} s: "
+                      f"{failures[0][1].splitlines()[0]}", FailedSolvesWarning, stacklevel=3)
     if field_:                                       # beyond the paper: Fig. 1's clearance
         gap = clearance(qs, field_, s.half_length)
         metrics["min_clearance"] = float(gap.min())

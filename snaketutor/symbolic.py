@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ._validation import check_int
+from ._validation import check_links
 
 __all__ = [
     "addition_matrix_sym",
@@ -38,13 +38,13 @@ __all__ = [
 
 def addition_matrix_sym(n: int) -> sp.Matrix:
     """Exact addition matrix ``A`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j in (i, i + 1) else 0)
 
 
 def difference_matrix_sym(n: int) -> sp.Matrix:
     """Exact difference matrix ``D`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j == i else (-1 if j == i + 1 else 0))
 
 
@@ -69,7 +69,7 @@ def kinematic_symbols(n: int):
 
     ``l`` is positive (half a link's length); the angles are real.
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     px, py = sp.symbols("p_x p_y", real=True)
     l = sp.Symbol("l", positive=True)
     theta = sp.Matrix(sp.symbols(f"theta_1:{n + 1}", real=True))
@@ -134,7 +134,7 @@ def derive_forward_kinematics(n: int) -> ForwardKinematicsDerivation:
     >>> d.matches_paper()
     True
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     px, py, l, theta = kinematic_symbols(n)
     A, D = addition_matrix_sym(n), difference_matrix_sym(n)
     K = k_matrix_sym(n)
@@ -207,7 +207,7 @@ def derive_link_velocities(n: int) -> VelocityDerivation:
     >>> derive_link_velocities(3).matches_paper()
     True
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     t = sp.Symbol("t", real=True)
     l = sp.Symbol("l", positive=True)
     px = sp.Function("p_x", real=True)(t)
@@ -392,7 +392,7 @@ def derive_equations_of_motion(n: int) -> DynamicsDerivation:
     >>> d.energy_is_quadratic_form(), d.centre_of_mass_decouples()
     (True, True)
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     m, J, l = sp.symbols("m J l", positive=True)
     names = ["p_x", "p_y"] + [f"theta_{i}" for i in range(1, n + 1)]
     q = sp.Matrix(sp.symbols(names, real=True))

@@ -21,7 +21,7 @@ import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._validation import as_finite_array, check_int, check_real
+from ._validation import as_finite_array, check_links, check_real
 from .figures import (
     clearance_over_time,
     closed_loop_summary,
@@ -203,7 +203,7 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     ipywidgets.VBox
         The sliders and the figure; display it (last line of a cell).
     """
-    n_links = check_int("n_links", n_links, minimum=2)
+    n_links = check_links("n_links", n_links)
     if n_links > 20:
         raise ValueError(f"n_links must be at most 20 in the explorer, got {n_links}")
     l = check_real("l", l, positive=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_int
+from .._validation import check_int, check_links
 from ..dynamics import SnakeDynamics
 from ..kinematics import k_matrix
 from ._common import CheckPassed, ExerciseError, _as_float_array, _call, _check_callable, _close
@@ -76,7 +76,7 @@ def check_mass_matrix(mass_matrix, n_links: int = 4, *, seed: int = 0) -> CheckP
     True
     """
     _check_callable("mass_matrix", mass_matrix)
-    n = check_int("n_links", n_links, minimum=2)
+    n = check_links("n_links", n_links)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     for trial in range(5):
         q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi, n)]

@@ -24,7 +24,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import check_int, check_links, check_real
 from ..kinematics import link_ends, link_positions, link_velocities, n_links_of
 
 __all__ = [
@@ -123,7 +123,7 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     >>> relative_angles(q[2:]).round(12).tolist(), bool(abs(q[2:].mean()) < 1e-15)
     ([0.2, -0.2], True)
     """
-    n = check_int("n", n, minimum=2)
+    n = check_links("n", n)
     amplitude = check_real("amplitude", amplitude)
     phase = check_real("phase", phase)
     phase_step = check_real("phase_step", phase_step)

@@ -44,7 +44,7 @@ from importlib.resources import files
 import contourpy  # matplotlib's own dependency
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import check_int, check_links, check_real
 from ..guidance import guidance_vector, integral_curve
 from ..kinematics import head_position, link_ends, link_positions, relative_angles
 from ..mpc import MPCSettings
@@ -968,7 +968,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                        default=preferred if preferred in values else None)
 
     controls = [
-        control("n_links", "links N", [check_int("n_links", n, minimum=2) for n in n_links], 6,
+        control("n_links", "links N", [check_links("n_links", n) for n in n_links], 6,
                 "", int),
         control("l", "half-length l", [check_real("l", v, positive=True) for v in l], 0.2,
                 " m"),

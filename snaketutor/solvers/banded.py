@@ -40,7 +40,7 @@ from scipy.linalg.blas import dsbmv
 from scipy.sparse import csr_matrix
 
 from .._jit import JITUnavailableWarning, generated_code_here, jit_options
-from .base import LimitMultipliers, NLPMultipliers
+from .base import LimitMultipliers, NLPMultipliers, check_problem
 
 __all__ = ["BandedOCP", "check_linear_dynamics"]
 
@@ -82,6 +82,7 @@ class BandedOCP:
     """
 
     def __init__(self, functions, settings, *, jit: bool = False):
+        check_problem(functions, settings)
         s = settings
         self.n, self.M, self.dt = s.n_links, s.steps, s.dt
         nq, M, dt = s.n_links + 2, s.steps, s.dt

@@ -29,14 +29,15 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from .._jit import compiler_available
-from .._validation import check_int, check_real
+from .._validation import check_int, check_limit, check_real, check_text
 
 __all__ = ["SolverOptions", "SolveStatus", "SolveRequest", "Solution", "NLPMultipliers",
            "LimitMultipliers", "Backend", "BackendSpec", "Registry", "TimingPart", "EVALUATION",
-           "SOLVER", "PYTHON"]
+           "SOLVER", "PYTHON", "STAGE_FUNCTIONS", "check_problem"]
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,8 @@ class SolverOptions:
         for name in ("tol", "ipopt_warm_mu", "fatrop_warm_mu"):
             object.__setattr__(self, name, check_real(name, getattr(self, name), positive=True))
         for name, minimum in (("max_iter", 1), ("ipm_max_iter", 0), ("qp_max_iter", 1)):
-            object.__setattr__(self, name, check_int(name, getattr(self, name), minimum=minimum))
+            value = check_int(name, getattr(self, name), minimum=minimum)
+            object.__setattr__(self, name, check_limit("max_solver_iterations", name, value))
         if self.jit_cache is not None:
             if not isinstance(self.jit_cache, (str, os.PathLike)):
                 raise TypeError(f"jit_cache must be None or a folder name, got "
@@ -83,6 +85,25 @@ class SolverOptions:
     def field_names(cls) -> tuple[str, ...]:
         """The names of the options, in order."""
         return tuple(f.name for f in dataclasses.fields(cls))
+
+
+#: The OCP's stage functions every back-end is built from (``ShapeMPC.functions``).
+STAGE_FUNCTIONS = ("stage_cost", "terminal_cost", "dynamics", "joint_angles")
+
+
+def check_problem(functions, settings) -> None:
+    """What every back-end is built from, checked before anything is built: ``functions``,
+    the OCP's CasADi functions of one stage (:attr:`snaketutor.mpc.ShapeMPC.functions`), and
+    ``settings``, an :class:`~snaketutor.mpc.MPCSettings`."""
+    if not isinstance(functions, Mapping) or not all(
+            isinstance(functions.get(k), ca.Function) for k in STAGE_FUNCTIONS):
+        raise TypeError(f"functions must be the OCP's stage functions (ShapeMPC.functions: a "
+                        f"dict with the CasADi Functions {', '.join(STAGE_FUNCTIONS)}), got "
+                        f"{type(functions).__name__}")
+    if isinstance(settings, type) or not isinstance(getattr(settings, "solver_options", None),
+                                                    SolverOptions):
+        raise TypeError(f"settings must be an MPCSettings (ShapeMPC.settings), got "
+                        f"{type(settings).__name__}")
 
 
 @dataclass(frozen=True)
@@ -234,7 +255,8 @@ class Backend(ABC):
     timing_rest: TimingPart = TimingPart("the solver's own work", SOLVER)
 
     def __init__(self, functions: Mapping, settings, *, name: str, jit: bool = False):
-        self.name = name
+        check_problem(functions, settings)
+        self.name = check_text("name", name)
         self.settings = settings
         self.options: SolverOptions = settings.solver_options
         self._jit = bool(jit)
@@ -349,6 +371,7 @@ class Registry(Mapping):
 
     def check(self, name, what: str = "solver") -> BackendSpec:
         """The spec of ``name``, or a ValueError naming ``what`` and the accepted names."""
+        check_text("what", what)
         if not isinstance(name, str) or name not in self._specs:
             raise ValueError(f"{what} must be one of {sorted(self._specs)}, got {name!r}")
         return self._specs[name]

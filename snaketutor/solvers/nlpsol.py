@@ -37,6 +37,7 @@ from .base import (
     SolveRequest,
     SolveStatus,
     TimingPart,
+    check_problem,
 )
 
 __all__ = ["StagedNLP", "ColdIpopt", "IpoptBackend", "FatropBackend", "SQPBackend",
@@ -134,6 +135,7 @@ class StagedNLP:
 
     @classmethod
     def build(cls, functions, settings, *, bounds_in_g: bool = False) -> StagedNLP:
+        check_problem(functions, settings)
         f, s = functions, settings
         n, M = s.n_links, s.steps
         nq = n + 2
@@ -248,6 +250,7 @@ class ColdIpopt:
     of a run for the back-ends that warm-start from a converged plan, and their fallback."""
 
     def __init__(self, functions, settings, nlp: StagedNLP | None = None):
+        check_problem(functions, settings)
         self.nlp = StagedNLP.build(functions, settings) if nlp is None else nlp
         self.options = settings.solver_options
         self.solver = ca.nlpsol("shape_mpc", "ipopt", self.nlp.nlp,
@@ -300,6 +303,7 @@ class IpoptBackend(_WarmNlpsolBackend):
     plugin = "ipopt"
 
     def __init__(self, functions, settings, *, name: str = "ipopt", jit: bool = False):
+        check_problem(functions, settings)
         o = settings.solver_options
         opts = {"print_time": False, "ipopt": ipopt_options(o)}
         super().__init__(functions, settings, name=name, jit=jit,
@@ -321,6 +325,7 @@ class FatropBackend(_WarmNlpsolBackend):
     plugin = "fatrop"
 
     def __init__(self, functions, settings, *, name: str = "fatrop", jit: bool = False):
+        check_problem(functions, settings)
         o = settings.solver_options
         nlp = StagedNLP.build(functions, settings, bounds_in_g=True)
         base = {"print_level": 0, "tol": o.tol, "max_iter": o.max_iter}

@@ -16,7 +16,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .base import Backend, Solution, SolveRequest, SolveStatus
+from .base import Backend, Solution, SolveRequest, SolveStatus, check_problem
 from .nlpsol import (
     NLPSOL_PARTS,
     SUCCESS_STATUSES,
@@ -49,6 +49,7 @@ class OptiBackend(Backend):
 
     def __init__(self, functions, settings, *, expand: bool, warm_start: bool, name: str,
                  jit: bool = False):
+        check_problem(functions, settings)
         super().__init__(functions, settings, name=name, jit=False)
         self.expand, self.warm_start = expand, warm_start
         f, s = functions, settings

@@ -35,6 +35,7 @@ from .base import (
     SolveRequest,
     SolveStatus,
     TimingPart,
+    check_problem,
 )
 from .ipm import BANDED_PARTS, cold_start, limit_multipliers, solve_ipm
 from .nlpsol import ColdIpopt
@@ -58,6 +59,7 @@ class RTIBackend(Backend):
 
     def __init__(self, functions, settings, *, name: str = "rti", jit: bool = False,
                  qp: str = "ipm"):
+        check_problem(functions, settings)
         super().__init__(functions, settings, name=name, jit=jit)
         if qp not in QP_SOLVERS:
             raise ValueError(f"qp must be one of {QP_SOLVERS}, got {qp!r}")
