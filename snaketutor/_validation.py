@@ -167,7 +167,7 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
     """
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}")
-    if _holds_bool(value):
+    if holds_bool(value):
         raise TypeError(f"{name} must be real numbers, got booleans (True is not 1): "
                         f"{_shown(value)}")
     try:
@@ -195,16 +195,16 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
     return arr
 
 
-def _holds_bool(value, depth: int = 0) -> bool:
+def holds_bool(value, depth: int = 0) -> bool:
     """Whether an array or a (nested) sequence holds booleans."""
     if isinstance(value, BOOLS):
         return True
     if isinstance(value, np.ndarray):
         if value.dtype.kind == "b":
             return True
-        return value.dtype.kind == "O" and any(_holds_bool(v, depth + 1) for v in value.flat)
+        return value.dtype.kind == "O" and any(holds_bool(v, depth + 1) for v in value.flat)
     if isinstance(value, (list, tuple)) and depth < 32:
-        return any(_holds_bool(v, depth + 1) for v in value)
+        return any(holds_bool(v, depth + 1) for v in value)
     return False
 
 

@@ -202,7 +202,9 @@ class Path:
                             f"got {type(expr).__name__}")
         _check_potential(expr)
         self.expr = expr
-        self.name = str(name) if name is not None else f"Φ = {sp.sstr(expr)}"
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"name must be None or text, got {type(name).__name__}")
+        self.name = name if name is not None else f"Φ = {sp.sstr(expr)}"
         try:
             gx, gy = sp.diff(expr, x), sp.diff(expr, y)
             hxx, hxy, hyy = sp.diff(gx, x), sp.diff(gx, y), sp.diff(gy, y)

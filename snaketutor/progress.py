@@ -18,7 +18,10 @@ import html
 import sys
 import time
 
-from ._validation import check_int
+from ._validation import check_int, check_real, check_text
+
+MAX_WIDTH = 1000
+"""The widest bar [characters]."""
 
 __all__ = ["TextProgress", "DisplayProgress", "bar_text"]
 
@@ -34,7 +37,10 @@ def bar_text(done: int, total: int, *, width: int = 30, label: str = "",
     """
     done = check_int("done", done, minimum=0)
     total = check_int("total", total, minimum=1)
-    width = check_int("width", width, minimum=1)
+    width = check_int("width", width, minimum=1, maximum=MAX_WIDTH)
+    check_text("label", label, empty=True)
+    if elapsed is not None:
+        elapsed = check_real("elapsed", elapsed, nonnegative=True)
     frac = min(done / total, 1.0)
     filled = int(round(frac * width))
     text = f"[{'#' * filled}{'.' * (width - filled)}] {100 * frac:3.0f}% ({done}/{total})"
@@ -50,7 +56,7 @@ class _Progress:
         if not isinstance(label, str):
             raise TypeError(f"label must be a string, got {type(label).__name__}")
         self.label = label
-        self.width = check_int("width", width, minimum=1)
+        self.width = check_int("width", width, minimum=1, maximum=MAX_WIDTH)
         self._last = None
         self._start = time.perf_counter()
         self.finished = False
@@ -102,6 +108,9 @@ class TextProgress(_Progress):
 
     def __init__(self, label: str = "", stream=None, width: int = 30):
         super().__init__(label, width)
+        if stream is not None and not callable(getattr(stream, "write", None)):
+            raise TypeError(f"stream must be None or a text stream with a write method, got "
+                            f"{type(stream).__name__}")
         self.stream = sys.stderr if stream is None else stream
 
     def _draw(self, done, total):

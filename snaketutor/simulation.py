@@ -24,12 +24,15 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from ._validation import (
+    MAX_MAGNITUDE,
+    as_finite_array,
     check_configuration,
     check_instance,
     check_int,
     check_limit,
     check_progress,
     check_real,
+    holds_bool,
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
@@ -95,10 +98,19 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
         ``max_joint_violation`` [rad], ``max_input_violation``: largest excess over the limits
         (0 when satisfied).
     """
-    e = np.abs(np.asarray(link_errors, dtype=float))
-    phi = np.abs(np.asarray(joint_angles, dtype=float))
-    u = np.asarray(u, dtype=float)
-    times = np.asarray(solve_times, dtype=float)
+    e = as_finite_array("link_errors", link_errors)
+    if e.ndim != 2 or e.shape[0] < 1 or e.shape[1] < 2:
+        raise ValueError(f"link_errors must have shape (K+1, N), N >= 2, got {e.shape}")
+    k1, n = e.shape
+    e = np.abs(e)
+    phi = np.abs(_shaped("joint_angles", joint_angles, (k1, n - 1), "link_errors"))
+    u = _shaped("u", u, (k1 - 1, n + 2), "link_errors")
+    times = _solve_times(solve_times, k1 - 1)
+    joint_limit = check_real("joint_limit", joint_limit, positive=True)
+    limits = _shaped("input_limits", input_limits, (n + 2,), "link_errors")
+    if np.any(limits <= 0):
+        raise ValueError(f"input_limits must be > 0, got {limits.tolist()}")
+    active_tolerance = check_real("active_tolerance", active_tolerance, nonnegative=True)
     active = np.any(phi >= joint_limit - active_tolerance, axis=1)
     return {
         "avg_link_error": float(e.mean()),
@@ -108,9 +120,38 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
                               else float("nan")),
         "active_constraints": int(active.sum()),
         "max_joint_violation": float(np.clip(phi - joint_limit, 0, None).max(initial=0.0)),
-        "max_input_violation": float(np.clip(np.abs(u) - np.asarray(input_limits)[None, :], 0,
+        "max_input_violation": float(np.clip(np.abs(u) - limits[None, :], 0,
                                              None).max(initial=0.0)),
     }
+
+
+def _shaped(name: str, value, shape: tuple, source: str = "") -> np.ndarray:
+    """``value`` as a finite float array of exactly ``shape`` (read from ``source``)."""
+    arr = as_finite_array(name, value)
+    if arr.shape != shape:
+        origin = f" (from the shape of {source})" if source else ""
+        raise ValueError(f"{name} must have shape {shape}{origin}, got {arr.shape}")
+    return arr
+
+
+def _solve_times(value, n: int) -> np.ndarray:
+    """Solve times [s], shape (n,): each >= 0 and finite, or nan for a failed solve."""
+    if holds_bool(value) or isinstance(value, (str, bytes)) or value is None:
+        raise TypeError(f"solve_times must be an array of times [s] (nan for a failed solve), "
+                        f"got {str(value)[:60]}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"solve_times must be an array of times [s] (nan for a failed "
+                        f"solve), got {str(value)[:60]}") from None
+    if np.iscomplexobj(value):
+        raise TypeError("solve_times must be real numbers, got complex values")
+    if arr.shape != (n,):
+        raise ValueError(f"solve_times must have shape {(n,)}, got {arr.shape}")
+    if np.any(np.isinf(arr)) or np.any(arr[np.isfinite(arr)] < 0) or \
+            np.any(arr[np.isfinite(arr)] > MAX_MAGNITUDE):
+        raise ValueError("solve_times must be >= 0 [s] and finite, or nan for a failed solve")
+    return arr
 
 
 @dataclass
@@ -414,9 +455,20 @@ def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
     ``saturated_fraction`` (of the ticks' components at their limit) and, when ``limits``
     (the controller's, shape (N+2,)) is given, ``force_limit``, ``torque_limit``.
     """
-    F = np.asarray(forces, dtype=float)
-    worst = np.asarray(max_tracking_errors, dtype=float)
-    e = np.asarray(tracking_errors, dtype=float)
+    F = as_finite_array("forces", forces)
+    if F.ndim != 3 or min(F.shape) < 1 or F.shape[2] < 4:
+        raise ValueError(f"forces must have shape (K, n_c, N+2) with K, n_c >= 1, got "
+                         f"{F.shape}")
+    K, m = F.shape[0], F.shape[2]
+    worst = _shaped("max_tracking_errors", max_tracking_errors, (K, m), "forces")
+    e = _shaped("tracking_errors", tracking_errors, (K, m), "forces")
+    saturated = _shaped("saturated", saturated, (K,), "forces")
+    if np.any((saturated < 0) | (saturated > 1)):
+        raise ValueError("saturated must hold fractions in [0, 1]")
+    if limits is not None:
+        limits = _shaped("limits", limits, (m,), "forces")
+        if np.any(limits <= 0):
+            raise ValueError(f"limits must be > 0, got {limits.tolist()}")
     return {
         "max_tracking_position": float(worst[:, :2].max()),
         "max_tracking_angle": float(worst[:, 2:].max()),

@@ -286,6 +286,8 @@ class LyapunovDerivation:
 
     def in_xy(self, expr):
         """``expr`` with ``x(t), y(t)`` replaced by plain symbols ``x, y`` (for display)."""
+        if not isinstance(expr, sp.Basic):
+            raise TypeError(f"expr must be a sympy expression, got {type(expr).__name__}")
         x, y = sp.symbols("x y", real=True)
         return expr.subs({self.xi[0]: x, self.xi[1]: y})
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import csv
 import html
 import io
+import os
+from collections.abc import Iterable, Mapping
 
 from .studies.table1 import Table1Row
 
@@ -28,16 +30,26 @@ _COLUMNS = (
 )
 
 
+def _rows(rows) -> list:
+    """``rows`` as a list of :class:`Table1Row`, or a TypeError naming ``rows``."""
+    if isinstance(rows, (str, bytes, dict)) or not isinstance(rows, Iterable):
+        raise TypeError(f"rows must be a list of Table1Row objects (from table1()), got "
+                        f"{type(rows).__name__}")
+    rows = list(rows)
+    for row in rows:
+        if not isinstance(row, Table1Row):
+            raise TypeError(f"rows must be Table1Row objects (from table1()), "
+                            f"got {type(row).__name__}")
+    return rows
+
+
 def table1_records(rows) -> list[dict]:
     """One flat dict per row: our three numbers beside the paper's, and a few more.
 
     The keys are those of the CSV file (:func:`write_table1_csv`).
     """
     out = []
-    for row in rows:
-        if not isinstance(row, Table1Row):
-            raise TypeError(f"rows must be Table1Row objects (from table1()), "
-                            f"got {type(row).__name__}")
+    for row in _rows(rows):
         c, m = row.case, row.metrics
         out.append({
             "key": c.key, "case": c.label, "horizon_s": c.horizon, "estimate": c.estimate,
@@ -57,6 +69,12 @@ def write_table1_csv(rows, file) -> None:
     """Write :func:`table1_records` as CSV to a path or an open text file."""
     records = table1_records(rows)
     keys = [k for k, _ in _COLUMNS]
+    if isinstance(file, (str, os.PathLike)):
+        if not str(file).strip():
+            raise ValueError("file must name a file, got an empty name")
+    elif not callable(getattr(file, "write", None)):
+        raise TypeError(f"file must be a file name (str or path) or an open text file, got "
+                        f"{type(file).__name__}")
     if isinstance(file, io.TextIOBase) or hasattr(file, "write"):
         writer = csv.DictWriter(file, fieldnames=keys, lineterminator="\n")
         writer.writeheader()
@@ -79,12 +97,7 @@ def format_table1(rows) -> str:
                              ours      paper      ours      paper         ours  paper
     T_mpc = 0.2 s            0.10000   0.00703    0.0020    0.0193           7     51
     """
-    records = []
-    for row in rows:
-        if not isinstance(row, Table1Row):
-            raise TypeError(f"rows must be Table1Row objects (from table1()), "
-                            f"got {type(row).__name__}")
-        records.append(row)
+    records = _rows(rows)
     lines = [
         f"{'case':<25}{'avg. link error':<21}{'avg. solution time [s]':<24}"
         f"active rel. angle constr.",
@@ -131,11 +144,23 @@ def html_table(records, columns=None, formats=None) -> str:
     formats : dict, optional
         key -> format spec (e.g. ``".5f"``); others are shown with ``str``.
     """
+    if isinstance(records, (str, bytes, dict)) or not isinstance(records, Iterable):
+        raise TypeError(f"records must be a list of dicts, got {type(records).__name__}")
     records = list(records)
     if not records:
         raise ValueError("records must hold at least one row")
+    if not all(isinstance(r, Mapping) for r in records):
+        raise TypeError("records must be a list of dicts (one per row)")
     columns = [(k, k) for k in records[0]] if columns is None else list(columns)
+    if not all(isinstance(c, (tuple, list)) and len(c) == 2 for c in columns):
+        raise TypeError("columns must be a list of (key, header) pairs")
+    missing = sorted({str(k) for k, _ in columns if any(k not in r for r in records)})
+    if missing:
+        raise ValueError(f"columns name keys that records lack: {missing}")
     formats = formats or {}
+    if not isinstance(formats, Mapping):
+        raise TypeError(f"formats must be a dict key -> format spec, got "
+                        f"{type(formats).__name__}")
     head = "".join(f"<th>{html.escape(h)}</th>" for _, h in columns)
     body = []
     for r in records:

@@ -542,7 +542,7 @@ SPECS.update({
     "average_error_lower_bound.duration": Spec(lambda: 1.0),
     # tables
     "rows": Spec(_table1_rows),
-    "write_table1_csv.file": Spec(lambda: io.StringIO(), category="object"),
+    "write_table1_csv.file": Spec(lambda: "table1.csv"),
     "html_table.records": Spec(lambda: [{"a": 1.0, "b": "x"}]),
     "html_table.columns": Spec(lambda: ["a", "b"], none_ok=True, category="any"),
     "html_table.formats": Spec(lambda: {"a": "{:.2f}"}, none_ok=True, category="any"),
@@ -846,6 +846,8 @@ def _instances():
         "snaketutor.studies.readings.Reading": lambda: __import__(
             "snaketutor.studies.readings").studies.readings.READING_GRID[0],
         "snaketutor.studies.realtime.HorizonSweep": _sweep,
+        "snaketutor.symbolic.LyapunovDerivation": _cached(lambda: __import__(
+            "snaketutor.symbolic").symbolic.derive_lyapunov()),
         "snaketutor.dynamics.SnakeDynamics": _cached(lambda: dynamics.SnakeDynamics()),
         "snaketutor.estimators.KnownCurrent": lambda: estimators.KnownCurrent((-0.2, 0.1)),
         "snaketutor.estimators.StochasticCurrent":
@@ -924,6 +926,11 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("snaketutor.solvers.base.SolverOptions", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "
         "(tests/test_jit_cache.py)",
+    ("snaketutor.simulation.SimulationResult.*", "*", "*"):
+        "skip: result files are checked and tested with their writing and reading "
+        "(tests/test_simulation.py)",
+    ("snaketutor.simulation.closed_loop_metrics", "solve_times", "nan"):
+        "nan is the solve time of a failed solve (documented)",
     ("cli table1 --csv", "*", "*"):
         "skip: where the output files go is checked and tested with the writing of result "
         "files (tests/test_cli.py)",
@@ -1148,18 +1155,19 @@ ISOLATE = False
 
 
 def classify(call: Callable[[], object], param_names: tuple[str, ...], strict: bool,
-             exception: str = "") -> tuple[str, str]:
-    """Run ``call`` bounded; its outcome class and a few words of detail."""
+             exception: str = "", judge: Callable | None = None) -> tuple[str, str]:
+    """Run ``call`` bounded; its outcome class and a few words of detail (``judge`` maps a
+    returned value to them instead, e.g. a command line's exit code and messages)."""
     if ISOLATE:
-        return _isolated(call, param_names, strict, exception)
+        return _isolated(call, param_names, strict, exception, judge)
     start = time.perf_counter()
-    outcome, detail = _classify(call, param_names, strict, exception)
+    outcome, detail = _classify(call, param_names, strict, exception, judge)
     if time.perf_counter() - start > TIME_BOUND:
         return "hang", f"took {time.perf_counter() - start:.0f} s ({outcome}: {detail[:80]})"
     return outcome, detail
 
 
-def _isolated(call, param_names, strict, exception):
+def _isolated(call, param_names, strict, exception, judge):
     import json
     import os
     import select
@@ -1170,7 +1178,7 @@ def _isolated(call, param_names, strict, exception):
     if pid == 0:                                              # the child: run, report, leave
         os.close(read)
         try:
-            outcome = _classify(call, param_names, strict, exception)
+            outcome = _classify(call, param_names, strict, exception, judge)
         except BaseException as exc:  # noqa: BLE001 -- whatever escaped is the finding
             outcome = ("deep", f"{type(exc).__name__}: {exc}"[:160])
         os.write(write, json.dumps(outcome).encode())
@@ -1193,7 +1201,7 @@ def _isolated(call, param_names, strict, exception):
         return "deep", "the case's process died without a word"
 
 
-def _classify(call, param_names, strict, exception=""):
+def _classify(call, param_names, strict, exception="", judge=None):
     import matplotlib.pyplot as plt
 
     try:
@@ -1220,6 +1228,8 @@ def _classify(call, param_names, strict, exception=""):
              or issubclass(w.category, np.exceptions.ComplexWarning)]
     if exception:
         return "valid", exception
+    if judge is not None:
+        return judge(value)
     if strict:
         return "garbage", f"accepted, returned {_short(value)}"
     if noisy:
@@ -1411,21 +1421,30 @@ def cli_cases() -> list[Case]:
                     cases.append(Case(target, flag, kind, "valid", why))
                     continue
                 argv = _cli_argv(sub_name, action, words)
-                out, err, codes = io.StringIO(), io.StringIO(), []
 
-                def call(argv=argv, out=out, err=err, codes=codes):
-                    codes.append(main(argv, stdout=out, stderr=err))
+                def call(argv=argv):
+                    out, err = io.StringIO(), io.StringIO()
+                    return main(argv, stdout=out, stderr=err), err.getvalue()
 
-                outcome, detail = classify(call, (), False, why)
-                if outcome == "valid" and not why:
-                    outcome, detail = _cli_outcome(codes[0], err.getvalue(), flag,
-                                                   action.dest, strict)
+                def judge(value, flag=flag, dest=action.dest, strict=strict):
+                    return _cli_outcome(value[0], value[1], flag, dest, strict)
+
+                outcome, detail = classify(call, (), False, why, judge)
                 cases.append(Case(target, flag, kind, outcome, detail))
     return cases
 
 
 # ----------------------------------------------------------------------------- the audit
 def run_audit(only: str = "", log=None) -> list[Case]:
+    """Every case of every target whose name starts with ``only`` (and of the command line),
+    run in an empty folder: an accepted file name writes there."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder, contextlib.chdir(folder):
+        return _run_audit(only, log)
+
+
+def _run_audit(only, log):
     cases = []
     for target in public_targets():
         if only and not target.name.startswith(only):
