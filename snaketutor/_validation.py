@@ -303,3 +303,45 @@ def check_axes(name: str, ax, *, optional: bool = True):
 
     return check_instance(name, ax, Axes, "a matplotlib Axes" + (" or None" if optional
                                                                   else ""))
+
+
+def check_sequence(name: str, value, check=None, *, minimum: int = 1) -> list:
+    """``value`` as a list (a list, a tuple, a range or another iterable that is not text or
+    a mapping) of at least ``minimum`` items, each passed through ``check(f"{name}[i]", item)``
+    when given."""
+    if value is None or isinstance(value, (str, bytes, dict)) or inspect.isclass(value) or \
+            not hasattr(value, "__iter__"):
+        raise TypeError(f"{name} must be a sequence (a list or a tuple), got "
+                        f"{_shown(value)} ({type(value).__name__})")
+    items = list(value)
+    if len(items) < minimum:
+        raise ValueError(f"{name} must hold at least {minimum} item"
+                         f"{'s' if minimum != 1 else ''}, got {len(items)}")
+    if check is not None:
+        items = [check(f"{name}[{i}]", v) for i, v in enumerate(items)]
+    return items
+
+
+def check_times(name: str, value, n: int | None = None) -> np.ndarray:
+    """Solve or wall times [s] as a float array (of shape ``(n,)`` when given): each finite
+    and >= 0, or nan for a solve that failed."""
+    if value is None or isinstance(value, (str, bytes)) or holds_bool(value):
+        raise TypeError(f"{name} must be an array of times [s] (nan for a failed solve), "
+                        f"got {_shown(value)}")
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind == "c":
+            raise TypeError(f"{name} must be real numbers, got complex values")
+        arr = raw.astype(float)
+    except (TypeError, ValueError) as exc:
+        if "complex" in str(exc):
+            raise
+        raise TypeError(f"{name} must be an array of times [s] (nan for a failed solve), "
+                        f"got {_shown(value)}") from None
+    if arr.ndim != 1 or (n is not None and arr.shape != (n,)):
+        raise ValueError(f"{name} must have shape {(n,) if n is not None else '(K,)'}, got "
+                         f"{arr.shape}")
+    finite = arr[np.isfinite(arr)]
+    if np.any(np.isinf(arr)) or np.any(finite < 0) or np.any(finite > MAX_MAGNITUDE):
+        raise ValueError(f"{name} must be >= 0 [s] and finite, or nan for a failed solve")
+    return arr

@@ -24,7 +24,6 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from ._validation import (
-    MAX_MAGNITUDE,
     as_finite_array,
     check_configuration,
     check_instance,
@@ -32,7 +31,7 @@ from ._validation import (
     check_limit,
     check_progress,
     check_real,
-    holds_bool,
+    check_times,
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
@@ -49,7 +48,8 @@ from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initi
 
 __all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
-           "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning"]
+           "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning",
+           "check_result"]
 
 ESTIMATES = tuple(ESTIMATORS)
 """How the MPC's current estimate V_c_hat is formed (Section 4): the names of
@@ -105,7 +105,7 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
     e = np.abs(e)
     phi = np.abs(_shaped("joint_angles", joint_angles, (k1, n - 1), "link_errors"))
     u = _shaped("u", u, (k1 - 1, n + 2), "link_errors")
-    times = _solve_times(solve_times, k1 - 1)
+    times = check_times("solve_times", solve_times, k1 - 1)
     joint_limit = check_real("joint_limit", joint_limit, positive=True)
     limits = _shaped("input_limits", input_limits, (n + 2,), "link_errors")
     if np.any(limits <= 0):
@@ -131,26 +131,6 @@ def _shaped(name: str, value, shape: tuple, source: str = "") -> np.ndarray:
     if arr.shape != shape:
         origin = f" (from the shape of {source})" if source else ""
         raise ValueError(f"{name} must have shape {shape}{origin}, got {arr.shape}")
-    return arr
-
-
-def _solve_times(value, n: int) -> np.ndarray:
-    """Solve times [s], shape (n,): each >= 0 and finite, or nan for a failed solve."""
-    if holds_bool(value) or isinstance(value, (str, bytes)) or value is None:
-        raise TypeError(f"solve_times must be an array of times [s] (nan for a failed solve), "
-                        f"got {str(value)[:60]}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"solve_times must be an array of times [s] (nan for a failed "
-                        f"solve), got {str(value)[:60]}") from None
-    if np.iscomplexobj(value):
-        raise TypeError("solve_times must be real numbers, got complex values")
-    if arr.shape != (n,):
-        raise ValueError(f"solve_times must have shape {(n,)}, got {arr.shape}")
-    if np.any(np.isinf(arr)) or np.any(arr[np.isfinite(arr)] < 0) or \
-            np.any(arr[np.isfinite(arr)] > MAX_MAGNITUDE):
-        raise ValueError("solve_times must be >= 0 [s] and finite, or nan for a failed solve")
     return arr
 
 
@@ -746,3 +726,14 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
                             position_estimates=positions, true_currents=currents,
                             covariances=covariances, forces=forces,
                             tracking_errors=tracking)
+
+
+def check_result(name: str, result, *, dynamic: bool = False) -> SimulationResult:
+    """``result`` when it is a :class:`SimulationResult` (with ``dynamic``: of a dynamic
+    plant, with its forces and tracking errors); otherwise an error naming ``name``."""
+    check_instance(name, result, SimulationResult, "a SimulationResult (what simulate "
+                   "returns)")
+    if dynamic and (result.forces is None or result.tracking_errors is None):
+        raise ValueError(f"{name} must be a run of the dynamic plant (simulate(..., "
+                         f"plant='dynamic'): with forces and tracking errors)")
+    return result

@@ -335,6 +335,12 @@ def _sympy_x():
     return x
 
 
+def _reading0():
+    from snaketutor.studies.readings import READING_GRID
+
+    return READING_GRID[0]
+
+
 def _plans_y():
     return np.zeros((4, 4))
 
@@ -466,6 +472,8 @@ SPECS.update({
     "current_penalty.duration": Spec(lambda: 0.2),
     "current_penalty.horizon": Spec(lambda: 0.2),
     "penalty_ratio.known_error": Spec(lambda: 0.01),
+    "Variant.group": Spec(lambda: "l"), "Variant.label": Spec(lambda: "l = 0.1 m"),
+    "Variant.settings": Spec(lambda: {"half_length": 0.1}, category="object"),
     "penalty_ratio.offset": Spec(lambda: 0.002),
     "estimation_runs.profiles": Spec(lambda: ("constant",)),
     "estimation_runs.noises": Spec(lambda: (0.0,)),
@@ -497,7 +505,7 @@ SPECS.update({
     "late_metrics.after": Spec(lambda: 0.2),
     "run_variants.field": Spec(_field),
     "run_variants.duration": Spec(lambda: 0.2),
-    "run_variants.variants": Spec(lambda: ("shape MPC",), none_ok=True),
+    "run_variants.variants": Spec(lambda: {"shape MPC": {}}, none_ok=True, category="object"),
     "comparison_rows.results": Spec(lambda: {"shape MPC": _obstacle_result()}),
     "head_advance.result": Spec(_result),
     "obstacles.compare_backends.steps": Spec(lambda: 2),
@@ -505,6 +513,8 @@ SPECS.update({
     "corridor_field.path": Spec(_path, none_ok=True),
     "window.t_end": Spec(lambda: 0.8, none_ok=True),
     "error_definitions.path": Spec(_path, none_ok=True),
+    "error_definitions.transient": Spec(lambda: 0.2),
+    "error_definitions.distance": Spec(lambda: False),
     "reading_values.distances": Spec(lambda: None, none_ok=True, category="any"),
     "reading_values.readings": Spec(lambda: __import__("snaketutor.studies.readings")
                                     .studies.readings.READING_GRID[:2]),
@@ -512,15 +522,16 @@ SPECS.update({
     "Reading.order": Spec(lambda: "pointwise"),
     "Reading.value.signal": Spec(lambda: np.ones((3, 6))),
     "Reading.value.t": Spec(lambda: np.array([0.0, 0.1, 0.2])),
-    "score_readings.values": Spec(lambda: {"T0.2": {__import__("snaketutor.studies.readings")
-                                                    .studies.readings.READING_GRID[0]: 0.01}},
-                                  category="object"),
+    "score_readings.values": Spec(lambda: {c: {_reading0().key: 0.01 * (i + 1)} for i, c in
+                                           enumerate(("T0.2", "known", "stochastic",
+                                                      "unknown"))}, category="object"),
+    "score_readings.readings": Spec(lambda: (_reading0(),)),
     "score_readings.paper": Spec(lambda: None, none_ok=True, category="any"),
     "realtime.compare_backends.variants": Spec(lambda: ["ipm"]),
     "realtime.compare_backends.steps": Spec(lambda: 2),
     "realtime.compare_backends.horizon": Spec(lambda: 0.2),
     "realtime.compare_backends.path": Spec(_path, none_ok=True),
-    "compare_controllers.controllers": Spec(lambda: [("ipm", _mpc())]),
+    "compare_controllers.controllers": Spec(lambda: [("ipm", _mpc(), 0.0)], category="object"),
     "compare_controllers.steps": Spec(lambda: 2),
     "solve_time_stats.times_s": Spec(lambda: np.array([0.01, 0.02, 0.015])),
     "horizon_sweep.solvers": Spec(lambda: ("ipm",)),
@@ -722,7 +733,6 @@ SPECS.update({
     "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
     "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
     "Control.index.value": Spec(lambda: 1.0, category="any"),
-    "Reading.value.signal": Spec(lambda: "phi"),
     "HorizonSweep.series.variant": Spec(lambda: "ipm"),
     # the command line
     "main.argv": Spec(lambda: ["simulate", "--help"], none_ok=True, category="any"),
@@ -931,6 +941,8 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "(tests/test_simulation.py)",
     ("snaketutor.simulation.closed_loop_metrics", "solve_times", "nan"):
         "nan is the solve time of a failed solve (documented)",
+    ("snaketutor.studies.realtime.solve_time_stats", "times_s", "nan"):
+        "nan is the solve time of a failed solve (documented: left out)",
     ("cli table1 --csv", "*", "*"):
         "skip: where the output files go is checked and tested with the writing of result "
         "files (tests/test_cli.py)",

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._validation import check_current, check_links, check_real
+from .._validation import as_finite_array, check_current, check_links, check_real
 from ..kinematics import k_matrix, link_positions
 from ..mpc import MPCSettings
 from ..paths import Line, Path, Sinusoid, check_path
@@ -126,7 +126,7 @@ def average_error_lower_bound(path: Path | None = None, q0=None, *,
             raise ValueError("gradient_bound (an upper bound on ||grad Phi|| where the robot "
                              "can be) is needed for this path")
     G = check_real("gradient_bound", gradient_bound, positive=True)
-    q0 = paper_initial_state() if q0 is None else np.asarray(q0, dtype=float)
+    q0 = paper_initial_state() if q0 is None else as_finite_array("q0", q0)
     if q0.ndim != 1 or q0.size < 4 or not np.all(np.isfinite(q0)):
         raise ValueError(f"q0 must be a finite configuration of length N + 2 >= 4, got {q0!r}")
     n = q0.size - 2

@@ -24,12 +24,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import check_progress, check_real
+from .._validation import (
+    check_current,
+    check_instance,
+    check_progress,
+    check_real,
+    check_sequence,
+)
 from ..dynamics import ComputedTorque, SnakeDynamics
 from ..mpc import ShapeMPC
 from ..plants import DynamicPlant
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_path
-from ..simulation import SimulationResult, simulate
+from ..simulation import SimulationResult, check_result, simulate
 
 __all__ = ["GAP_PARAMETERS", "GapRow", "dynamic_gap", "holds", "late_metrics",
            "RATIO_TOLERANCE"]
@@ -50,6 +56,10 @@ RATIO_TOLERANCE = 1.5
 def late_metrics(result: SimulationResult, after: float) -> dict:
     """The average link error and the largest joint-limit excess [rad] from ``after`` [s] on
     (the start from rest left out)."""
+    check_result("result", result)
+    after = check_real("after", after, nonnegative=True)
+    if after > result.t[-1]:
+        raise ValueError(f"after = {after:g} s is beyond the run ({result.t[-1]:g} s)")
     keep = result.t >= after - 1e-9
     limit = float(result.info["settings"]["joint_limit"])
     excess = np.abs(result.joint_angles[keep]) - limit
@@ -101,6 +111,7 @@ def holds(row: GapRow) -> bool:
     A solve fails when the measured joint angles are so far past phi_max that the rate limits
     cannot bring them back within one interval, as (11c) demands at its first step: the
     plan's own constraints are then broken by the robot."""
+    check_instance("row", row, GapRow, "a GapRow (from dynamic_gap)")
     return row.failures == 0 and row.ratio <= RATIO_TOLERANCE
 
 
@@ -149,11 +160,11 @@ def dynamic_gap(parameter: str, values, *, duration: float = PAPER_DURATION,
     ``"k"``. Failed solves are survived as in :func:`~snaketutor.simulation.simulate` (their
     warnings silenced here; they are counted in ``failures``).
     """
-    if parameter not in GAP_PARAMETERS:
+    if not isinstance(parameter, str) or parameter not in GAP_PARAMETERS:
         raise ValueError(f"parameter must be one of {tuple(GAP_PARAMETERS)}, got {parameter!r}")
-    values = [check_real("values", v, positive=True) for v in values]
-    if not values:
-        raise ValueError("values must hold at least one value")
+    values = check_sequence("values", values,
+                            lambda name, v: check_real(name, v, positive=True))
+    current = check_current("current", current)
     duration = check_real("duration", duration, positive=True)
     settle = check_real("settle", settle, nonnegative=True)
     check_progress(progress)

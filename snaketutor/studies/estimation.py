@@ -26,13 +26,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import check_int, check_progress, check_real
+from .._validation import (
+    as_finite_array,
+    check_flag,
+    check_instance,
+    check_int,
+    check_limit,
+    check_progress,
+    check_real,
+    check_sequence,
+)
 from ..currents import RandomWalkCurrent, RotatingCurrent, StepCurrent, check_current_profile
 from ..kalman import DEFAULT_PROCESS_STD, KalmanCurrent, nees
 from ..mpc import ShapeMPC
 from ..plants import KinematicPlant
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
-from ..simulation import ESTIMATES, SimulationResult, simulate
+from ..simulation import ESTIMATES, SimulationResult, check_result, simulate
 
 __all__ = ["PROFILES", "PROFILE_LABELS", "STEP_TIME", "EstimationRow", "estimation_runs",
            "monte_carlo", "gap_closure", "estimate_error", "nees_runs",
@@ -84,6 +93,7 @@ class EstimationRow:
 def estimate_error(result: SimulationResult, after: float = 0.0) -> float:
     """[m/s] the RMS over the samples ``t >= after`` of ``|V_c_hat - V_c|`` (both
     components)."""
+    check_result("result", result)
     after = check_real("after", after, nonnegative=True)
     keep = result.t[:-1] >= after - 1e-9
     if not np.any(keep):
@@ -107,6 +117,13 @@ def _estimator(estimate, noise, process_std):
     if estimate == "kalman":
         return KalmanCurrent(process_std=process_std, measurement_noise=noise)
     return estimate
+
+
+def _study_mpc(mpc) -> ShapeMPC:
+    """The study's MPC: the paper's (T = 2 s), built once, or the one given."""
+    if mpc is None:
+        return ShapeMPC(paper_path())
+    return check_instance("mpc", mpc, ShapeMPC, "None or a ShapeMPC")
 
 
 def estimation_runs(profiles: Sequence = tuple(PROFILES), noises: Sequence[float] = (0.0, 0.01),
@@ -138,12 +155,18 @@ def estimation_runs(profiles: Sequence = tuple(PROFILES), noises: Sequence[float
         ``progress(done, total)`` after every run.
     """
     check_progress(progress)
-    chosen = [_check_profile(p) for p in profiles]
-    noises = [check_real("noise", s, nonnegative=True) for s in noises]
+    chosen = [_check_profile(p) for p in check_sequence("profiles", profiles)]
+    noises = check_sequence("noises", noises,
+                            lambda name, s: check_real(name, s, nonnegative=True))
+    estimates = check_sequence("estimates", estimates)
+    process_std = check_real("process_std", process_std, nonnegative=True)
     for e in estimates:
         _estimator(e, 0.0, process_std)
     seed = check_int("seed", seed, minimum=0)
-    mpc = ShapeMPC(paper_path()) if mpc is None else mpc
+    duration = check_real("duration", duration, positive=True)
+    after = check_real("after", after, nonnegative=True)
+    check_flag("keep_results", keep_results)
+    mpc = _study_mpc(mpc)
     rows, total = [], len(chosen) * len(noises) * len(estimates)
     for name, current in chosen:
         for sigma in noises:
@@ -172,12 +195,16 @@ def monte_carlo(profile="step", noise: float = 0.01, estimates: Sequence[str] = 
         "results": [SimulationResult, ...]}``; ``"seeds"``: the seeds.
     """
     check_progress(progress)
-    seeds = [check_int("seeds", s, minimum=0) for s in seeds]
-    if not seeds:
-        raise ValueError("seeds must hold at least one seed")
+    seeds = check_sequence("seeds", seeds, lambda name, s: check_int(name, s, minimum=0))
     _, current = _check_profile(profile)
     noise = check_real("noise", noise, nonnegative=True)
-    mpc = ShapeMPC(paper_path()) if mpc is None else mpc
+    estimates = check_sequence("estimates", estimates)
+    process_std = check_real("process_std", process_std, nonnegative=True)
+    for e in estimates:
+        _estimator(e, 0.0, process_std)
+    duration = check_real("duration", duration, positive=True)
+    after = check_real("after", after, nonnegative=True)
+    mpc = _study_mpc(mpc)
     out: dict = {"seeds": seeds}
     total, done = len(seeds) * len(estimates), 0
     for e in estimates:
@@ -201,8 +228,8 @@ def gap_closure(unknown, known, estimated):
     """The fraction of the gap between the unknown-current error and the known-current error
     that an estimate closes: ``(e_unknown - e_est) / (e_unknown - e_known)`` (1: as good as
     knowing the current; 0: as bad as ignoring it). Works on numbers or arrays."""
-    unknown, known, estimated = (np.asarray(v, dtype=float) for v in (unknown, known,
-                                                                       estimated))
+    unknown, known, estimated = (as_finite_array(name, v) for name, v in (
+        ("unknown", unknown), ("known", known), ("estimated", estimated)))
     gap = unknown - known
     if np.any(gap <= 0):
         raise ValueError("the unknown-current error must exceed the known-current error")
@@ -214,7 +241,7 @@ def nees_runs(results: Sequence[SimulationResult]) -> np.ndarray:
     """The NEES ``e^T P^-1 e`` of the state ``(p_x, p_y, V_cx, V_cy)`` at every solve of each
     run (a filter's: its covariances must be finite), shape (runs, K)."""
     out = []
-    for r in results:
+    for r in check_sequence("results", results, check_result):
         if not np.all(np.isfinite(r.covariances)):
             raise ValueError("every result must come from an estimator with a covariance "
                              "(estimate='kalman')")
@@ -246,7 +273,12 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
     process_std = check_real("process_std", process_std, nonnegative=True)
     noise = check_real("noise", noise, nonnegative=True)
     seed = check_int("seed", seed, minimum=0)
-    current = StepCurrent(t_step, (0.25, -0.2)) if current is None else current
+    duration = check_real("duration", duration, positive=True)
+    dt = check_real("dt", dt, positive=True)
+    check_limit("max_integration_steps", "duration", round(duration / dt),
+                what="duration / dt steps")
+    current = StepCurrent(t_step, (0.25, -0.2)) if current is None else \
+        check_current_profile("current", current)
     plant = KinematicPlant(2, dt, current, measurement_noise=noise, seed=seed)
     plant.reset(np.zeros(4))
     kf = KalmanCurrent(process_std=process_std, measurement_noise=noise,
@@ -270,8 +302,22 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
 def rise_time(t, estimates, truth, *, t_step: float, fraction: float = 0.9) -> float:
     """[s] from ``t_step`` until the estimate has covered ``fraction`` of the step (in the
     direction of the step, its larger component), inf if it never does."""
-    t = np.asarray(t, dtype=float)
-    est, truth = np.asarray(estimates, dtype=float), np.asarray(truth, dtype=float)
+    t = as_finite_array("t", t)
+    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError(f"t must be increasing sample times [s], shape (K,) with K >= 2, got "
+                         f"shape {t.shape}")
+    est, truth = as_finite_array("estimates", estimates), as_finite_array("truth", truth)
+    for name, arr in (("estimates", est), ("truth", truth)):
+        if arr.shape != (t.size, 2):
+            raise ValueError(f"{name} must have shape ({t.size}, 2) (one current per time of "
+                             f"t), got {arr.shape}")
+    t_step = check_real("t_step", t_step)
+    fraction = check_real("fraction", fraction, positive=True)
+    if fraction > 1:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction:g}")
+    if not t[0] < t_step <= t[-1]:
+        raise ValueError(f"t_step must lie within the samples ({t[0]:g}, {t[-1]:g}] s, got "
+                         f"{t_step:g}")
     before, after = truth[np.searchsorted(t, t_step) - 1], truth[-1]
     i = int(np.argmax(np.abs(after - before)))
     progress_ = (est[:, i] - before[i]) / (after[i] - before[i])

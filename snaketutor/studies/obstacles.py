@@ -20,17 +20,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import check_current, check_int, check_limit, check_progress, check_real
+from ..currents import check_current_profile
 from ..kinematics import head_position
 from ..mpc import MPCSolveError, ShapeMPC
 from ..obstacles import Disc, check_obstacles, clearance
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
-from ..simulation import simulate
+from ..simulation import check_result, simulate
+from ..solvers import BACKENDS
 
 __all__ = ["corridor_field", "PAPER_FIELD", "VARIANTS", "run_variants", "comparison_rows",
            "head_advance", "compare_backends"]
@@ -50,7 +53,7 @@ def corridor_field(gap: float = 0.15, inner_radius: float = 0.25,
     path = Sinusoid() if path is None else path
     if not isinstance(path, Sinusoid):
         raise TypeError(f"path must be a Sinusoid, got {type(path).__name__}")
-    if bends not in (1, 2):
+    if isinstance(bends, bool) or bends not in (1, 2):
         raise ValueError(f"bends must be 1 or 2, got {bends!r}")
     A, w = path.amplitude, path.frequency
     out = []
@@ -73,8 +76,17 @@ VARIANTS = {
 velocity in the cost; (b) the paper's OCP (11)-(13); (c) (b) with the obstacle constraints."""
 
 
+def _field(field) -> tuple[Disc, ...]:
+    """The obstacle field of a study: at least one disc."""
+    field = check_obstacles("field", field)
+    if not field:
+        raise ValueError("field must hold at least one obstacle (a Disc)")
+    return field
+
+
 def head_advance(result) -> float:
     """[m] how far the head moved along x (the sinusoid is travelled towards +x)."""
+    check_result("result", result)
     x0, _ = head_position(result.q[0], result.info["settings"]["half_length"])
     x1, _ = head_position(result.q[-1], result.info["settings"]["half_length"])
     return float(x1 - x0)
@@ -89,8 +101,15 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
     -------
     dict of name -> SimulationResult (``metrics["min_clearance"]``, ``["collision_samples"]``)
     """
-    field = check_obstacles("field", field)
+    field = _field(field)
     variants = VARIANTS if variants is None else variants
+    if not isinstance(variants, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, Mapping) for k, v in variants.items()):
+        raise TypeError(f"variants must be a dict name -> ShapeMPC settings (as VARIANTS), got "
+                        f"{type(variants).__name__}")
+    duration = check_real("duration", duration, positive=True)
+    current = check_current_profile("current", current)
+    check_progress(progress)
     out = {}
     for name, kwargs in variants.items():
         kwargs = dict(kwargs)
@@ -105,8 +124,15 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
 def comparison_rows(results: dict) -> list[dict]:
     """One row per variant: min clearance [m], collision samples, head advance [m], average
     link error [m] (Table 1's column 1), median solve time [ms], failed solves."""
+    if not isinstance(results, Mapping) or not results:
+        raise TypeError(f"results must be a non-empty dict name -> SimulationResult (from "
+                        f"run_variants), got {type(results).__name__}")
     rows = []
     for name, r in results.items():
+        check_result(f"results[{name!r}]", r)
+        if "min_clearance" not in r.metrics:
+            raise ValueError(f"results[{name!r}] must be a run measured against obstacles "
+                             f"(its metrics have no min_clearance)")
         m = r.metrics
         rows.append({"controller": name, "min_clearance": m["min_clearance"],
                      "collision_samples": m["collision_samples"], "advance": head_advance(r),
@@ -130,8 +156,10 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     rad] over all configurations; ``max_cost_difference``, relative), ipm's fallbacks, and the
     run's ``min_clearance`` and ``collision_samples``.
     """
-    steps = check_int("steps", steps, minimum=2)
-    field = check_obstacles("field", field)
+    steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
+    field = _field(field)
+    current = check_current("current", current)
+    BACKENDS.check(reference, "reference")
     ipm = ShapeMPC(Sinusoid(), obstacles=field)
     ref = ShapeMPC(Sinusoid(), obstacles=field, solver=reference)
     times = {"ipm": [], reference: []}

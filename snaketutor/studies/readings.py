@@ -22,9 +22,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_real
+from .._validation import (
+    as_finite_array,
+    check_flag,
+    check_instance,
+    check_real,
+    check_sequence,
+)
 from ..kinematics import link_positions
-from ..paths import Path, distance_to_path
+from ..paths import Path, check_path, distance_to_path
 from ..simulation import SimulationResult, closed_loop_metrics
 from .table1 import PAPER_TABLE1
 
@@ -124,6 +130,8 @@ def error_definitions(result: SimulationResult, transient: float = 5.0, *, path:
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result must be a SimulationResult, got {type(result).__name__}")
+    path = None if path is None else check_path(path)
+    check_flag("distance", distance)
     transient = check_real("transient", transient, nonnegative=True)
     e = np.asarray(result.link_errors, dtype=float)
     steady = result.t >= transient - 1e-9
@@ -169,6 +177,7 @@ def link_distances(result: SimulationResult, path: Path | None = None) -> np.nda
         raise TypeError(f"result must be a SimulationResult, got {type(result).__name__}")
     if path is None:
         path = Path.from_expression(result.info["path"])
+    check_path(path)
     e = np.asarray(result.link_errors, dtype=float)
     X, Y = link_positions(result.q, result.info["settings"]["half_length"])   # (4)
     pad = 2.0 + float(np.abs(e).max())
@@ -275,8 +284,8 @@ class Reading:
         float
             Signed for the ``"signed"`` form; >= 0 otherwise.
         """
-        x = np.asarray(signal, dtype=float)
-        t = np.asarray(t, dtype=float)
+        x = as_finite_array("signal", signal)
+        t = as_finite_array("t", t)
         if x.ndim != 2 or t.shape != (x.shape[0],):
             raise ValueError(f"signal must have shape (K+1, N) and t shape (K+1,), got "
                              f"{x.shape} and {t.shape}")
@@ -343,6 +352,10 @@ of :data:`ERROR_DEFINITIONS`, which names some of its cells (``mean_abs`` is
 ``Reading("phi", "square", "pointwise", 5.0)``)."""
 
 
+def _reading(name: str, value) -> Reading:
+    return check_instance(name, value, Reading, "a Reading")
+
+
 def reading_values(result: SimulationResult, readings=READING_GRID, *,
                    path: Path | None = None, distances=None) -> dict[str, float]:
     """One run's link error in each reading.
@@ -364,13 +377,12 @@ def reading_values(result: SimulationResult, readings=READING_GRID, *,
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result must be a SimulationResult, got {type(result).__name__}")
-    readings = list(readings)
-    if not readings or not all(isinstance(r, Reading) for r in readings):
-        raise ValueError("readings must be a non-empty sequence of Reading objects")
+    readings = check_sequence("readings", readings, _reading)
+    path = None if path is None else check_path(path)
     e = np.asarray(result.link_errors, dtype=float)
     if any(r.signal == "distance" for r in readings):
         distances = (link_distances(result, path) if distances is None
-                     else np.asarray(distances, dtype=float))
+                     else as_finite_array("distances", distances))
         if distances.shape != e.shape:
             raise ValueError(f"distances must have the shape of the link errors {e.shape}, "
                              f"got {distances.shape}")
@@ -463,7 +475,7 @@ def score_readings(values: Mapping, paper: Mapping | None = None,
                          f"values), got {sorted(values)}")
     if any(not paper[c] > 0 for c in cases):
         raise ValueError("paper values must be positive")
-    readings = list(readings)
+    readings = check_sequence("readings", readings, _reading)
     out = []
     for r in readings:
         try:

@@ -32,8 +32,11 @@ from .._validation import (
     check_configuration,
     check_current,
     check_int,
+    check_limit,
     check_progress,
     check_real,
+    check_sequence,
+    check_times,
 )
 from ..estimators import KnownCurrent
 from ..kinematics import relative_angles
@@ -83,13 +86,13 @@ def _variant(spec) -> tuple[str, str, object]:
                         f"got {spec!r}")
     if not isinstance(label, str) or not label:
         raise TypeError(f"a variant's label must be a non-empty string, got {label!r}")
-    BACKENDS.check(solver, f"variant {label!r}: solver")
+    BACKENDS.check(solver, f"variants: {label!r}'s solver")
     if jit is not None and not isinstance(jit, bool):
         raise TypeError(f"variant {label!r}: jit must be True, False or None, got {jit!r}")
     return label, solver, jit
 
 
-def _variants(variants) -> list[tuple[str, str, object]]:
+def _variants(variants, name: str = "variants") -> list[tuple[str, str, object]]:
     single = isinstance(variants, tuple) and len(variants) == 3 and \
         isinstance(variants[1], str) and (variants[2] is None or isinstance(variants[2], bool))
     if isinstance(variants, str) or single:
@@ -97,7 +100,7 @@ def _variants(variants) -> list[tuple[str, str, object]]:
     try:
         items = list(variants)
     except TypeError:
-        raise TypeError(f"variants must be a list of solver names or (label, solver, jit) "
+        raise TypeError(f"{name} must be a list of solver names or (label, solver, jit) "
                         f"tuples, got {variants!r}") from None
     out = [_variant(v) for v in items]
     if not out:
@@ -111,7 +114,7 @@ def _variants(variants) -> list[tuple[str, str, object]]:
 def solve_time_stats(times_s) -> dict:
     """``median_ms``, ``mean_ms``, ``p99_ms`` and ``max_ms`` of solve times given in seconds,
     the nan of failed solves left out (all nan when none succeeded)."""
-    t = np.asarray(times_s, dtype=float) * 1e3
+    t = check_times("times_s", times_s) * 1e3
     t = t[np.isfinite(t)]
     if t.size == 0:
         nan = float("nan")
@@ -170,13 +173,19 @@ def compare_controllers(controllers, *, steps: int, current=PAPER_CURRENT, q0=No
     list of dict
         One row per controller, in order, with the keys listed in :func:`compare_backends`.
     """
-    steps = check_int("steps", steps, minimum=2)
+    steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
     current = check_current("current", current)
     check_progress(progress)
     if not isinstance(controllers, (list, tuple)) or not controllers or not all(
             isinstance(c, tuple) and len(c) == 3 for c in controllers):
         raise TypeError("controllers must be a non-empty list of (label, controller, build_s) "
                         "tuples")
+    for label, c, _ in controllers:
+        if isinstance(c, type) or not all(hasattr(c, a) for a in (
+                "settings", "solver_name", "fallbacks", "link_errors", "solve", "reset")):
+            raise TypeError(f"controllers: {label!r} must be a ShapeMPC or behave like one "
+                            f"(settings, solver_name, fallbacks, link_errors, solve, reset), "
+                            f"got {type(c).__name__}")
     n = controllers[0][1].settings.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
     loops = [ClosedLoop(c, KinematicPlant(n, c.settings.dt, current), KnownCurrent(current), q)
@@ -333,17 +342,16 @@ def horizon_sweep(solvers=SWEEP_SOLVERS, horizons=SWEEP_HORIZONS, *, dt: float =
     Table 1 of the paper (its solution-time column: :func:`paper_solve_times`).
     """
     start = time.perf_counter()
-    chosen = _variants(solvers)
-    steps = check_int("steps", steps, minimum=2)
+    chosen = _variants(solvers, "solvers")
+    steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
     dt = check_real("dt", dt, positive=True)
-    try:
-        horizons = tuple(float(h) for h in horizons)
-    except (TypeError, ValueError):
-        raise TypeError(f"horizons must be a sequence of numbers [s], got {horizons!r}") from None
-    if not horizons:
-        raise ValueError("horizons must hold at least one horizon")
-    for h in horizons:
-        ShapeMPC.settings_for(horizon=h, dt=dt)        # each a positive multiple of dt
+    horizons = tuple(check_sequence("horizons", horizons,
+                                    lambda name, h: check_real(name, h, positive=True)))
+    for i, h in enumerate(horizons):
+        try:
+            ShapeMPC.settings_for(horizon=h, dt=dt)    # each a positive multiple of dt
+        except ValueError as exc:
+            raise ValueError(f"horizons[{i}]: {exc}") from None
     current = check_current("current", current)
     check_progress(progress)
     rows = []
@@ -363,7 +371,11 @@ def converged_variants(rows) -> list:
 
 
 def _rows_of(rows) -> list:
-    rows = list(getattr(rows, "rows", rows))     # a record with .rows, or the rows themselves
+    rows = getattr(rows, "rows", rows)           # a record with .rows, or the rows themselves
+    if rows is None or isinstance(rows, (str, bytes, dict)) or not hasattr(rows, "__iter__"):
+        raise TypeError(f"rows must be a list of rows (dicts with 'variant'), or a record "
+                        f"holding them as .rows, got {type(rows).__name__}")
+    rows = list(rows)
     if not all(isinstance(r, dict) and "variant" in r for r in rows):
         raise TypeError("rows must be a list of rows (dicts with 'variant'), or a record "
                         "holding them as .rows")
@@ -391,7 +403,8 @@ def error_spread(rows, variants=None, reference: str = "ipm") -> float:
     by = {r["variant"]: r for r in rows}
     if reference not in by:
         raise ValueError(f"reference must be one of {sorted(by)}, got {reference!r}")
-    variants = list(by) if variants is None else list(variants)
+    variants = list(by) if variants is None else check_sequence("variants", variants,
+                                                                 minimum=0)
     unknown = [v for v in variants if v not in by]
     if unknown:
         raise ValueError(f"variants {unknown} are not in the rows {sorted(by)}")
@@ -434,6 +447,9 @@ def ladder(rows, steps=LADDER) -> list[dict]:
         previous present step's median over this one's), ``error_vs_baseline_pct``.
     """
     by = {r["variant"]: r for r in _rows_of(rows)}
+    steps = check_sequence("steps", steps)
+    if not all(isinstance(s, (tuple, list)) and len(s) == 2 for s in steps):
+        raise TypeError("steps must be a sequence of (variant, what changes) pairs, as LADDER")
     present = [(v, c) for v, c in steps if v in by]
     if not present:
         raise ValueError(f"none of the steps {[v for v, _ in steps]} is in the rows {sorted(by)}")

@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import check_current, check_progress, check_real, whole_multiple
+from .._validation import (
+    as_finite_array,
+    check_current,
+    check_progress,
+    check_real,
+    check_sequence,
+    whole_multiple,
+)
 from ..mpc import ShapeMPC
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_path
 from ..simulation import SimulationResult, simulate
@@ -135,6 +142,15 @@ class SamplingCase:
                 "solve_s_per_robot_s": self.mean_ms * 1e-3 / self.dt}
 
 
+def _pair(name: str, value) -> tuple[float, float]:
+    """A case (T, delta) [s]: two positive numbers."""
+    arr = as_finite_array(name, value)
+    if arr.shape != (2,) or np.any(arr <= 0):
+        raise ValueError(f"{name} must be a pair (T, delta) of positive times [s], got "
+                         f"{str(value)[:60]}")
+    return float(arr[0]), float(arr[1])
+
+
 def sampling_study(cases=PAPER_CONJECTURE, *, duration: float = PAPER_DURATION,
                    grid: float = 0.1, solver: str = DEFAULT_SOLVER, jit=None,
                    current=PAPER_CURRENT,
@@ -173,13 +189,7 @@ def sampling_study(cases=PAPER_CONJECTURE, *, duration: float = PAPER_DURATION,
     ----------
     Section 5 of the paper (the conjecture); (11a) and Table 1 (the error).
     """
-    try:
-        pairs = [(float(h), float(d)) for h, d in cases]
-    except (TypeError, ValueError):
-        raise TypeError(f"cases must be a sequence of (T, delta) pairs [s], "
-                        f"got {cases!r}") from None
-    if not pairs:
-        raise ValueError("cases must hold at least one (T, delta) pair")
+    pairs = check_sequence("cases", cases, _pair)
     duration = check_real("duration", duration, positive=True)
     grid = check_real("grid", grid, positive=True)
     BACKENDS.check(solver).resolve_jit(jit)        # a wrong solver or jit is refused here

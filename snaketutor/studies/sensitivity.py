@@ -20,7 +20,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import check_progress, check_real, whole_multiple
+from .._validation import (
+    as_finite_array,
+    check_flag,
+    check_instance,
+    check_progress,
+    check_real,
+    check_sequence,
+    check_text,
+    whole_multiple,
+)
 from ..mpc import MPCSettings, ShapeMPC
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import SimulationResult, simulate
@@ -52,6 +61,12 @@ class Variant:
     label: str
     settings: dict
     stated: bool = False
+
+    def __post_init__(self):
+        check_text("group", self.group)
+        check_text("label", self.label)
+        check_settings(self.settings)
+        check_flag("stated", self.stated)
 
 
 _R_ANG = MPCSettings().R[-1]   # (13c), the angular weight of R: 30 pi / 180
@@ -141,6 +156,10 @@ class SensitivityStudy:
                  "avg_solve_time": r.metrics["avg_solve_time"]} for r in self.rows]
 
 
+def _variant(name: str, value) -> Variant:
+    return check_instance(name, value, Variant, "a Variant")
+
+
 def sensitivity(progress=None, *, duration: float = PAPER_DURATION, durations=(10.0, 20.0, 30.0),
                 variants=SENSITIVITY_VARIANTS, transient: float = 5.0,
                 horizon: float = 2.0) -> SensitivityStudy:
@@ -177,16 +196,9 @@ def sensitivity(progress=None, *, duration: float = PAPER_DURATION, durations=(1
     duration = check_real("duration", duration, positive=True)
     transient = check_real("transient", transient, nonnegative=True)
     horizon = check_real("horizon", horizon, positive=True)
-    try:
-        durations = [float(d) for d in durations]
-    except (TypeError, ValueError):
-        raise TypeError(f"durations must be a sequence of numbers [s], got {durations!r}") from None
-    durations = [check_real("durations", d, positive=True) for d in durations]
-    variants = list(variants)
-    for v in variants:
-        if not isinstance(v, Variant):
-            raise TypeError(f"variants must be Variant objects, got {type(v).__name__}")
-        check_settings(v.settings)
+    durations = check_sequence("durations", durations,
+                               lambda name, d: check_real(name, d, positive=True), minimum=0)
+    variants = check_sequence("variants", variants, _variant, minimum=0)
     if transient >= min([duration] + durations):
         raise ValueError(f"transient = {transient} s must be shorter than every duration")
     long_duration = max([duration] + durations)
@@ -303,8 +315,8 @@ def penalty_ratio(known_error, offset):
     >>> round(penalty_ratio(0.00299, 0.01928 - 0.00299), 2)     # the paper's own rows
     6.45
     """
-    e = np.asarray(known_error, dtype=float)
-    d = np.asarray(offset, dtype=float)
+    e = as_finite_array("known_error", known_error)
+    d = as_finite_array("offset", offset)
     if not np.all(np.isfinite(e)) or np.any(e <= 0):
         raise ValueError(f"known_error must be positive [m], got {known_error!r}")
     if not np.all(np.isfinite(d)) or np.any(d < 0):
@@ -352,17 +364,9 @@ def current_penalty(progress=None, *, variants=PENALTY_VARIANTS, duration: float
     check_progress(progress)
     duration = check_real("duration", duration, positive=True)
     horizon = check_real("horizon", horizon, positive=True)
-    variants = list(variants)
-    if not variants:
-        raise ValueError("variants must name at least one Variant")
-    for v in variants:
-        if not isinstance(v, Variant):
-            raise TypeError(f"variants must be Variant objects, got {type(v).__name__}")
-        check_settings(v.settings)
-    reuse = list(reuse)
-    for r in reuse:
-        if not isinstance(r, SimulationResult):
-            raise TypeError(f"reuse must hold SimulationResult objects, got {type(r).__name__}")
+    variants = check_sequence("variants", variants, _variant)
+    reuse = check_sequence("reuse", reuse, lambda name, r: check_instance(
+        name, r, SimulationResult, "a SimulationResult"), minimum=0)
     path = str(paper_path().expr)
     current = list(map(float, PAPER_CURRENT))
 

@@ -16,9 +16,10 @@ Section 4 and Table 1 of the paper.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from .._validation import check_int, check_progress, check_real, whole_multiple
+from .._validation import check_int, check_progress, check_real, check_sequence, whole_multiple
 from ..mpc import MPCSettings, ShapeMPC, SolverOptions
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import SimulationResult, simulate
@@ -128,6 +129,10 @@ def _select_cases(cases) -> list[Table1Case]:
 def check_settings(settings: dict, forbidden=("horizon",)) -> None:
     """Refuse keyword settings that are not fields of MPCSettings or SolverOptions, or that the
     study sets itself (``forbidden``)."""
+    if not isinstance(settings, Mapping):
+        raise TypeError(f"settings must be a dict of MPCSettings or SolverOptions fields, got "
+                        f"{type(settings).__name__}")
+    forbidden = check_sequence("forbidden", forbidden, minimum=0)
     fields = {f.name for f in dataclasses.fields(MPCSettings)} | set(
         SolverOptions.field_names())
     for name in settings:
