@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import snaketutor
+from snaketutor.exercises import ExerciseError
 
 TIME_BOUND = 20.0
 """[s] a case that runs longer is a hang."""
@@ -65,7 +66,7 @@ OUTCOMES = ("clear", "valid", "deep", "garbage", "hang")
 DEEP_TEXT = re.compile(
     r"inhomogeneous|broadcast together|could not convert|unsupported operand|object of type|"
     r"not subscriptable|has no attribute|Error in Function|only length-1 arrays|"
-    r"truth value of an array|casadi/core|\.cpp:|SWIG|takes \d+ positional argument|"
+    r"truth value of an array|casadi/core|\.cpp:|SWIG|\(\) takes \d+ positional argument|"
     r"missing \d+ required positional|unexpected keyword|"
     r"not iterable|can't multiply|cannot be interpreted as an integer|unhashable|"
     r"invalid literal|must be real number, not|argument must be|Wrong number or type|"
@@ -339,6 +340,32 @@ def _reading0():
     from snaketutor.studies.readings import READING_GRID
 
     return READING_GRID[0]
+
+
+def _right_mass_matrix(q, m, J, l):
+    from snaketutor.dynamics import SnakeDynamics
+
+    return SnakeDynamics(len(q) - 2, l, mass=m, inertia=J, fluid=False).mass_matrix(q)
+
+
+def _right_lyapunov_rate(x, y, k):
+    from snaketutor.guidance import lyapunov_rate
+
+    return lyapunov_rate(_path(), x, y, k)
+
+
+def _right_rk4(f, q, u, dt):
+    from snaketutor.model import rk4_step
+
+    return rk4_step(f, q, u, dt)
+
+
+def _right_distance(a, b, c):
+    from snaketutor.obstacles import segment_distance_squared
+
+    (ax, ay), (bx, by), (cx, cy) = a, b, c
+    length = (bx - ax) ** 2 + (by - ay) ** 2
+    return math.sqrt(segment_distance_squared(ax, ay, bx, by, cx, cy, max(length, 1e-300)))
 
 
 def _plans_y():
@@ -711,29 +738,22 @@ SPECS.update({
     "obstacle_static_runs.margin": Spec(lambda: (0.02,)),
     "obstacle_static_runs.duration": Spec(lambda: 0.2),
     # exercises (a student's function is the input)
-    "check_mass_matrix.mass_matrix": Spec(lambda: (lambda q: np.eye(8)), category="callable",
-                                          arity=1),
-    "check_scalar_gain.gain": Spec(lambda: (lambda q, r: 0.5), category="callable", arity=2),
-    "check_guidance_vector.fn": Spec(lambda: (lambda path, x, y, k, h: (0.0, 0.0)),
-                                     category="callable", arity=5),
-    "check_lyapunov_rate.fn": Spec(lambda: (lambda path, x, y, k: 0.0), category="callable",
-                                   arity=4),
-    "check_k_matrix.K_or_function": Spec(lambda: np.eye(3), category="any"),
-    "check_link_positions.fn": Spec(lambda: (lambda q, l: (q, q)), category="callable",
-                                    arity=2),
-    "check_rk4_step.fn": Spec(lambda: (lambda f, q, u, dt: q), category="callable", arity=4),
-    "check_segment_distance.fn": Spec(lambda: (lambda *a: 0.0), category="callable", arity=7),
-    # the back-ends (built from ShapeMPC's pieces)
-    "functions": Spec(lambda: _mpc().functions, category="object"),
-    "OptiBackend.expand": Spec(lambda: True),
-    "OptiBackend.warm_start": Spec(lambda: True),
-    "OptiBackend.name": Spec(lambda: "opti"),
-    "Registry.build.name": Spec(lambda: "ipopt", aliases=("solver",)),
-    "jit": Spec(lambda: False, none_ok=True),
-    "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
-    "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
-    "Control.index.value": Spec(lambda: 1.0, category="any"),
-    "HorizonSweep.series.variant": Spec(lambda: "ipm"),
+    "check_mass_matrix.mass_matrix": Spec(lambda: _right_mass_matrix, arity=4,
+                                          aliases=("your function",)),
+    "check_scalar_gain.gain": Spec(lambda: __import__("snaketutor.kalman").kalman
+                                   .scalar_steady_gain, arity=2, aliases=("your function",)),
+    "check_guidance_vector.fn": Spec(lambda: __import__("snaketutor.guidance").guidance
+                                     .guidance_vector, aliases=("your function", "your")),
+    "check_lyapunov_rate.fn": Spec(lambda: _right_lyapunov_rate,
+                                   aliases=("your function", "your")),
+    "check_k_matrix.K_or_function": Spec(lambda: __import__("snaketutor.kinematics")
+                                         .kinematics.k_matrix(6), category="any"),
+    "check_link_positions.fn": Spec(lambda: __import__("snaketutor.kinematics").kinematics
+                                    .link_positions, arity=2, aliases=("your function",)),
+    "check_rk4_step.fn": Spec(lambda: _right_rk4, arity=4, aliases=("your function",)),
+    "check_segment_distance.fn": Spec(lambda: _right_distance, arity=3,
+                                      aliases=("your function",)),
+    "check_filter_tuning.process_std": Spec(lambda: 1.0),
     # the command line
     "main.argv": Spec(lambda: ["simulate", "--help"], none_ok=True, category="any"),
     "main.stdout": Spec(lambda: io.StringIO(), none_ok=True),
@@ -1226,7 +1246,7 @@ def _classify(call, param_names, strict, exception="", judge=None):
         return "hang", f"more than {MEMORY_BOUND / 2 ** 30:g} GiB"
     except FileNotFoundError as exc:       # the documented error of a missing file, named
         return "clear", str(exc)[:160]
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ExerciseError) as exc:   # an exercise's answer in words
         msg = str(exc)
         if names(msg, param_names) and not DEEP_TEXT.search(msg):
             return "clear", msg.splitlines()[0][:160] if msg else ""

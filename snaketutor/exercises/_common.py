@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_callable
+
 RTOL = 1e-8   # relative tolerance of every comparison (answers are exact formulas)
 ATOL = 1e-10  # absolute tolerance, for entries that are zero
 
@@ -57,9 +59,18 @@ def _close(a, b) -> bool:
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=RTOL, atol=ATOL))
 
 
-def _check_callable(name: str, fn) -> None:
-    if not callable(fn):
+MAX_SAMPLES = 1000
+"""The most sample points a check may try your function at."""
+
+
+def _check_callable(name: str, fn, form: str = "") -> None:
+    """``fn`` must be a function (your answer); with ``form`` (e.g. ``"gain(q, r)"``) one that
+    takes as many positional arguments, checked before it is ever called."""
+    if not callable(fn) or isinstance(fn, type):
         raise TypeError(f"{name} must be a function (your answer), got {type(fn).__name__}")
+    if form:
+        n_args = form.count(",") + 1
+        check_callable(name, fn, n_args, form)
 
 
 def _call(fn, args, described: str):

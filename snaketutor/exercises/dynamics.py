@@ -75,7 +75,7 @@ def check_mass_matrix(mass_matrix, n_links: int = 4, *, seed: int = 0) -> CheckP
     >>> check_mass_matrix(right).startswith("Correct")
     True
     """
-    _check_callable("mass_matrix", mass_matrix)
+    _check_callable("mass_matrix", mass_matrix, "mass_matrix(q, m, J, l)")
     n = check_links("n_links", n_links)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     for trial in range(5):

@@ -66,7 +66,7 @@ def check_scalar_gain(gain) -> CheckPassed:
     >>> check_scalar_gain(scalar_steady_gain)   # doctest: +ELLIPSIS
     Correct: your gain matches K = P- / (P- + r) ... at 5 (q, r) pairs.
     """
-    _check_callable("gain", gain)
+    _check_callable("gain", gain, "gain(q, r)")
     for q, r in _POINTS:
         value = _call(gain, (q, r), f"gain(q={_g(q)}, r={_g(r)})")
         try:

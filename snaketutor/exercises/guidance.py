@@ -22,6 +22,7 @@ from ..guidance import check_direction, check_gain, guidance_vector, lyapunov_ra
 from ..paths import Path, check_path
 from ._common import (
     ATOL,
+    MAX_SAMPLES,
     RTOL,
     CheckPassed,
     ExerciseError,
@@ -195,7 +196,7 @@ def check_guidance_vector(fn, path: Path, k: float = 2.7, h: int = -1, *, sample
     check_path(path)
     k = check_gain(k)
     h = check_direction(h)
-    samples = check_int("samples", samples, minimum=1)
+    samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     call, takes_gains = _field_caller(fn, path)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     on = _points_on_path(path, rng, samples)
@@ -336,7 +337,7 @@ def check_lyapunov_rate(fn, path: Path, k: float = 2.7, *, samples: int = 8,
     _check_callable("fn", fn)
     check_path(path)
     k = check_gain(k)
-    samples = check_int("samples", samples, minimum=1)
+    samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     arity = _positional_arity(fn)
     takes_k = arity == 3
     if arity not in (2, 3, None):

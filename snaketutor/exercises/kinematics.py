@@ -18,6 +18,7 @@ from .._validation import check_int, check_links, check_real
 from ..kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
 from ._common import (
     ATOL,
+    MAX_SAMPLES,
     RTOL,
     CheckPassed,
     ExerciseError,
@@ -217,10 +218,10 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     ...
     snaketutor.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass ...
     """
-    _check_callable("fn", fn)
+    _check_callable("fn", fn, "fn(q, l)")
     n = check_links("n", n)
     l = check_real("l", l, positive=True)
-    samples = check_int("samples", samples, minimum=1)
+    samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     sizes = [n] + ([3] if n != 3 else [2])
     count = 0

@@ -127,7 +127,7 @@ def check_rk4_step(fn, *, seed: int = 0) -> CheckPassed:
     ...
     snaketutor.exercises.ExerciseError: you took an explicit Euler step q + dt f(q, u), not RK4: ...
     """
-    _check_callable("fn", fn)
+    _check_callable("fn", fn, "fn(f, q, u, dt)")
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     problems = _rk_problems(rng)
     steps = (0.1, 0.05)

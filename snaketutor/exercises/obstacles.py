@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_int
 from ..obstacles import segment_distance_squared
 from ._common import CheckPassed, ExerciseError, _call, _check_callable, _g, _vec
 
@@ -71,8 +72,8 @@ def check_segment_distance(fn, *, seed: int = 0) -> CheckPassed:
     >>> check_segment_distance(distance)
     Correct: your distance agrees with the exact one at 12 segments and points.
     """
-    _check_callable("fn", fn)
-    rng = np.random.default_rng(seed)
+    _check_callable("fn", fn, "fn(a, b, c)")
+    rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     for k in range(12):
         a, b = rng.uniform(-1.0, 1.0, 2), rng.uniform(-1.0, 1.0, 2)
         # every third point beyond an end, the others beside the segment

@@ -104,7 +104,7 @@ def _variants(variants, name: str = "variants") -> list[tuple[str, str, object]]
                         f"tuples, got {variants!r}") from None
     out = [_variant(v) for v in items]
     if not out:
-        raise ValueError("variants must name at least one back-end")
+        raise ValueError(f"{name} must name at least one back-end")
     labels = [v[0] for v in out]
     if len(set(labels)) != len(labels):
         raise ValueError(f"variants: the labels must be distinct, got {labels}")
