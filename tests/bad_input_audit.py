@@ -93,6 +93,11 @@ class Spec:
     aliases: tuple = ()
 
 
+def _mod(name: str):
+    """A module by its dotted name (a package may hand on a function of the same name)."""
+    return importlib.import_module(name)
+
+
 def _cached(make):
     return functools.cache(make)
 
@@ -229,8 +234,8 @@ SPECS: dict[str, Spec] = {
     "duration": Spec(lambda: 1.0),
     "t": Spec(lambda: 0.5),
     "alpha": Spec(lambda: 0.3),
-    "expr": Spec(lambda: __import__("sympy").Symbol("y", real=True)
-                 - __import__("sympy").sin(__import__("sympy").Symbol("x", real=True)),
+    "expr": Spec(lambda: _mod("sympy").Symbol("y", real=True)
+                 - _mod("sympy").sin(_mod("sympy").Symbol("x", real=True)),
                  category="object"),
     "text": Spec(lambda: "y - sin(x)", aliases=("expression",)),
     "spec": Spec(lambda: "sinusoid", aliases=("expression", "path")),
@@ -387,7 +392,7 @@ SPECS.update({
     "dynamic_metrics.max_tracking_errors": Spec(lambda: np.zeros((2, 8))),
     "dynamic_metrics.saturated": Spec(lambda: np.zeros(2)),
     "dynamic_metrics.limits": Spec(lambda: np.ones(8), none_ok=True),
-    "simulate.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "simulate.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                             none_ok=True),
     "simulate.estimate": Spec(lambda: "known", aliases=("estimate",)),
     "simulate.plant": Spec(lambda: "kinematic"),
@@ -396,7 +401,7 @@ SPECS.update({
     "MPCSettings.F": Spec(lambda: (1.0,) * 5 + (15.0,), none_ok=True),
     "MPCSettings.R": Spec(lambda: (0.01, 0.01) + (0.5,) * 6, none_ok=True),
     "ShapeMPC.jit": Spec(lambda: False, none_ok=True),
-    "ShapeMPC.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "ShapeMPC.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                             none_ok=True),
     "ShapeMPC.horizon": Spec(lambda: 0.3),
     "ShapeMPC.settings_for.settings": Spec(lambda: {}),
@@ -408,14 +413,14 @@ SPECS.update({
     "ShapeMPC.shifted_guess.current": Spec(lambda: np.array([-0.2, 0.1])),
     # currents, estimators, the filter
     "t_step": Spec(lambda: 1.0),
-    "RandomWalkCurrent.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "RandomWalkCurrent.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                                      none_ok=True),
-    "load_obstacles.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "load_obstacles.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                                   none_ok=True),
     "check_current_profile.name": Spec(lambda: "current"),
     "evaluate_current.name": Spec(lambda: "current"),
     "parse_current_step.text": Spec(lambda: "6:0.25,-0.2", aliases=("current-step",)),
-    "evaluate_current.current": Spec(lambda: __import__("snaketutor.currents").currents
+    "evaluate_current.current": Spec(lambda: _mod("snaketutor.currents")
                                      .StepCurrent(1.0)),
     "is_time_varying.current": Spec(lambda: (-0.2, 0.1), category="any"),
     "current_samples.t": Spec(lambda: np.linspace(0.0, 1.0, 3)),
@@ -444,18 +449,18 @@ SPECS.update({
     "link_fluid_forces.linear_drag": Spec(lambda: (1.0, 2.0)),
     "link_fluid_forces.quadratic_drag": Spec(lambda: (1.0, 2.0)),
     "forces": Spec(lambda: np.zeros(8)),
-    "model": Spec(lambda: __import__("snaketutor.dynamics").dynamics.SnakeDynamics()),
-    "robot": Spec(lambda: __import__("snaketutor.dynamics").dynamics.SnakeDynamics()),
+    "model": Spec(lambda: _mod("snaketutor.dynamics").SnakeDynamics()),
+    "robot": Spec(lambda: _mod("snaketutor.dynamics").SnakeDynamics()),
     "DynamicPlant.controller": Spec(lambda: None, none_ok=True, category="any"),
     "DynamicPlant.reset.qdot0": Spec(lambda: np.zeros(8), none_ok=True),
     "KinematicPlant.true_current.t": Spec(lambda: 0.5, none_ok=True),
     # the loop
     "ClosedLoop.controller": Spec(_mpc),
-    "ClosedLoop.plant": Spec(lambda: __import__("snaketutor.plants").plants
+    "ClosedLoop.plant": Spec(lambda: _mod("snaketutor.plants")
                              .KinematicPlant(6, 0.1, (-0.2, 0.1))),
-    "ClosedLoop.estimator": Spec(lambda: __import__("snaketutor.estimators").estimators
+    "ClosedLoop.estimator": Spec(lambda: _mod("snaketutor.estimators")
                                  .KnownCurrent((-0.2, 0.1))),
-    "ClosedLoop.failures": Spec(lambda: (__import__("snaketutor.mpc").mpc.MPCSolveError,),
+    "ClosedLoop.failures": Spec(lambda: (_mod("snaketutor.mpc").MPCSolveError,),
                                 category="any"),
     "ClosedLoop.run.observers": Spec(lambda: (lambda sample: None,), category="any"),
     "input_after_failure.last_plan": Spec(_plan, none_ok=True),
@@ -463,7 +468,7 @@ SPECS.update({
     "run_lockstep.loops": Spec(lambda: [_loop()]),
     "run_lockstep.observers": Spec(lambda: (), category="any"),
     # the model
-    "rk4_step.f": Spec(lambda: __import__("snaketutor.model").model.kinematic_model, arity=2),
+    "rk4_step.f": Spec(lambda: _mod("snaketutor.model").kinematic_model, arity=2),
     "simulate_open_loop.inputs": Spec(lambda: np.zeros((3, 8))),
     # obstacles
     "segment_distance_squared.ax": Spec(lambda: 0.0),
@@ -490,12 +495,10 @@ SPECS.update({
     "check_settings.forbidden": Spec(lambda: ("horizon",), category="any"),
     "sensitivity.duration": Spec(lambda: 0.2),
     "sensitivity.durations": Spec(lambda: (0.3,)),
-    "sensitivity.variants": Spec(lambda: __import__("snaketutor.studies.sensitivity")
-                                 .studies.sensitivity.SENSITIVITY_VARIANTS[:1]),
+    "sensitivity.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity").SENSITIVITY_VARIANTS[:1]),
     "sensitivity.transient": Spec(lambda: 0.1),
     "sensitivity.horizon": Spec(lambda: 0.2),
-    "current_penalty.variants": Spec(lambda: __import__("snaketutor.studies.sensitivity")
-                                     .studies.sensitivity.PENALTY_VARIANTS[:1]),
+    "current_penalty.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity").PENALTY_VARIANTS[:1]),
     "current_penalty.duration": Spec(lambda: 0.2),
     "current_penalty.horizon": Spec(lambda: 0.2),
     "penalty_ratio.known_error": Spec(lambda: 0.01),
@@ -543,8 +546,7 @@ SPECS.update({
     "error_definitions.transient": Spec(lambda: 0.2),
     "error_definitions.distance": Spec(lambda: False),
     "reading_values.distances": Spec(lambda: None, none_ok=True, category="any"),
-    "reading_values.readings": Spec(lambda: __import__("snaketutor.studies.readings")
-                                    .studies.readings.READING_GRID[:2]),
+    "reading_values.readings": Spec(lambda: _mod("snaketutor.studies.readings").READING_GRID[:2]),
     "Reading.signal": Spec(lambda: "phi"), "Reading.form": Spec(lambda: "abs"),
     "Reading.order": Spec(lambda: "pointwise"),
     "Reading.value.signal": Spec(lambda: np.ones((3, 6))),
@@ -667,8 +669,7 @@ SPECS.update({
     "joint_limit": Spec(lambda: 0.4), "angular_rate_limit": Spec(lambda: 0.7),
     "linear_rate_limit": Spec(lambda: 1.0),
     "profile_figure.profiles": Spec(_profiles),
-    "ladder_figure.recorded": Spec(lambda: __import__("snaketutor.studies.realtime").studies
-                                   .realtime.ladder(_bench_rows())),
+    "ladder_figure.recorded": Spec(lambda: _mod("snaketutor.studies.realtime").ladder(_bench_rows())),
     "ladder_figure.live": Spec(lambda: None, none_ok=True, category="any"),
     "hessian_structure_figure.hessian": Spec(lambda: np.eye(4)),
     "hessian_structure_figure.band": Spec(lambda: np.vstack([np.ones(4), np.zeros(4)])),
@@ -693,8 +694,7 @@ SPECS.update({
     "StaticView.images": Spec(lambda: ("<svg></svg>",), category="object"),
     "StaticView.alts": Spec(lambda: ("an image",), category="object"),
     "static_explorer.cases": Spec(lambda: None, none_ok=True, category="any"),
-    "static_explorer.controls": Spec(lambda: [__import__("snaketutor.figures.static_explorer")
-                                              .figures.static_explorer.Control(
+    "static_explorer.controls": Spec(lambda: [_mod("snaketutor.figures.static_explorer").Control(
                                                   "k", "gain k", (1.0, 2.0))],
                                      category="object"),
     "static_explorer.render": Spec(lambda: (lambda k: ("<svg></svg>", "an image")),
@@ -713,11 +713,11 @@ SPECS.update({
     "closed_loop_static_explorer.controls": Spec(lambda: ("horizon",)),
     "kinematics_grid.amplitudes_deg": Spec(lambda: (10.0, 20.0)),
     # widgets
-    "render_into.out": Spec(lambda: __import__("ipywidgets").Output()),
+    "render_into.out": Spec(lambda: _mod("ipywidgets").Output()),
     "render_into.draw": Spec(lambda: (lambda: None), category="callable", arity=0),
     "render_into.alt": Spec(lambda: "a figure", none_ok=True),
     "live_output.draw": Spec(lambda: (lambda k: None), category="callable", arity=1),
-    "live_output.controls": Spec(lambda: {"k": __import__("ipywidgets").FloatSlider(value=1.0)},
+    "live_output.controls": Spec(lambda: {"k": _mod("ipywidgets").FloatSlider(value=1.0)},
                                  category="object"),
     "live_output.alt": Spec(lambda: "a figure", none_ok=True),
     "closed_loop_explorer.initial": Spec(_result, none_ok=True),
@@ -740,15 +740,14 @@ SPECS.update({
     # exercises (a student's function is the input)
     "check_mass_matrix.mass_matrix": Spec(lambda: _right_mass_matrix, arity=4,
                                           aliases=("your function",)),
-    "check_scalar_gain.gain": Spec(lambda: __import__("snaketutor.kalman").kalman
+    "check_scalar_gain.gain": Spec(lambda: _mod("snaketutor.kalman")
                                    .scalar_steady_gain, arity=2, aliases=("your function",)),
-    "check_guidance_vector.fn": Spec(lambda: __import__("snaketutor.guidance").guidance
+    "check_guidance_vector.fn": Spec(lambda: _mod("snaketutor.guidance")
                                      .guidance_vector, aliases=("your function", "your")),
     "check_lyapunov_rate.fn": Spec(lambda: _right_lyapunov_rate,
                                    aliases=("your function", "your")),
-    "check_k_matrix.K_or_function": Spec(lambda: __import__("snaketutor.kinematics")
-                                         .kinematics.k_matrix(6), category="any"),
-    "check_link_positions.fn": Spec(lambda: __import__("snaketutor.kinematics").kinematics
+    "check_k_matrix.K_or_function": Spec(lambda: _mod("snaketutor.kinematics").k_matrix(6), category="any"),
+    "check_link_positions.fn": Spec(lambda: _mod("snaketutor.kinematics")
                                     .link_positions, arity=2, aliases=("your function",)),
     "check_rk4_step.fn": Spec(lambda: _right_rk4, arity=4, aliases=("your function",)),
     "check_segment_distance.fn": Spec(lambda: _right_distance, arity=3,
@@ -759,9 +758,9 @@ SPECS.update({
     "main.stdout": Spec(lambda: io.StringIO(), none_ok=True),
     "main.stderr": Spec(lambda: io.StringIO(), none_ok=True),
     # the limits
-    "override.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "override.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                             none_ok=True),
-    "using.limits": Spec(lambda: __import__("snaketutor.limits").limits.Limits(),
+    "using.limits": Spec(lambda: _mod("snaketutor.limits").Limits(),
                          none_ok=True),
     "limits_from_text.text": Spec(lambda: "max_links=30", aliases=("the limits",)),
     "limits_from_text.source": Spec(lambda: "the limits"),
@@ -870,14 +869,11 @@ def _instances():
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
-        "snaketutor.figures.static_explorer.Control": lambda: __import__(
-            "snaketutor.figures.static_explorer").figures.static_explorer.Control(
+        "snaketutor.figures.static_explorer.Control": lambda: _mod("snaketutor.figures.static_explorer").Control(
                 "k", "gain k", (1.0, 2.0)),
-        "snaketutor.studies.readings.Reading": lambda: __import__(
-            "snaketutor.studies.readings").studies.readings.READING_GRID[0],
+        "snaketutor.studies.readings.Reading": lambda: _mod("snaketutor.studies.readings").READING_GRID[0],
         "snaketutor.studies.realtime.HorizonSweep": _sweep,
-        "snaketutor.symbolic.LyapunovDerivation": _cached(lambda: __import__(
-            "snaketutor.symbolic").symbolic.derive_lyapunov()),
+        "snaketutor.symbolic.LyapunovDerivation": _cached(lambda: _mod("snaketutor.symbolic").derive_lyapunov()),
         "snaketutor.dynamics.SnakeDynamics": _cached(lambda: dynamics.SnakeDynamics()),
         "snaketutor.estimators.KnownCurrent": lambda: estimators.KnownCurrent((-0.2, 0.1)),
         "snaketutor.estimators.StochasticCurrent":
@@ -1350,14 +1346,14 @@ def _default_maker(target: Target, param: inspect.Parameter):
     default = param.default
     if type(default).__name__ == "_HAS_DEFAULT_FACTORY_CLASS":
         cls = target.call if inspect.isclass(target.call) else None
-        field_ = {f.name: f for f in __import__("dataclasses").fields(cls)}[param.name]
+        field_ = {f.name: f for f in _mod("dataclasses").fields(cls)}[param.name]
         return field_.default_factory
     return functools.partial(_copy, default)
 
 
 def _copy(value):
     try:
-        return __import__("copy").deepcopy(value)
+        return _mod("copy").deepcopy(value)
     except Exception:  # noqa: BLE001 -- an object that cannot be copied is handed on as it is
         return value
 
@@ -1506,7 +1502,7 @@ def _main(argv=None):
     global ISOLATE
     ISOLATE = args.isolate
     start = time.perf_counter()
-    cases = run_audit(args.only, log=__import__("sys").stderr if args.log else None)
+    cases = run_audit(args.only, log=_mod("sys").stderr if args.log else None)
     counts = Counter(c.outcome for c in cases)
     for case in cases:
         if case.outcome in args.show:

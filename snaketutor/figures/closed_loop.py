@@ -31,6 +31,7 @@ from ..paths import Path, check_path
 from ..paths import y as _y
 from ..scenario import SNAPSHOT_TIMES
 from ..simulation import SimulationResult
+from ._arguments import checked
 from .fields import draw_path, guidance_window
 from .robot import draw_robot, robot_axes
 
@@ -77,6 +78,7 @@ def _error_unit(result) -> str:
     return "[unit of Φ]"
 
 
+@checked()
 def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     """Sample indices nearest to ``times`` [s] (those inside the run only).
 
@@ -95,6 +97,7 @@ def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     return out
 
 
+@checked()
 def figure4_angles_velocities(result, *, figsize=(7.0, 7.6)):
     """The paper's Fig. 4: joint angles phi and configuration velocities qdot, stacked.
 
@@ -181,6 +184,7 @@ def figure4_angles_velocities(result, *, figsize=(7.0, 7.6)):
     return fig
 
 
+@checked()
 def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(7.0, 3.6)):
     """The paper's Fig. 5: each link's error ``e_p,i(t_k) = Phi(X_i, Y_i)`` (8a) over time.
 
@@ -232,6 +236,7 @@ def figure5_link_errors(result, *, zoom_after: float | None = 3.0, figsize=(7.0,
     return fig
 
 
+@checked()
 def figure6_snapshots(result, times=SNAPSHOT_TIMES, *, path=None, ax=None, figsize=(7.0, 3.1),
                       trail: bool = True, window=None):
     """The paper's Fig. 6: the robot on the path at the samples nearest to ``times``.
@@ -316,6 +321,7 @@ def _points_per_metre(ax, xlim, ylim) -> float:
     return min(width / (xlim[1] - xlim[0]), height / (ylim[1] - ylim[0]))
 
 
+@checked()
 def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
     """Rows for labels so that no two overlap: label ``i`` is a box of width ``widths[i]``
     centred on ``anchors[i][0]`` with its bottom at ``anchors[i][1] + row * height`` (y up, any
@@ -340,6 +346,7 @@ def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
     return rows
 
 
+@checked()
 def closed_loop_summary(result, *, path=None, times=None, title: str | None = None,
                         figsize=(7.0, 3.4)):
     """One run at a glance: the robot at a few times on the path (left), link errors (right).
@@ -387,6 +394,7 @@ def closed_loop_summary(result, *, path=None, times=None, title: str | None = No
     return fig
 
 
+@checked()
 def closed_loop_grid(results, titles=None, *, ncols: int = 2, times=None,
                      panel_size=(3.5, 2.4)):
     """Static companion of the closed-loop explorer: one panel per precomputed run.

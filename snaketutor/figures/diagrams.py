@@ -14,9 +14,12 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 from matplotlib.patches import FancyBboxPatch
 
+from ._arguments import checked
+
 __all__ = ["scheme_diagram"]
 
 
+@checked()
 def scheme_diagram(ax=None):
     """The modules of the scheme and their signals, the paper's Fig. 3 redrawn.
 

@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..studies.dynamics import GAP_PARAMETERS, RATIO_TOLERANCE, holds
+from ._arguments import checked
 
 __all__ = ["velocity_step_figure", "kinematic_vs_dynamic_figure", "dynamic_gap_figure"]
 
@@ -36,6 +37,7 @@ def _coordinate(i):
     return (f"θ_{i - 1}", "rad/s", "N m")
 
 
+@checked(steps="steps")
 def velocity_step_figure(steps, dt: float, *, coordinate: int = 0, limit: float | None = None,
                          figsize=(7.0, 4.4)):
     """The plan's velocity and the robot's, and the force, for one coordinate.
@@ -82,6 +84,7 @@ def velocity_step_figure(steps, dt: float, *, coordinate: int = 0, limit: float 
     return fig
 
 
+@checked()
 def kinematic_vs_dynamic_figure(kinematic, dynamic, *, figsize=(7.0, 6.0)):
     """The kinematic and the dynamic closed loop of the same MPC side by side.
 
@@ -139,6 +142,7 @@ def kinematic_vs_dynamic_figure(kinematic, dynamic, *, figsize=(7.0, 6.0)):
     return fig
 
 
+@checked(studies="mapping")
 def dynamic_gap_figure(studies, *, figsize=(7.0, 5.6)):
     """Where the dynamic loop departs from the kinematic one, one setting per panel.
 

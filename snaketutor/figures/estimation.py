@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from ._arguments import checked
 from .static_explorer import (
     _TICK_PX,
     Control,
@@ -45,6 +46,7 @@ def _check(result):
     return result
 
 
+@checked()
 def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     """The displacement that the inputs do not explain, ``d_n = z_n - z_0 - delta sum u_p``,
     per component (dots: measured; lines: the integral of the true current), and the filter's
@@ -91,6 +93,7 @@ def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     return fig
 
 
+@checked()
 def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
                             figsize=(7.0, 4.6), fontsize: float = 10, after=None):
     """Each run's current estimate, component by component, against the true current (black).
@@ -132,6 +135,7 @@ def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
     return fig
 
 
+@checked()
 def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
                          stds: Mapping[str, np.ndarray] | None = None, component: int = 0,
                          figsize=(7.0, 3.4), fontsize: float = 10):
@@ -164,6 +168,7 @@ def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
     return fig
 
 
+@checked()
 def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(7.0, 3.2),
                 fontsize: float = 10, dim: int = 4):
     """The NEES averaged over runs at each sample (one line per case), the state's dimension
@@ -190,6 +195,7 @@ def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(
     return fig
 
 
+@checked()
 def monte_carlo_figure(errors: Mapping[str, np.ndarray], *, figsize=(7.0, 3.0),
                        fontsize: float = 10):
     """The average link error of every seed (dots) and their mean (bar), per estimate.
@@ -216,6 +222,7 @@ def monte_carlo_figure(errors: Mapping[str, np.ndarray], *, figsize=(7.0, 3.0),
     return fig
 
 
+@checked()
 def current_estimate_svg(result, *, ylim=(-0.45, 0.45), width_px: int = 680,
                          height_px: int = 230) -> str:
     """A recorded run's current estimate (colour) against the true current (black), both
@@ -247,6 +254,7 @@ def current_estimate_svg(result, *, ylim=(-0.45, 0.45), width_px: int = 680,
     return "".join(out)
 
 
+@checked(profiles="texts")
 def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[float],
                                process_stds: Sequence[float], profiles: Sequence[str], *,
                                profile_labels: Mapping[str, str] | None = None,

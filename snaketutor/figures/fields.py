@@ -32,6 +32,7 @@ from matplotlib.ticker import MaxNLocator
 from .._validation import as_finite_array, check_real
 from ..guidance import check_direction, check_gain, guidance_vector, integral_curve
 from ..paths import Circle, Path, Sinusoid, check_path
+from ._arguments import checked
 from .robot import robot_axes
 
 __all__ = [
@@ -50,6 +51,7 @@ __all__ = [
 PATH_WINDOW = (-4.0, 4.0, -3.0, 3.0)
 
 
+@checked()
 def path_axes(ax=None, *, window=PATH_WINDOW, title: str | None = None):
     """Equal-aspect axes ``x [m]``, ``y [m]`` limited to ``window`` (a new figure if None)."""
     ax = robot_axes(ax, title=title)
@@ -64,6 +66,7 @@ def _grid(window, resolution):
     return np.meshgrid(gx, gy)
 
 
+@checked()
 def draw_potential(ax, path: Path, *, window=PATH_WINDOW, levels: int = 21,
                    resolution: int = 201, colorbar: bool = True, cmap: str = "RdBu_r"):
     """Filled contours of ``Phi`` with the path, the zero level set (6), drawn in black.
@@ -90,6 +93,7 @@ def draw_potential(ax, path: Path, *, window=PATH_WINDOW, levels: int = 21,
     return cs
 
 
+@checked()
 def draw_guidance_field(ax, path: Path, k: float, h: float, *, window=PATH_WINDOW,
                         kind: str = "stream", resolution: int = 41, density: float = 1.1,
                         color_by_speed: bool = True):
@@ -138,6 +142,7 @@ def draw_guidance_field(ax, path: Path, k: float, h: float, *, window=PATH_WINDO
 _DECOMPOSITION_COLORS = {"tangential": "tab:blue", "normal": "tab:orange", "field": "k"}
 
 
+@checked()
 def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
                                 window=PATH_WINDOW, levels=None, arrow_scale=None,
                                 annotate: int | None = 0, fontsize: float = 10.0,
@@ -277,6 +282,7 @@ def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
     return art
 
 
+@checked()
 def draw_guidance_case(ax_plane, ax_error, path: Path, k: float, h: float, start,
                        *, duration: float = 6.0, dt: float = 0.01, window=PATH_WINDOW,
                        field: bool = True):
@@ -323,6 +329,7 @@ def draw_guidance_case(ax_plane, ax_error, path: Path, k: float, h: float, start
     return t, xi
 
 
+@checked(cases="rows")
 def guidance_grid(cases=None, *, duration: float = 6.0, dt: float = 0.01, window=PATH_WINDOW):
     """Static companion of :func:`snaketutor.widgets.guidance_explorer`: a grid of cases.
 
@@ -361,6 +368,7 @@ def guidance_grid(cases=None, *, duration: float = 6.0, dt: float = 0.01, window
     return fig
 
 
+@checked()
 def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linewidth=1.5,
               label=r"path $\Phi = 0$", zorder=1):
     """Draw the path, the zero level set of ``Phi`` (6), inside ``window`` [m] as a curve.
@@ -381,6 +389,7 @@ def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linew
     return ax
 
 
+@checked()
 def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
                     min_width: float = 4.0, aspect: float | None = 4 / 3,
                     closed_extent: float = 12.0, resolution: int = 241):

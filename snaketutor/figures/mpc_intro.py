@@ -26,6 +26,7 @@ from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, link_positions
 from ..model import current_vector
 from ..paths import Path
+from ._arguments import checked
 from .fields import draw_path
 from .robot import draw_robot, robot_axes
 
@@ -47,6 +48,7 @@ def _steps(t0, dt, values):
     return t, np.r_[values, values[-1:]]
 
 
+@checked()
 def draw_receding_horizon(ax_y, ax_u, dt, plans_y, plans_u, *, every: int = 5,
                           y_label: str = "output", u_label: str = "input",
                           y_target: float | None = None, u_limit: float | None = None,
@@ -152,6 +154,7 @@ def draw_receding_horizon(ax_y, ax_u, dt, plans_y, plans_u, *, every: int = 5,
     return drawn
 
 
+@checked()
 def draw_sparsity(ax, pattern, *, title: str | None = None, color: str = "tab:blue",
                   fontsize: float = 9.0):
     """The nonzero pattern of a matrix (a constraint Jacobian, a Hessian): one coloured cell
@@ -200,6 +203,7 @@ def draw_sparsity(ax, pattern, *, title: str | None = None, color: str = "tab:bl
     return int(nonzero.sum())
 
 
+@checked(steps="flag")
 def draw_limit_multipliers(ax_value, ax_lam, t, value, limit, lam_upper, lam_lower, *,
                            steps: bool = False, value_label: str = "value",
                            lam_label: str = "multiplier λ", active_tol: float = 1e-6,
@@ -279,6 +283,7 @@ def draw_limit_multipliers(ax_value, ax_lam, t, value, limit, lam_upper, lam_low
     return active
 
 
+@checked()
 def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float, h: float,
                         step: int = 0, arrow_scale: float = 0.4, window=None,
                         fontsize: float = 10.0):

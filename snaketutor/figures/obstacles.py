@@ -27,6 +27,7 @@ from matplotlib.patches import Circle as CirclePatch
 from ..kinematics import head_position, link_ends
 from ..obstacles import check_obstacles, link_clearances
 from ..paths import Sinusoid
+from ._arguments import checked
 from .closed_loop import _check_result
 from .robot import draw_robot, robot_axes
 from .static_explorer import Control, StaticView, static_explorer
@@ -37,6 +38,7 @@ __all__ = ["draw_discs", "corridor_snapshots", "clearance_over_time", "multiplie
 _DISC, _MARGIN = "0.55", "0.8"
 
 
+@checked()
 def draw_discs(ax, obstacles, *, margin: float | None = None, color=_DISC, label="obstacle"):
     """Fill every disc; with ``margin``, its margin as a dashed ring. Returns ``ax``."""
     for i, o in enumerate(check_obstacles("obstacles", obstacles)):
@@ -54,6 +56,7 @@ def _draw_path(ax, path, x0, x1):
         ax.plot(xs, path.amplitude * np.sin(path.frequency * xs), "k--", lw=1.0, label="path")
 
 
+@checked(results="result_map", times="own")
 def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, window=None,
                        margin: float | None = None, figsize=(7.0, 6.6), path=None):
     """One panel per run (``results``: name -> SimulationResult): the path, the discs and the
@@ -95,6 +98,7 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     return fig
 
 
+@checked(results="result_map")
 def clearance_over_time(results: dict, *, ax=None, margin: float | None = None):
     """Each run's exact clearance ``metrics``-consistent (the smallest over links and discs)
     against time; below zero a link overlaps a disc. Returns ``ax``."""
@@ -119,6 +123,7 @@ def clearance_over_time(results: dict, *, ax=None, margin: float | None = None):
     return ax
 
 
+@checked()
 def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
     """The obstacle constraints' multipliers of the first planned step, per link (rows) over
     time (columns): where the body pushes against a disc.
@@ -155,6 +160,7 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+@checked(cases="own")
 def obstacle_static_explorer(cases, *, uid: str | None = None) -> str:
     """Static companion of :func:`snaketutor.widgets.obstacle_explorer`: precomputed runs
     chosen by sliders, without a kernel.

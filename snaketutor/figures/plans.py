@@ -21,12 +21,14 @@ from .._validation import check_int
 from ..guidance import guidance_vector
 from ..kinematics import head_position, link_ends, relative_angles
 from ..paths import Path
+from ._arguments import checked
 from .fields import draw_path
 from .robot import LINK_COLOR, draw_robot, robot_axes
 
 __all__ = ["draw_link_ends", "draw_prediction", "draw_plan_signals"]
 
 
+@checked()
 def draw_link_ends(ax, q, l, *, color="k", size=3.0, label=None):
     """Mark both ends of every link (the joints and the two free ends) as small dots."""
     (xt, yt), (xh, yh) = link_ends(np.asarray(q, dtype=float), l)
@@ -35,6 +37,7 @@ def draw_link_ends(ax, q, l, *, color="k", size=3.0, label=None):
     return ax
 
 
+@checked()
 def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int = 5,
                     window=None, arrow_scale: float = 0.15):
     """An MPC plan drawn on the path: predicted robots, the head's trajectory, the field (9).
@@ -86,6 +89,7 @@ def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int
     return ax
 
 
+@checked()
 def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: float,
                       linear_rate_limit: float):
     """The joint angles and inputs of a plan against their limits (11c), (11d), on three axes.

@@ -29,6 +29,7 @@ from matplotlib.animation import FuncAnimation
 from .._validation import check_int, check_real
 from ..kinematics import head_position, link_ends, link_positions
 from ..obstacles import check_obstacles
+from ._arguments import checked
 from .closed_loop import _check_result, _result_path, _result_window
 from .fields import draw_path
 from .robot import CENTRE_COLOR, LINK_COLOR, robot_axes
@@ -42,6 +43,7 @@ def _player_js() -> str:
     return files("snaketutor.figures").joinpath("player.js").read_text(encoding="utf-8")
 
 
+@checked()
 def closed_loop_animation(result, *, max_frames: int = 40, interval: int = 150, path=None,
                           figsize=(7.0, 2.8), dpi: int = 100, trail: bool = True):
     """An animation of a recorded run (matplotlib ``FuncAnimation``), at most ``max_frames``.
@@ -104,6 +106,7 @@ def closed_loop_animation(result, *, max_frames: int = 40, interval: int = 150, 
     return anim
 
 
+@checked()
 def closed_loop_animation_html(result, *, max_frames: int = 40, **kwargs) -> str:
     """:func:`closed_loop_animation` as a self-contained HTML/JavaScript player (``to_jshtml``).
 
@@ -118,6 +121,7 @@ def closed_loop_animation_html(result, *, max_frames: int = 40, **kwargs) -> str
     return markup
 
 
+@checked()
 def closed_loop_player_html(result, *, max_frames: int = 200, fps: float = 10.0, path=None,
                             width_px: int = 760, uid: str | None = None,
                             obstacles=()) -> str:

@@ -30,6 +30,7 @@ from .._validation import check_int
 from ..profiling import SolveProfile
 from ..studies.realtime import HorizonSweep
 from ..studies.sampling import SamplingCase, on_grid
+from ._arguments import checked
 
 __all__ = [
     "PROFILE_COLORS",
@@ -45,6 +46,7 @@ PROFILE_COLORS = {"function evaluation": "tab:blue", "solver and linear algebra"
                   "Python and numpy": "tab:gray"}
 
 
+@checked()
 def profile_figure(profiles, *, figsize=None):
     """Where the time of a warm solve goes: one panel of labelled bars per back-end.
 
@@ -88,6 +90,7 @@ def profile_figure(profiles, *, figsize=None):
     return fig
 
 
+@checked()
 def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label="live",
                   figsize=(7.0, 4.4)):
     """From the baseline to the default: the median solve time of each step (log scale).
@@ -136,6 +139,7 @@ def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label=
     return fig
 
 
+@checked()
 def hessian_structure_figure(hessian, band, kd: int, *, figsize=(7.0, 3.4)):
     """The Hessian of the eliminated OCP: its nonzeros and its band storage.
 
@@ -186,6 +190,7 @@ def hessian_structure_figure(hessian, band, kd: int, *, figsize=(7.0, 3.4)):
     return fig
 
 
+@checked()
 def horizon_sweep_figure(sweep, paper=None, *, figsize=(7.0, 4.8)):
     """Solve time against the horizon for each back-end, with the paper's Table 1 column.
 
@@ -225,6 +230,7 @@ def horizon_sweep_figure(sweep, paper=None, *, figsize=(7.0, 4.8)):
     return fig
 
 
+@checked(cases="sampling_cases")
 def sampling_figure(cases, *, figsize=(7.0, 6.0)):
     """The sampling study: the link error on the common grid, the solve time and the load.
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from .._validation import check_int, check_links, check_real
 from ..kinematics import link_ends, link_positions, link_velocities, n_links_of
+from ._arguments import checked
 
 __all__ = [
     "LINK_COLOR",
@@ -47,6 +48,7 @@ LINK_COLOR = "tab:red"
 CENTRE_COLOR = "tab:blue"
 
 
+@checked()
 def robot_axes(ax=None, *, title: str | None = None):
     """An equal-aspect axes labelled ``x [m]``, ``y [m]`` (a new figure when ``ax`` is None)."""
     if ax is None:
@@ -60,6 +62,7 @@ def robot_axes(ax=None, *, title: str | None = None):
     return ax
 
 
+@checked()
 def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1.0,
                mark_com=True, mark_head=True, label=None, linewidth=3.0):
     """Draw the robot in configuration ``q`` as in the paper's Fig. 6.
@@ -94,6 +97,7 @@ def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1
     return ax
 
 
+@checked()
 def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step: float = np.pi / 3,
                        heading: float = 0.0, p=(0.0, 0.0)) -> np.ndarray:
     """A configuration whose joint angles follow a sine wave along the body (for figures).
@@ -136,6 +140,7 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     return np.concatenate([[px, py], theta])
 
 
+@checked()
 def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), legend=True):
     """One panel per configuration, on shared axes, CoM (cross) and head (star) marked.
 
@@ -185,6 +190,7 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), l
     return fig
 
 
+@checked(amplitudes_deg="reals", phase_steps_deg="reals", phase_deg="real", heading_deg="real")
 def kinematics_grid(n: int = 6, l: float = 0.2, amplitudes_deg=(10.0, 25.0),
                     phase_steps_deg=(0.0, 60.0, 120.0), phase_deg: float = 90.0,
                     heading_deg: float = 0.0):
@@ -211,6 +217,7 @@ def kinematics_grid(n: int = 6, l: float = 0.2, amplitudes_deg=(10.0, 25.0),
     return fig
 
 
+@checked()
 def draw_link_velocities(ax, q, qdot, l, *, scale: float = 1.0, color="tab:green",
                          head_only: bool = False, label=None):
     """Arrows of the link-centre velocities (5) at the link centres.
@@ -235,6 +242,7 @@ def draw_link_velocities(ax, q, qdot, l, *, scale: float = 1.0, color="tab:green
     return ax
 
 
+@checked()
 def draw_offsets(ax, q, l, *, color="tab:purple", label="offsets from p"):
     """Arrows from the centre of mass ``p`` to every link centre: ``-l K^T cos/sin(theta)`` of (4).
     """
@@ -245,6 +253,7 @@ def draw_offsets(ax, q, l, *, color="tab:purple", label="offsets from p"):
     return ax
 
 
+@checked()
 def draw_corridor(ax, centre_xy, half_width: float, *, color="0.6", margin: float = 2.5):
     """Fill the walls of a corridor of half-width ``half_width`` around a centre line.
 
@@ -281,6 +290,7 @@ def draw_corridor(ax, centre_xy, half_width: float, *, color="0.6", margin: floa
     return ax
 
 
+@checked()
 def draw_rigid_body(ax, centre, heading: float, length: float, *, color="tab:orange",
                     label="rigid body of the same length", linewidth=5.0):
     """A straight body of ``length`` [m] centred at ``centre`` [m], along ``heading`` [rad]."""

@@ -25,6 +25,7 @@ from matplotlib.patches import Arc
 
 from .._validation import check_real
 from ..kinematics import link_ends, link_positions
+from ._arguments import checked
 from .robot import CENTRE_COLOR, LINK_COLOR
 
 __all__ = ["link_sketch", "chain_sketch"]
@@ -62,6 +63,7 @@ def _angle_arc(ax, centre, radius, start, stop, label, fontsize, *, color="k",
         ax.text(*label_xy, label, ha="center", va="center", fontsize=fontsize, color=color)
 
 
+@checked()
 def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
                 theta_next: float = np.deg2rad(15.0), l: float = 1.0, fontsize: float = 11.0):
     """Sketch link ``i``, its joint to link ``i+1`` and every symbol of Section 2.1 on them.
@@ -184,6 +186,7 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     return ax
 
 
+@checked()
 def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0):
     """Sketch what the forward kinematics (4) is given and what it returns, for a short robot.
 

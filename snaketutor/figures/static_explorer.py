@@ -50,6 +50,7 @@ from ..kinematics import head_position, link_ends, link_positions, relative_angl
 from ..mpc import MPCSettings
 from ..paths import Circle, Line, Path, Sinusoid, check_path
 from ..scenario import SNAPSHOT_TIMES
+from ._arguments import checked
 from .closed_loop import _check_result, _error_unit, _result_path, label_rows, snapshot_indices
 from .fields import guidance_window
 from .robot import wave_configuration
@@ -227,6 +228,7 @@ def _split_common(texts: list[str]) -> tuple[str, list[str], str]:
     return pre, mids, post
 
 
+@checked(cases="own")
 def static_explorer(cases, controls: Sequence[Control], render: Callable[..., StaticView], *,
                     title: str | None = None, uid: str | None = None,
                     max_width_px: int = 760) -> str:
@@ -588,6 +590,7 @@ _MARK_LINK = (f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{_RED}' stroke-width=
               f"stroke-linecap='round'/><circle r='3' fill='{_BLUE}'/>")
 
 
+@checked()
 def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     """The robot in configuration ``q`` as a small SVG: links red, link centres blue, the centre
     of mass a cross and the head link's centre a star (as
@@ -649,6 +652,7 @@ def _path_markup(panel: _Panel, path: Path, window, *, width: float = 2.2) -> st
                    for ln in _zero_set_lines(path, window))
 
 
+@checked()
 def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: int = 390,
                        arrows: int = 11) -> str:
     """An integral curve of (9) in the plane as a small SVG: the path (black), the directions
@@ -735,6 +739,7 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
 _ERROR_DECADES = (-12.0, 2.0)
 
 
+@checked()
 def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
                        height_px: int = 320) -> str:
     """``|Φ(ξ(t))|`` of an integral curve on a log scale (red) and the formula
@@ -788,6 +793,7 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
     return "".join(out)
 
 
+@checked()
 def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
                           width_px: int = 680) -> str:
     """A recorded closed loop as a small SVG: the path, the head's trajectory (dotted) and the
@@ -873,6 +879,7 @@ def _viridis(n: int) -> list[str]:
     return [to_hex(c) for c in colormaps["viridis"](np.linspace(0.0, 0.9, n))]
 
 
+@checked()
 def closed_loop_errors_svg(result, *, ylim=None, width_px: int = 680,
                            height_px: int = 210) -> str:
     """Each link's error ``e_p,i = Φ(X_i, Y_i)`` (8a) over a recorded run, as a small SVG
@@ -929,6 +936,7 @@ def _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
                               math.radians(phase_step_deg), math.radians(heading_deg))
 
 
+@checked(n_links="links_seq", l="positives", amplitude_deg="reals", phase_deg="reals", phase_step_deg="reals", heading_deg="reals")
 def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                                amplitude_deg=(0.0, 10.0, 20.0, 30.0, 40.0),
                                phase_deg=(-90.0, 0.0, 90.0, 180.0),
@@ -1083,6 +1091,7 @@ def _guidance_curves(path, cases, duration, dt):
     return curves
 
 
+@checked(k="positives", h="directions")
 def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.0, 2.7, 6.0),
                              h=(-1, 1), starts: Sequence | None = None, *,
                              duration: float = 6.0, dt: float = 0.01,
@@ -1186,6 +1195,7 @@ def _run_value(result, name):
     return tuple(value) if isinstance(value, list) else value
 
 
+@checked(controls="texts")
 def closed_loop_static_explorer(results: Iterable, controls: Sequence[str] = ("horizon", "w_N",
                                                                              "estimate"), *,
                                 uid: str | None = None) -> str:

@@ -19,10 +19,12 @@ import numpy as np
 
 from ..studies.sensitivity import SensitivityStudy
 from ..studies.table1 import Table1Row
+from ._arguments import checked
 
 __all__ = ["table1_figure", "sensitivity_figure"]
 
 
+@checked()
 def table1_figure(rows, *, figsize=(6.4, 6.6)):
     """Table 1's trends with the horizon, ours beside the paper's (known current).
 
@@ -69,6 +71,7 @@ def table1_figure(rows, *, figsize=(6.4, 6.6)):
     return fig
 
 
+@checked()
 def sensitivity_figure(study, *, paper_value: float = 0.00299, figsize=(7.0, 5.4)):
     """The sensitivity study as bars: each run's average link error in two readings.
 
