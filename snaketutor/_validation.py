@@ -285,9 +285,7 @@ def check_resolution(name: str, value, *, minimum: int = 2, dims: int = 2) -> in
 
 
 def check_figsize(name: str, value):
-    """None, or a figure size ``(width, height)`` in inches, each in (0, 100]."""
-    if value is None:
-        return None
+    """A figure size ``(width, height)`` in inches, each in (0, 100]."""
     arr = as_finite_array(name, value)
     if arr.shape != (2,) or not np.all(arr > 0) or np.any(arr > 100):
         raise ValueError(f"{name} must be (width, height) in inches, each > 0 and <= 100, "

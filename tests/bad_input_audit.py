@@ -341,6 +341,16 @@ def _sympy_x():
     return x
 
 
+_SVG = "<svg xmlns='http://www.w3.org/2000/svg' width='10' height='10'></svg>"
+
+
+@_cached
+def _measured_result():
+    from snaketutor.simulation import simulate
+
+    return simulate(_mpc(), duration=1.0, obstacles=_field())
+
+
 def _reading0():
     from snaketutor.studies.readings import READING_GRID
 
@@ -661,7 +671,7 @@ SPECS.update({
     "multiplier_map.obstacle_names": Spec(lambda: ["a disc"], none_ok=True),
     "obstacle_static_explorer.cases": Spec(lambda: [({"x": 1.3, "gap": 0.1, "radius": 0.25,
                                                       "margin": 0.02}, _obstacle_result(),
-                                                     _result())], category="object"),
+                                                     _measured_result())], category="object"),
     "draw_plan_signals.axes": Spec(lambda: [_axes(), _axes(), _axes()], category="object"),
     "draw_plan_signals.t": Spec(lambda: np.linspace(0.0, 0.3, 4)),
     "draw_plan_signals.q": Spec(lambda: np.tile(_q(), (4, 1))),
@@ -691,14 +701,13 @@ SPECS.update({
     "Control.value_labels": Spec(lambda: ("one", "two"), none_ok=True),
     "Control.default": Spec(lambda: 1.0, none_ok=True, category="any"),
     "Control.index.value": Spec(lambda: 1.0, category="any"),
-    "StaticView.images": Spec(lambda: ("<svg></svg>",), category="object"),
+    "StaticView.images": Spec(lambda: (_SVG,), category="object"),
     "StaticView.alts": Spec(lambda: ("an image",), category="object"),
     "static_explorer.cases": Spec(lambda: None, none_ok=True, category="any"),
     "static_explorer.controls": Spec(lambda: [_mod("snaketutor.figures.static_explorer").Control(
                                                   "k", "gain k", (1.0, 2.0))],
                                      category="object"),
-    "static_explorer.render": Spec(lambda: (lambda k: ("<svg></svg>", "an image")),
-                                   category="callable"),
+    "static_explorer.render": Spec(lambda: (lambda k: (_SVG, "an image")), category="callable"),
     "xi": Spec(lambda: np.array([[-1.0, -1.0], [-0.5, -0.6], [0.0, -0.1]])),
     "guidance_error_svg.t": Spec(lambda: np.array([0.0, 0.1, 0.2])),
     "closed_loop_errors_svg.ylim": Spec(lambda: (0.0, 1.0), none_ok=True),
@@ -712,6 +721,11 @@ SPECS.update({
     "closed_loop_static_explorer.results": Spec(lambda: [_result()]),
     "closed_loop_static_explorer.controls": Spec(lambda: ("horizon",)),
     "kinematics_grid.amplitudes_deg": Spec(lambda: (10.0, 20.0)),
+    "kinematics_static_explorer.n_links": Spec(lambda: (3, 6)),
+    "guidance_window.aspect": Spec(lambda: 4 / 3, none_ok=True),
+    "kinematics_static_explorer.l": Spec(lambda: (0.2,)),
+    "fontsize": Spec(lambda: 10.0), "zorder": Spec(lambda: 1.0),
+    "draw_limit_multipliers.steps": Spec(lambda: False),
     # widgets
     "render_into.out": Spec(lambda: _mod("ipywidgets").Output()),
     "render_into.draw": Spec(lambda: (lambda: None), category="callable", arity=0),
@@ -942,6 +956,10 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "skip: registers a back-end in the process-wide registry (an extension point for a "
         "new solver module, not for input); feeding it would change every later solve",
     ("snaketutor.loop.Controller*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
+        "a single alt text for a single image (documented: str or a sequence of them)",
+    ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
+        "a single alt text for a single image (documented: str or a sequence of them)",
     ("snaketutor.solvers.base.Backend", "*", "*"):
         "skip: an abstract base class (never instantiated); every back-end built on it is "
         "audited",

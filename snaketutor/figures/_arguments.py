@@ -342,7 +342,7 @@ ARGUMENTS = {
     "legend_loc": "loc", "length": "positive", "levels": "levels", "limit": "positive",
     "linear_rate_limit": "positive", "linewidth": "linewidth", "live": "rows",
     "live_label": "text", "margin": "nonneg", "mark_com": "flag", "mark_head": "flag",
-    "max_frames": "frames", "max_width_px": "pixels", "min_width": "positive",
+    "max_frames": "frames", "max_width_px": "pixels", "min_width": "nonneg",
     "multipliers": "array3", "n": "links", "ncols": "count", "nees_by_label": "mapping",
     "noises": "nonnegs", "obstacle_names": "texts", "obstacles": "obstacles", "p": "pair",
     "pad": "nonneg", "panel_size": "figsize", "paper": "mapping", "paper_value": "positive",
@@ -370,8 +370,8 @@ def checked(**kinds):
     """Check every argument of the decorated function by its kind before the call.
 
     ``kinds`` gives the kind of a parameter whose name is not in :data:`ARGUMENTS` (or means
-    something else here). A parameter whose default is None also accepts None. Raises a
-    LookupError at decoration for a parameter of no known kind.
+    something else here). A parameter whose default is None, or whose kind ends in ``"?"``,
+    also accepts None. Raises a LookupError at decoration for a parameter of no known kind.
     """
     def decorate(func):
         signature = inspect.signature(func)
@@ -380,10 +380,10 @@ def checked(**kinds):
             if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
                 continue
             kind = kinds.get(p.name, ARGUMENTS.get(p.name))
-            if kind is None or kind not in KINDS:
+            if kind is None or kind.rstrip("?") not in KINDS:
                 raise LookupError(f"{func.__qualname__}: parameter {p.name!r} has no kind "
                                   f"(give it to @checked or add it to ARGUMENTS)")
-            table[p.name] = (KINDS[kind], p.default is None)
+            table[p.name] = (KINDS[kind.rstrip("?")], p.default is None or kind.endswith("?"))
 
         @functools.wraps(func)
         def wrapper(*args, **kwargs):

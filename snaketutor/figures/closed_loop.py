@@ -332,6 +332,9 @@ def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
     >>> label_rows([(0, 0), (0.5, 0), (3, 0), (0.2, 5)], [1, 1, 1, 1], 0.5)
     [0, 1, 0, 0]
     """
+    if len(widths) != len(anchors):
+        raise ValueError(f"widths must have one entry per anchor ({len(anchors)}), got "
+                         f"{len(widths)}")
     placed, rows = [], []
     for (x, y), w in zip(anchors, widths, strict=True):
         row = 0

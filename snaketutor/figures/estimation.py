@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from .._validation import as_finite_array
 from ._arguments import checked
 from .static_explorer import (
     _TICK_PX,
@@ -135,6 +136,15 @@ def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
     return fig
 
 
+def _per_sample(name: str, value, t, tail: tuple = (2,)) -> np.ndarray:
+    """``value`` as a finite array of shape ``(len(t),) + tail``: one row per time of ``t``."""
+    arr = as_finite_array(name, value)
+    if arr.shape != (len(t),) + tail:
+        raise ValueError(f"{name} must have shape {(len(t),) + tail} (one row per time of t), "
+                         f"got {arr.shape}")
+    return arr
+
+
 @checked()
 def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
                          stds: Mapping[str, np.ndarray] | None = None, component: int = 0,
@@ -148,9 +158,13 @@ def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
     matplotlib.figure.Figure
     """
     t = np.asarray(t, dtype=float)
-    truth = np.asarray(truth, dtype=float)
+    truth = _per_sample("truth", truth, t)
     if component not in (0, 1):
         raise ValueError(f"component must be 0 (x) or 1 (y), got {component!r}")
+    estimates = {lab: _per_sample(f"estimates[{lab!r}]", est, t)
+                 for lab, est in estimates.items()}
+    if stds is not None:
+        stds = {lab: _per_sample(f"stds[{lab!r}]", s, t) for lab, s in stds.items()}
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
     ax.plot(t, truth[:, component], color="k", lw=2.2, label="true")
     for j, (lab, est) in enumerate(estimates.items()):
@@ -179,6 +193,8 @@ def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(
     matplotlib.figure.Figure
     """
     t = np.asarray(t, dtype=float)
+    nees_by_label = {lab: _per_sample(f"nees_by_label[{lab!r}]", eps, t, ())
+                     for lab, eps in nees_by_label.items()}
     lo, hi = (float(v) for v in bounds)
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
     ax.axhspan(lo, hi, color="0.85", label="95 % band")
@@ -277,6 +293,10 @@ def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[fl
     str
         HTML (:func:`snaketutor.figures.static_explorer`).
     """
+    for name, values in (("noises", noises), ("process_stds", process_stds),
+                         ("profiles", profiles)):
+        if len(set(values)) != len(values):
+            raise ValueError(f"{name} must be distinct values, got {list(values)}")
     labels = dict(profile_labels or {})
     controls = [
         Control("noise", "position noise σ", tuple(float(v) for v in noises),

@@ -389,7 +389,7 @@ def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linew
     return ax
 
 
-@checked()
+@checked(aspect="positive?")
 def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
                     min_width: float = 4.0, aspect: float | None = 4 / 3,
                     closed_extent: float = 12.0, resolution: int = 241):

@@ -337,6 +337,9 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
     step = check_int("step", step, minimum=0)
     if step >= M:
         raise ValueError(f"step must be < M = {M} (a stage with an input), got {step}")
+    if u_plan.shape[1:] != q_plan.shape[1:]:
+        raise ValueError(f"u_plan must have the columns of q_plan (N+2 = {q_plan.shape[1]}), "
+                         f"got shape {u_plan.shape}")
     n = q_plan.shape[1] - 2
     q = q_plan[step]
     qdot = u_plan[step] + current_vector(n, current)                 # (3)

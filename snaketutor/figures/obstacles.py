@@ -24,10 +24,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle as CirclePatch
 
+from .._validation import check_sequence
 from ..kinematics import head_position, link_ends
 from ..obstacles import check_obstacles, link_clearances
 from ..paths import Sinusoid
-from ._arguments import checked
+from ..simulation import check_result
+from ._arguments import KINDS, checked
 from .closed_loop import _check_result
 from .robot import draw_robot, robot_axes
 from .static_explorer import Control, StaticView, static_explorer
@@ -56,6 +58,9 @@ def _draw_path(ax, path, x0, x1):
         ax.plot(xs, path.amplitude * np.sin(path.frequency * xs), "k--", lw=1.0, label="path")
 
 
+_times = KINDS["times"]
+
+
 @checked(results="result_map", times="own")
 def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, window=None,
                        margin: float | None = None, figsize=(7.0, 6.6), path=None):
@@ -68,6 +73,16 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     matplotlib Figure
     """
     obstacles = check_obstacles("obstacles", obstacles)
+    if not obstacles:
+        raise ValueError("obstacles must hold at least one obstacle (a Disc) to draw")
+    if isinstance(times, dict):
+        missing = [name for name in results if name not in times]
+        if missing:
+            raise ValueError(f"times must give the times of every run, missing {missing}")
+        for name, ts in times.items():
+            _times(f"times[{name!r}]", ts)
+    else:
+        _times("times", times)
     path = Sinusoid() if path is None else path
     window = (0.3, 3.0, -0.2, 1.5) if window is None else window
     fig, axes = plt.subplots(len(results), 1, figsize=figsize, layout="constrained",
@@ -176,9 +191,16 @@ def obstacle_static_explorer(cases, *, uid: str | None = None) -> str:
     str
         HTML (:func:`snaketutor.figures.static_explorer.static_explorer`).
     """
-    cases = list(cases)
-    if not cases:
-        raise ValueError("cases must hold at least one (case, constrained, free) triple")
+    cases = check_sequence("cases", cases)
+    for i, c in enumerate(cases):
+        if not (isinstance(c, tuple) and len(c) == 3 and isinstance(c[0], dict)):
+            raise TypeError(f"cases[{i}] must be a triple (case dict, constrained run, free "
+                            f"run)")
+        for j, r in enumerate(c[1:]):
+            check_result(f"cases[{i}][{j + 1}]", r)
+            if "min_clearance" not in r.metrics:
+                raise ValueError(f"cases[{i}][{j + 1}] must be a run measured against the "
+                                 f"obstacles (its metrics have no min_clearance)")
     names = ("x", "gap", "radius", "margin")
     labels = {"x": ("disc position x", " m"), "gap": ("gap to the path", " m"),
               "radius": ("disc radius", " m"), "margin": ("margin", " m")}

@@ -89,7 +89,7 @@ def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int
     return ax
 
 
-@checked()
+@checked(q="configurations")
 def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: float,
                       linear_rate_limit: float):
     """The joint angles and inputs of a plan against their limits (11c), (11d), on three axes.
@@ -110,6 +110,9 @@ def draw_plan_signals(axes, t, q, u, *, joint_limit: float, angular_rate_limit: 
         [m/s].
     """
     t, q, u = (np.asarray(v, dtype=float) for v in (t, q, u))
+    if len(t) != len(q) or len(u) != len(q) - 1 or u.shape[1] != q.shape[1]:
+        raise ValueError(f"t, q and u must be one plan: t (M+1,), q (M+1, N+2), u (M, N+2); "
+                         f"got shapes {t.shape}, {q.shape} and {u.shape}")
     ax_phi, ax_lin, ax_ang = axes
     phi = np.rad2deg(relative_angles(q[:, 2:]))
     for i in range(phi.shape[1]):

@@ -44,7 +44,7 @@ from importlib.resources import files
 import contourpy  # matplotlib's own dependency
 import numpy as np
 
-from .._validation import check_int, check_links, check_real
+from .._validation import check_int, check_links, check_real, check_sequence, check_text
 from ..guidance import guidance_vector, integral_curve
 from ..kinematics import head_position, link_ends, link_positions, relative_angles
 from ..mpc import MPCSettings
@@ -116,17 +116,24 @@ class Control:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.isidentifier():
             raise ValueError(f"Control name must be an identifier, got {self.name!r}")
-        values = tuple(self.values)
+        check_text("label", self.label)
+        check_text("unit", self.unit, empty=True)
+        values = tuple(check_sequence("values", self.values))
         if not values:
             raise ValueError(f"Control {self.name!r} needs at least one value")
         object.__setattr__(self, "values", values)
+        repeated = [v for i, v in enumerate(values) if self.index(v) != i]
+        if repeated:
+            raise ValueError(f"values of the control {self.name!r} must be distinct, got "
+                             f"{repeated[0]!r} twice")
         numeric = all(isinstance(v, (int, float, np.integer, np.floating))
                       and not isinstance(v, bool) for v in values)
         if self.value_labels is None:
             labels = tuple(f"{v:g}{self.unit}" if numeric else f"{v}{self.unit}"
                            for v in values)
         else:
-            labels = tuple(str(v) for v in self.value_labels)
+            labels = tuple(check_sequence("value_labels", self.value_labels,
+                                          lambda n, v: check_text(n, v, empty=True)))
             if len(labels) != len(values):
                 raise ValueError(f"Control {self.name!r}: {len(values)} values but "
                                  f"{len(labels)} value_labels")
@@ -147,7 +154,7 @@ class Control:
                               and math.isclose(float(v), float(value), rel_tol=1e-9,
                                                abs_tol=1e-12)):
                 return i
-        raise ValueError(f"{value!r} is not a value of the control {self.name!r} "
+        raise ValueError(f"{value!r} is not one of the values of the control {self.name!r} "
                          f"({list(self.values)})")
 
 
@@ -176,20 +183,26 @@ class StaticView:
     note: str = ""
 
     def __post_init__(self):
-        images = (self.images,) if isinstance(self.images, (str, bytes)) else tuple(self.images)
-        alts = (self.alts,) if isinstance(self.alts, str) else tuple(self.alts)
+        images = (self.images,) if isinstance(self.images, (str, bytes)) else \
+            tuple(check_sequence("images", self.images))
+        alts = (self.alts,) if isinstance(self.alts, str) else \
+            tuple(check_sequence("alts", self.alts))
         if not images or len(images) != len(alts):
             raise ValueError(f"a StaticView needs one alt text per image, got {len(images)} "
                              f"image(s) and {len(alts)} alt text(s)")
         for im in images:
             if not isinstance(im, (str, bytes)):
-                raise TypeError(f"an image must be SVG markup (str) or PNG data (bytes), got "
-                                f"{type(im).__name__}")
+                raise TypeError(f"images: an image must be SVG markup (str) or PNG data "
+                                f"(bytes), got {type(im).__name__}")
+            if isinstance(im, str) and not im.lstrip().startswith("<svg") or \
+                    isinstance(im, bytes) and not im.startswith(b"\x89PNG"):
+                raise ValueError(f"images: an image must be SVG markup (starting with <svg) or "
+                                 f"PNG data, got {im[:30]!r}")
         if not all(isinstance(a, str) and a.strip() for a in alts):
             raise ValueError("every image needs a non-empty alt text")
         object.__setattr__(self, "images", images)
         object.__setattr__(self, "alts", alts)
-        object.__setattr__(self, "note", str(self.note))
+        object.__setattr__(self, "note", check_text("note", self.note, empty=True))
 
 
 @functools.cache
@@ -762,6 +775,9 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
     check_path(path)
     t = np.asarray(t, dtype=float)
     xi = np.asarray(xi, dtype=float).reshape(-1, 2)
+    if len(t) != len(xi):
+        raise ValueError(f"t and xi must have one time per point, got {len(t)} times and "
+                         f"{len(xi)} points")
     with np.errstate(all="ignore"):
         phi, gx, gy = (np.asarray(a, dtype=float) for a in path.phi_and_grad(xi[:, 0], xi[:, 1]))
     g2 = gx**2 + gy**2
@@ -936,7 +952,8 @@ def _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
                               math.radians(phase_step_deg), math.radians(heading_deg))
 
 
-@checked(n_links="links_seq", l="positives", amplitude_deg="reals", phase_deg="reals", phase_step_deg="reals", heading_deg="reals")
+@checked(n_links="links_seq", l="positives", amplitude_deg="reals", phase_deg="reals",
+         phase_step_deg="reals", heading_deg="reals")
 def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                                amplitude_deg=(0.0, 10.0, 20.0, 30.0, 40.0),
                                phase_deg=(-90.0, 0.0, 90.0, 180.0),
