@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import html
+import inspect
 import json
 import math
 import warnings
@@ -31,6 +32,7 @@ from .figures import (
     robot_axes,
     wave_configuration,
 )
+from .figures._arguments import checked
 from .guidance import check_direction, check_gain
 from .kinematics import head_position, relative_angles
 from .mpc import MPCSettings, ShapeMPC
@@ -51,6 +53,21 @@ JOINT_LIMIT_DEG = math.degrees(_PAPER.joint_limit)
 """[deg] joint-angle limit of the paper's simulation study ((11c), Section 4)."""
 
 
+def _check_keywords(name: str, func, keywords) -> None:
+    """``func`` must take the keyword arguments ``keywords`` (checked before it is called)."""
+    try:
+        signature = inspect.signature(func)
+    except (TypeError, ValueError):
+        return
+    try:
+        signature.bind(**dict.fromkeys(keywords))
+    except TypeError:
+        raise TypeError(f"{name} must take the keyword arguments {sorted(keywords)}; "
+                        f"{getattr(func, '__name__', type(func).__name__)}{signature} does "
+                        f"not") from None
+
+
+@checked(out="output", draw="callable", alt="alt")
 def render_into(out, draw, *, alt=None, **kwargs):
     """Run ``draw(**kwargs)`` and put what it shows (figures, HTML, printed text) into ``out``.
 
@@ -78,6 +95,9 @@ def render_into(out, draw, *, alt=None, **kwargs):
     """
     from IPython.utils.capture import capture_output
 
+    _check_keywords("draw", draw, kwargs)
+    if callable(alt):
+        _check_keywords("alt", alt, kwargs)
     with capture_output() as captured:
         result = draw(**kwargs)
     alt = getattr(draw, "alt_text", None) if alt is None else alt
@@ -98,10 +118,14 @@ def render_into(out, draw, *, alt=None, **kwargs):
     return result
 
 
+@checked(draw="callable", controls="widget_map", alt="alt")
 def live_output(draw, controls, *, alt=None):
     """An Output widget showing ``draw(**values of controls)``, redrawn when a control changes
     (what ``ipywidgets.interactive_output`` does, through :func:`render_into`; ``alt`` as
     there)."""
+    _check_keywords("draw", draw, controls)
+    if callable(alt):
+        _check_keywords("alt", alt, controls)
     out = widgets.Output()
 
     def update(_=None):
@@ -181,6 +205,7 @@ def _wave_robot_alt(n_links, l, amplitude_deg, phase_deg, phase_step_deg, headin
 _draw_wave_robot.alt_text = _wave_robot_alt
 
 
+@checked(n_links="links")
 def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     """Number of links, link half-length and a joint-angle wave -> the drawn robot.
 
@@ -294,6 +319,7 @@ def check_start(start) -> np.ndarray:
     return xy
 
 
+@checked()
 def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration: float = 6.0):
     """Path (ready-made or typed), gain k, direction h, start -> integral curve of (9), ``|Φ(t)|``.
 
@@ -368,6 +394,7 @@ CLOSED_LOOP_PATHS = {
 }
 
 
+@checked(initial="result")
 def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
     """Horizon, weights, current, estimate and path -> a fresh closed loop, on a Run button.
 
@@ -524,6 +551,8 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
     return box
 
 
+@checked(horizons="positives", w_N="nonnegs", estimates="texts", reuse="results0", jit="flag",
+         progress="progress")
 def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
                             estimates=("known", "stochastic", "unknown"), *, path=None,
                             duration: float = 10.0, current=PAPER_CURRENT, reuse=(),
@@ -624,6 +653,7 @@ def _estimation_figure(noise_cm, process_std, profile, estimate, seed, *, mpc=No
     return r
 
 
+@checked(noise_cm="nonneg", process_std="nonneg")
 def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
     """Position noise, the filter's process noise, the current and the estimate -> a fresh
     closed loop (about half a second), redrawn when a control is released
@@ -671,6 +701,7 @@ def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
     return box
 
 
+@checked(profiles="texts", progress="progress")
 def estimation_static_runs(noises=(0.0, 0.01, 0.03), process_stds=(0.05, 0.2, 1.0),
                            profiles=("constant", "step", "rotating"), *, progress=None) -> dict:
     """The Kalman filter's closed loops for the explorer of the static page
@@ -707,6 +738,7 @@ def estimation_static_runs(noises=(0.0, 0.01, 0.03), process_stds=(0.05, 0.2, 1.
     return runs
 
 
+@checked(bandwidths="positives", force_scales="positives", progress="progress")
 def dynamic_static_runs(bandwidths=(1.0, 5.0, 20.0), force_scales=(0.5, 0.75, 1.0), *,
                         duration: float = 10.0, progress=None) -> list[SimulationResult]:
     """The dynamic closed loops of a grid of low-level gains and force limits, for the static
@@ -750,6 +782,7 @@ def dynamic_static_runs(bandwidths=(1.0, 5.0, 20.0), force_scales=(0.5, 0.75, 1.
     return runs
 
 
+@checked()
 def dynamic_explorer(kinematic=None, dynamic=None, *, duration: float = PAPER_DURATION):
     """Low-level bandwidth, force limits, guidance gain and the true added mass -> the
     kinematic and the dynamic closed loop side by side, on a Run button.
@@ -857,6 +890,7 @@ def dynamic_explorer(kinematic=None, dynamic=None, *, duration: float = PAPER_DU
     return box
 
 
+@checked(x="real", radius="positive")
 def crest_field(x: float = math.pi / 2, gap: float = 0.15, radius: float = 0.25):
     """Two discs at the paper's sinusoid near its first crest, for the obstacle explorers: one
     inside the bend at ``x`` [m] whose edge is ``gap`` [m] below the path there, and one of the
@@ -879,6 +913,7 @@ def _obstacle_runs(x, gap, radius, margin, duration):
     return constrained, free
 
 
+@checked(initial="own")
 def obstacle_explorer(initial=None, *, duration: float = 9.0):
     """Obstacle position, gap, radius and margin -> the constrained and the paper's shape MPC
     through the field, on a Run button (beyond the paper: its Fig. 1 in closed loop).
@@ -973,6 +1008,7 @@ def obstacle_explorer(initial=None, *, duration: float = 9.0):
     return box
 
 
+@checked(x="reals", gap="positives", radius="positives", margin="nonnegs", progress="progress")
 def obstacle_static_runs(x=(1.3, 1.57), gap=(0.1, 0.2), radius=(0.25,),
                          margin=(0.02, 0.08), *, duration: float = 9.0, progress=None):
     """The grid of :func:`obstacle_explorer`'s runs for its static companion

@@ -23,6 +23,7 @@ from .._validation import (
     check_instance,
     check_int,
     check_links,
+    check_progress,
     check_real,
     check_resolution,
     check_sequence,
@@ -284,6 +285,36 @@ def _instance(module: str, cls: str, what: str):
     return check
 
 
+def _output(name, value):
+    import ipywidgets
+
+    check_instance(name, value, ipywidgets.Output, "an ipywidgets.Output")
+
+
+def _alt(name, value):
+    if not (isinstance(value, str) or callable(value)) or isinstance(value, type):
+        raise TypeError(f"{name} must be text or a function of the drawing's arguments that "
+                        f"returns it, got {type(value).__name__}")
+
+
+def _widget_map(name, value):
+    import ipywidgets
+
+    if not isinstance(value, Mapping) or not value or not all(
+            isinstance(k, str) and isinstance(w, ipywidgets.ValueWidget)
+            for k, w in value.items()):
+        raise TypeError(f"{name} must be a non-empty dict name -> ipywidgets control (a widget "
+                        f"with a value), got {type(value).__name__}")
+
+
+def _progress(name, value):
+    check_progress(value)
+
+
+def _results0(name, value):
+    check_sequence(name, value, _result, minimum=0)
+
+
 def _anything(name, value):
     """A flag (any value with a truth value, Python's convention) or an argument the
     function checks itself."""
@@ -318,6 +349,8 @@ KINDS = {
                                "a HorizonSweep (from horizon_sweep())"),
     "rows": lambda name, value: check_sequence(name, value, lambda n, v: _mapping(n, v)),
     "callable1": lambda name, value: check_callable(name, value, 1, f"{name}(...)"),
+    "output": _output, "alt": _alt, "widget_map": _widget_map, "progress": _progress,
+    "results0": _results0,
 }
 """Kind -> its check, ``check(name, value)`` (raises TypeError or ValueError naming ``name``)."""
 
