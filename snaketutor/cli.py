@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import warnings
@@ -111,7 +112,8 @@ def _limits_from(args, sub_parser):
 def _with_flag(message: str, sub_parser) -> str:
     """A package error as the command line reports it: prefixed ``argument --flag:`` when it
     begins with the name of a setting that has a flag (``horizon must be ...``)."""
-    first = message.split(" ", 1)[0].rstrip(":,")
+    word = re.match(r"[A-Za-z_][A-Za-z0-9_]*", message)     # "Q[0] = ..." names Q
+    first = word.group(0) if word else ""
     for action in sub_parser._actions:
         if action.dest == first and action.option_strings:
             return f"argument {action.option_strings[0]}: {message}"

@@ -181,7 +181,7 @@ class MPCSettings:
         if isinstance(value, (str, bytes)):
             raise TypeError(f"{name} must be a sequence of {size} real weights, "
                             f"got {str(value)[:60]!r}")
-        arr = as_finite_array(name, value)
+        arr = as_finite_array(name, value, maximum=math.inf)     # MAX_WEIGHT below says why
         if arr.ndim == 0:
             raise TypeError(f"{name} must be a sequence of {size} real weights, got the "
                             f"number {float(arr):g}")

@@ -31,6 +31,7 @@ from ._validation import (
     check_limit,
     check_progress,
     check_real,
+    check_text,
     check_times,
     whole_multiple,
 )
@@ -634,16 +635,19 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
                                    f"one of {ESTIMATES} or an Estimator object (reset, "
                                    "estimate, applied)")
         estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
-    plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
-                                    seed=seed)
-    if isinstance(estimator, KalmanCurrent) and not isinstance(plant, KinematicPlant):
+    kinematic = (isinstance(plant, str) and plant == "kinematic") or \
+        isinstance(plant, KinematicPlant)
+    if isinstance(estimator, KalmanCurrent) and not kinematic:
+        shown = plant if isinstance(plant, str) else type(plant).__name__
         raise ValueError(
             f"estimate={estimate_name!r} (the Kalman filter) works with the kinematic plant "
-            f"only, not with plant={plant_name!r}: the filter's model (3) takes the commanded "
+            f"only, not with plant={shown!r}: the filter's model (3) takes the commanded "
             "velocity u_p as the rate of the centre of mass, while the dynamic plant's "
             "low-level controller realises the plan's reference, so the current is not "
             "observable as the filter models it (on the paper's setting 148 of 150 solves "
             "failed). Use plant='kinematic', or estimate='known', 'stochastic' or 'unknown'.")
+    plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
+                                    seed=seed)
     loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):
@@ -731,6 +735,7 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
 def check_result(name: str, result, *, dynamic: bool = False) -> SimulationResult:
     """``result`` when it is a :class:`SimulationResult` (with ``dynamic``: of a dynamic
     plant, with its forces and tracking errors); otherwise an error naming ``name``."""
+    check_text("name", name)
     check_instance(name, result, SimulationResult, "a SimulationResult (what simulate "
                    "returns)")
     if dynamic and (result.forces is None or result.tracking_errors is None):

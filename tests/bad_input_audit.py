@@ -505,10 +505,12 @@ SPECS.update({
     "check_settings.forbidden": Spec(lambda: ("horizon",), category="any"),
     "sensitivity.duration": Spec(lambda: 0.2),
     "sensitivity.durations": Spec(lambda: (0.3,)),
-    "sensitivity.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity").SENSITIVITY_VARIANTS[:1]),
+    "sensitivity.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity")
+                                 .SENSITIVITY_VARIANTS[:1]),
     "sensitivity.transient": Spec(lambda: 0.1),
     "sensitivity.horizon": Spec(lambda: 0.2),
-    "current_penalty.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity").PENALTY_VARIANTS[:1]),
+    "current_penalty.variants": Spec(lambda: _mod("snaketutor.studies.sensitivity")
+                                     .PENALTY_VARIANTS[:1]),
     "current_penalty.duration": Spec(lambda: 0.2),
     "current_penalty.horizon": Spec(lambda: 0.2),
     "penalty_ratio.known_error": Spec(lambda: 0.01),
@@ -679,7 +681,8 @@ SPECS.update({
     "joint_limit": Spec(lambda: 0.4), "angular_rate_limit": Spec(lambda: 0.7),
     "linear_rate_limit": Spec(lambda: 1.0),
     "profile_figure.profiles": Spec(_profiles),
-    "ladder_figure.recorded": Spec(lambda: _mod("snaketutor.studies.realtime").ladder(_bench_rows())),
+    "ladder_figure.recorded": Spec(lambda: _mod("snaketutor.studies.realtime")
+                                   .ladder(_bench_rows())),
     "ladder_figure.live": Spec(lambda: None, none_ok=True, category="any"),
     "hessian_structure_figure.hessian": Spec(lambda: np.eye(4)),
     "hessian_structure_figure.band": Spec(lambda: np.vstack([np.ones(4), np.zeros(4)])),
@@ -751,7 +754,8 @@ SPECS.update({
     "dynamic_static_runs.bandwidths": Spec(lambda: (5.0,)),
     "dynamic_static_runs.force_scales": Spec(lambda: (1.0,)),
     "dynamic_static_runs.duration": Spec(lambda: 0.2),
-    "obstacle_static_runs.x": Spec(lambda: (1.3,)), "obstacle_static_runs.gap": Spec(lambda: (0.1,)),
+    "obstacle_static_runs.x": Spec(lambda: (1.3,)),
+    "obstacle_static_runs.gap": Spec(lambda: (0.1,)),
     "obstacle_static_runs.radius": Spec(lambda: (0.25,)),
     "obstacle_static_runs.margin": Spec(lambda: (0.02,)),
     "obstacle_static_runs.duration": Spec(lambda: 0.2),
@@ -764,13 +768,24 @@ SPECS.update({
                                      .guidance_vector, aliases=("your function", "your")),
     "check_lyapunov_rate.fn": Spec(lambda: _right_lyapunov_rate,
                                    aliases=("your function", "your")),
-    "check_k_matrix.K_or_function": Spec(lambda: _mod("snaketutor.kinematics").k_matrix(6), category="any"),
+    "check_k_matrix.K_or_function": Spec(lambda: _mod("snaketutor.kinematics").k_matrix(6),
+                                         category="any"),
     "check_link_positions.fn": Spec(lambda: _mod("snaketutor.kinematics")
                                     .link_positions, arity=2, aliases=("your function",)),
     "check_rk4_step.fn": Spec(lambda: _right_rk4, arity=4, aliases=("your function",)),
     "check_segment_distance.fn": Spec(lambda: _right_distance, arity=3,
                                       aliases=("your function",)),
     "check_filter_tuning.process_std": Spec(lambda: 1.0),
+    # the back-ends (built from ShapeMPC's pieces)
+    "functions": Spec(lambda: _mpc().functions, category="object"),
+    "OptiBackend.expand": Spec(lambda: True),
+    "OptiBackend.warm_start": Spec(lambda: True),
+    "OptiBackend.name": Spec(lambda: "opti"),
+    "Registry.build.name": Spec(lambda: "ipopt", aliases=("solver",)),
+    "jit": Spec(lambda: False, none_ok=True),
+    "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
+    "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
+    "check_result.name": Spec(lambda: "result"),
     # the command line
     "main.argv": Spec(lambda: ["simulate", "--help"], none_ok=True, category="any"),
     "main.stdout": Spec(lambda: io.StringIO(), none_ok=True),
@@ -887,11 +902,13 @@ def _instances():
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
-        "snaketutor.figures.static_explorer.Control": lambda: _mod("snaketutor.figures.static_explorer").Control(
+        "snaketutor.figures.static_explorer.Control": lambda: _mod(
+            "snaketutor.figures.static_explorer").Control(
                 "k", "gain k", (1.0, 2.0)),
-        "snaketutor.studies.readings.Reading": lambda: _mod("snaketutor.studies.readings").READING_GRID[0],
+        "snaketutor.studies.readings.Reading": _reading0,
         "snaketutor.studies.realtime.HorizonSweep": _sweep,
-        "snaketutor.symbolic.LyapunovDerivation": _cached(lambda: _mod("snaketutor.symbolic").derive_lyapunov()),
+        "snaketutor.symbolic.LyapunovDerivation": _cached(
+            lambda: _mod("snaketutor.symbolic").derive_lyapunov()),
         "snaketutor.dynamics.SnakeDynamics": _cached(lambda: dynamics.SnakeDynamics()),
         "snaketutor.estimators.KnownCurrent": lambda: estimators.KnownCurrent((-0.2, 0.1)),
         "snaketutor.estimators.StochasticCurrent":
@@ -955,13 +972,12 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.rti.RTIBackend.solve", "snaketutor.solvers.ipm.solve_ipm",
         "snaketutor.solvers.nlpsol.call_nlpsol", "snaketutor.solvers.nlpsol.nlpsol_timings",
         "snaketutor.solvers.nlpsol.ipopt_options", "snaketutor.solvers.nlpsol.warm_ipopt_options",
-        "snaketutor.solvers.nlpsol.ipopt_message", "snaketutor.solvers.banded.check_linear_dynamics")},
+        "snaketutor.solvers.nlpsol.ipopt_message",
+        "snaketutor.solvers.banded.check_linear_dynamics")},
     ("snaketutor.solvers.base.Registry.register", "*", "*"):
         "skip: registers a back-end in the process-wide registry (an extension point for a "
         "new solver module, not for input); feeding it would change every later solve",
     ("snaketutor.loop.Controller*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
-        "a single alt text for a single image (documented: str or a sequence of them)",
     ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
         "a single alt text for a single image (documented: str or a sequence of them)",
     ("snaketutor.solvers.base.Backend", "*", "*"):
@@ -981,6 +997,10 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "nan is the solve time of a failed solve (documented)",
     ("snaketutor.studies.realtime.solve_time_stats", "times_s", "nan"):
         "nan is the solve time of a failed solve (documented: left out)",
+    ("snaketutor.studies.realtime.solve_time_stats", "times_s", "empty"):
+        "no solve succeeded: every statistic is nan (documented)",
+    ("snaketutor.solvers.base.Registry.check", "what", "unknown"):
+        "what is the word the message calls the value by; any text is one",
     ("cli table1 --csv", "*", "*"):
         "skip: where the output files go is checked and tested with the writing of result "
         "files (tests/test_cli.py)",
@@ -1305,59 +1325,88 @@ def spec_for(target: Target, param: inspect.Parameter) -> Spec | None:
     return SPECS.get(param.name)
 
 
-def target_cases(target: Target) -> list[Case]:
-    """Every case of one target, run."""
+@dataclass
+class Plan:
+    """How to call one target: a valid example of every parameter, and what each is."""
+
+    target: Target
+    params: list
+    valid: dict
+    specs: dict
+    given: set
+    missing: list
+    skip: str = ""
+
+    def category(self, param) -> str:
+        spec = self.specs[param.name]
+        if spec is not None and spec.category:
+            return spec.category
+        maker = self.valid[param.name]
+        return category_of(maker() if maker is not None else None)
+
+    def names(self, param) -> tuple[str, ...]:
+        spec = self.specs[param.name]
+        return (param.name, *(spec.aliases if spec else ()))
+
+    def call_with(self, param, make_value):
+        """A call of the target with ``param`` set to ``make_value()`` and the others valid."""
+        def call():
+            args, kwargs = [], {}
+            for q in self.params:
+                if q.name != param.name and q.name not in self.given and q.kind is not \
+                        q.POSITIONAL_ONLY and q.default is not q.empty:
+                    continue                             # its own default, untouched
+                value = make_value() if q.name == param.name else self.valid[q.name]()
+                if q.kind is q.POSITIONAL_ONLY:
+                    args.append(value)
+                else:
+                    kwargs[q.name] = value
+            return self.target.call(*args, **kwargs)
+        return call
+
+
+def plan_for(target: Target) -> Plan:
+    """The valid examples of a target's parameters (from :data:`SPECS` or their defaults)."""
     params = [p for p in target.signature.parameters.values()
               if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
     whole = exception_for(target.name, "*", "*")       # an entry for every parameter and kind
-    if whole.startswith("skip:"):
-        return [Case(target.name, "*", "*", "valid", whole)]
-    valid, specs, missing, given = {}, {}, [], set()
+    plan = Plan(target, params, {}, {}, set(), [], whole if whole.startswith("skip:") else "")
     for p in params:
         spec = spec_for(target, p)
-        specs[p.name] = spec
+        plan.specs[p.name] = spec
         if exception_for(target.name, p.name, "*").startswith("skip:"):
-            valid[p.name] = _default_maker(target, p) if p.default is not p.empty else None
+            plan.valid[p.name] = _default_maker(target, p) if p.default is not p.empty else None
         elif spec is not None:
-            valid[p.name] = spec.value
-            given.add(p.name)
+            plan.valid[p.name] = spec.value
+            plan.given.add(p.name)
         elif p.default is not p.empty and p.default is not None:
-            valid[p.name] = _default_maker(target, p)
+            plan.valid[p.name] = _default_maker(target, p)
         else:
-            missing.append(p.name)
-    if missing:
+            plan.missing.append(p.name)
+    return plan
+
+
+def target_cases(target: Target) -> list[Case]:
+    """Every case of one target, run."""
+    plan = plan_for(target)
+    if plan.skip:
+        return [Case(target.name, "*", "*", "valid", plan.skip)]
+    if plan.missing:
         return [Case(target.name, m, "-", "deep",
-                     "no valid example: add one to SPECS") for m in missing]
+                     "no valid example: add one to SPECS") for m in plan.missing]
     cases = []
-    for p in params:
-        example = valid[p.name]() if valid[p.name] is not None else None
-        spec = specs[p.name]
-        category = (spec.category if spec is not None and spec.category else
-                    category_of(example))
+    for p in plan.params:
         skip = exception_for(target.name, p.name, "*")
         if skip.startswith("skip:"):
             cases.append(Case(target.name, p.name, "*", "valid", skip))
             continue
-        for kind in kinds_for(category, example, spec, p.default):
+        example = plan.valid[p.name]()
+        for kind in kinds_for(plan.category(p), example, plan.specs[p.name], p.default):
             why = exception_for(target.name, p.name, kind.name)
             if why.startswith("skip:"):
                 cases.append(Case(target.name, p.name, kind.name, "valid", why))
                 continue
-
-            def call(p=p, kind=kind):
-                args, kwargs = [], {}
-                for q in params:
-                    if q.name != p.name and q.name not in given and q.kind is not \
-                            q.POSITIONAL_ONLY and q.default is not q.empty:
-                        continue                             # its own default, untouched
-                    value = kind.make() if q.name == p.name else valid[q.name]()
-                    if q.kind is q.POSITIONAL_ONLY:
-                        args.append(value)
-                    else:
-                        kwargs[q.name] = value
-                return target.call(*args, **kwargs)
-
-            outcome, detail = classify(call, (p.name, *(spec.aliases if spec else ())),
+            outcome, detail = classify(plan.call_with(p, kind.make), plan.names(p),
                                        kind.strict, why)
             cases.append(Case(target.name, p.name, kind.name, outcome, detail))
     return cases
@@ -1453,35 +1502,37 @@ def _cli_outcome(code: int, err: str, flag: str, dest: str, strict: bool):
     return "deep", f"exit {code}: {last[:160]}"
 
 
-def cli_cases() -> list[Case]:
-    """Every flag of every subcommand, fed the bad values of its type, run in an empty
-    folder (a flag that is accepted writes there)."""
-    import tempfile
-
+def cli_flag_cases(sub_name: str, action) -> list[Case]:
+    """One flag of one subcommand, fed the bad values of its type (in the current folder: a
+    flag that is accepted writes there)."""
     from snaketutor.cli import main
 
     cases = []
-    with tempfile.TemporaryDirectory() as folder, contextlib.chdir(folder):
-        for sub_name, action in cli_flags():
-            flag = action.option_strings[0]
-            target = f"cli {sub_name} {flag}"
-            for kind, words, strict in cli_kinds(action):
-                why = exception_for(target, flag, kind)
-                if why.startswith("skip:"):
-                    cases.append(Case(target, flag, kind, "valid", why))
-                    continue
-                argv = _cli_argv(sub_name, action, words)
+    flag = action.option_strings[0]
+    target = f"cli {sub_name} {flag}"
+    for kind, words, strict in cli_kinds(action):
+        why = exception_for(target, flag, kind)
+        if why.startswith("skip:"):
+            cases.append(Case(target, flag, kind, "valid", why))
+            continue
+        argv = _cli_argv(sub_name, action, words)
 
-                def call(argv=argv):
-                    out, err = io.StringIO(), io.StringIO()
-                    return main(argv, stdout=out, stderr=err), err.getvalue()
+        def call(argv=argv):
+            out, err = io.StringIO(), io.StringIO()
+            return main(argv, stdout=out, stderr=err), err.getvalue()
 
-                def judge(value, flag=flag, dest=action.dest, strict=strict):
-                    return _cli_outcome(value[0], value[1], flag, dest, strict)
+        def judge(value, flag=flag, dest=action.dest, strict=strict):
+            return _cli_outcome(value[0], value[1], flag, dest, strict)
 
-                outcome, detail = classify(call, (), False, why, judge)
-                cases.append(Case(target, flag, kind, outcome, detail))
+        outcome, detail = classify(call, (), False, why, judge)
+        cases.append(Case(target, flag, kind, outcome, detail))
     return cases
+
+
+def cli_cases() -> list[Case]:
+    """Every flag of every subcommand, fed the bad values of its type."""
+    return [case for sub_name, action in cli_flags() for case in cli_flag_cases(sub_name,
+                                                                                 action)]
 
 
 # ----------------------------------------------------------------------------- the audit
@@ -1537,5 +1588,6 @@ def _main(argv=None):
 if __name__ == "__main__":
     _main()
 
-__all__ = ["OUTCOMES", "SPECS", "EXCEPTIONS", "Case", "Target", "public_targets",
-           "target_cases", "cli_cases", "run_audit", "classify", "kinds_for", "bounded"]
+__all__ = ["OUTCOMES", "SPECS", "EXCEPTIONS", "Case", "Target", "Plan", "public_targets",
+           "plan_for", "target_cases", "cli_flags", "cli_flag_cases", "cli_cases", "run_audit",
+           "classify", "kinds_for", "bounded"]

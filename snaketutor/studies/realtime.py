@@ -75,20 +75,21 @@ SWEEP_HORIZONS = (0.5, 1.0, 1.5, 2.0, 2.5)
 M = 2 intervals)."""
 
 
-def _variant(spec) -> tuple[str, str, object]:
+def _variant(spec, name: str = "variants") -> tuple[str, str, object]:
     """A variant as (label, solver, jit) from a solver name or such a tuple."""
     if isinstance(spec, str):
         label, solver, jit = spec, spec, None
     elif isinstance(spec, tuple) and len(spec) == 3:
         label, solver, jit = spec
     else:
-        raise TypeError(f"a variant must be a solver name or a tuple (label, solver, jit), "
-                        f"got {spec!r}")
+        raise TypeError(f"{name}: a variant must be a solver name or a tuple (label, solver, "
+                        f"jit), got {spec!r}")
     if not isinstance(label, str) or not label:
-        raise TypeError(f"a variant's label must be a non-empty string, got {label!r}")
-    BACKENDS.check(solver, f"variants: {label!r}'s solver")
+        raise TypeError(f"{name}: a variant's label must be a non-empty string, got {label!r}")
+    BACKENDS.check(solver, f"{name}: {label!r}'s solver")
     if jit is not None and not isinstance(jit, bool):
-        raise TypeError(f"variant {label!r}: jit must be True, False or None, got {jit!r}")
+        raise TypeError(f"{name}: variant {label!r}: jit must be True, False or None, got "
+                        f"{jit!r}")
     return label, solver, jit
 
 
@@ -102,7 +103,7 @@ def _variants(variants, name: str = "variants") -> list[tuple[str, str, object]]
     except TypeError:
         raise TypeError(f"{name} must be a list of solver names or (label, solver, jit) "
                         f"tuples, got {variants!r}") from None
-    out = [_variant(v) for v in items]
+    out = [_variant(v, name) for v in items]
     if not out:
         raise ValueError(f"{name} must name at least one back-end")
     labels = [v[0] for v in out]
