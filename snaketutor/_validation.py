@@ -87,16 +87,18 @@ def check_instance(name: str, value, kind, accepts: str):
     return value
 
 
-def check_callable(name: str, value, n_args: int, form: str):
+def check_callable(name: str, value, n_args: int, form: str, accepts: str = ""):
     """``value`` when it can be called with ``n_args`` positional arguments (``form`` shows
-    the call, e.g. ``"progress(done, total)"``); a class, a non-callable or a callable of
-    another arity is refused before it is ever called. A callable whose signature cannot be
-    read (some built-ins) is accepted."""
+    the call, e.g. ``"progress(done, total)"``; ``accepts`` says what the argument takes,
+    default ``"a callable " + form``); a class, a non-callable or a callable of another arity
+    is refused before it is ever called. A callable whose signature cannot be read (some
+    built-ins) is accepted."""
+    accepts = accepts or f"a callable {form}"
     if inspect.isclass(value):
-        raise TypeError(f"{name} must be a callable {form}, got the class {value.__name__} "
-                        f"itself: pass an instance or a function")
+        raise TypeError(f"{name} must be {accepts}, got the class {value.__name__} itself: "
+                        f"pass an instance or a function")
     if not callable(value):
-        raise TypeError(f"{name} must be a callable {form}, got {_shown(value)} "
+        raise TypeError(f"{name} must be {accepts}, got {_shown(value)} "
                         f"({type(value).__name__})")
     try:
         signature = inspect.signature(value)
@@ -105,7 +107,7 @@ def check_callable(name: str, value, n_args: int, form: str):
     try:
         signature.bind(*range(n_args))
     except TypeError as exc:
-        raise TypeError(f"{name} must be a callable {form} taking {n_args} positional "
+        raise TypeError(f"{name} must be {accepts}, taking {n_args} positional "
                         f"argument{'s' if n_args != 1 else ''}; {_callable_name(value)}"
                         f"{signature} cannot be called so ({exc})") from None
     return value
@@ -258,7 +260,8 @@ def check_progress(progress) -> None:
     """``progress`` must be None or a callable ``progress(done, total)`` (checked before a
     run starts: a class, or a function of another arity, is refused at once)."""
     if progress is not None:
-        check_callable("progress", progress, 2, "progress(done, total)")
+        check_callable("progress", progress, 2, "progress(done, total)",
+                       "None or a callable progress(done, total)")
 
 
 def check_window(name: str, window) -> tuple[float, float, float, float]:

@@ -192,7 +192,8 @@ class MPCSettings:
                 f"{name} must have {size} entries (its diagonal), got shape {arr.shape}"
             )
         if np.any(arr < 0):
-            raise ValueError(f"{name} must contain non-negative weights, got {arr.tolist()}")
+            raise ValueError(f"{name} must contain finite, non-negative weights, got "
+                             f"{arr.tolist()}")
         if arr.max() > MAX_WEIGHT:
             i = int(np.argmax(arr))
             raise ValueError(f"{name}[{i}] = {arr[i]:g} is larger than {MAX_WEIGHT:g}, the "

@@ -14,6 +14,7 @@ Section 4 and Table 1 of the paper.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import time
@@ -486,8 +487,10 @@ def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float 
             robot = SnakeDynamics(s.n_links, s.half_length)
             return DynamicPlant(robot, s.dt, true_current), "dynamic"
         raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
-    check_instance("plant", plant, Plant, f"one of {PLANTS} or a Plant object (dt, reset, "
-                   "state, measure, step)")
+    accepts = f"one of {PLANTS} or a Plant object (dt, reset, state, measure, step)"
+    if not inspect.isclass(plant) and not isinstance(plant, Plant):
+        raise ValueError(f"plant must be {accepts}, got {type(plant).__name__}")
+    check_instance("plant", plant, Plant, accepts)
     if measurement_noise > 0:
         raise ValueError("measurement_noise applies to the plants made by name; a Plant "
                          "object measures as it does itself: give measurement_noise = 0")
@@ -631,9 +634,10 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
     else:
-        estimator = check_instance("estimate", estimate, Estimator,
-                                   f"one of {ESTIMATES} or an Estimator object (reset, "
-                                   "estimate, applied)")
+        accepts = f"one of {ESTIMATES} or an Estimator object (reset, estimate, applied)"
+        if not inspect.isclass(estimate) and not isinstance(estimate, Estimator):
+            raise ValueError(f"estimate must be {accepts}, got {estimate!r}"[:300])
+        estimator = check_instance("estimate", estimate, Estimator, accepts)
         estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     kinematic = (isinstance(plant, str) and plant == "kinematic") or \
         isinstance(plant, KinematicPlant)

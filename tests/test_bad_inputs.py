@@ -157,8 +157,9 @@ def test_a_progress_callable_of_the_wrong_arity_is_refused_before_the_run():
     calls = []
     for bad in (lambda done: calls.append(done), lambda a, b, c: calls.append(a), print.__call__
                 if False else (lambda: None)):
-        with pytest.raises(TypeError, match=r"progress must be a callable progress\(done, "
-                                            r"total\) taking 2 positional arguments"):
+        with pytest.raises(TypeError, match=r"progress must be None or a callable "
+                                            r"progress\(done, total\), taking 2 positional "
+                                            r"arguments"):
             simulate(mpc, duration=0.3, progress=bad)
     assert calls == []                                        # refused before any sample
     ok = []
