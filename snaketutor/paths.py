@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import signal
 import threading
 import warnings
@@ -44,7 +45,6 @@ from ._validation import (
     check_int,
     check_real,
     check_resolution,
-    check_window,
 )
 from .expressions import ALLOWED_FUNCTIONS, parse_expression, x, y
 
@@ -630,8 +630,20 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
     import contourpy
 
     check_path(path)
-    x0, x1, y0, y1 = check_window("window", window)
-    resolution = check_resolution("resolution", resolution, minimum=10)
+    try:
+        if isinstance(window, (str, bytes)) or not hasattr(window, "__len__") or \
+                len(window) != 4:
+            raise ValueError(f"got {str(window)[:60]!r}")
+        x0, x1, y0, y1 = (check_real("window", v) for v in window)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"window must be (x_min, x_max, y_min, y_max) of finite numbers: "
+                         f"{exc}") from None
+    if not (x1 > x0 and y1 > y0):
+        raise ValueError(f"window must have x_min < x_max and y_min < y_max, got {tuple(window)}")
+    if (isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral)
+            or resolution < 10):
+        raise ValueError(f"resolution must be an integer >= 10, got {resolution!r}")
+    resolution = check_resolution("resolution", int(resolution), minimum=10)
     newton_steps = check_int("newton_steps", newton_steps, minimum=0, maximum=1000)
     px = _as_numeric("x", x)
     py = _as_numeric("y", y)

@@ -28,17 +28,20 @@ References
 
 from __future__ import annotations
 
+import numbers
+
 import casadi as ca
 import numpy as np
 
 from ._validation import (
+    MAX_MAGNITUDE,
     as_finite_array,
     check_int,
     check_limit,
     check_links,
     check_real,
     check_resolution,
-    check_window,
+    holds_bool,
     is_symbolic,
 )
 from .kinematics import link_ends, link_positions, n_links_of
@@ -78,7 +81,25 @@ def _check_q(q, n_links, *, numeric_only: bool = False):
 
 
 def _check_window(window):
-    return None if window is None else check_window("window", window)
+    if window is None:
+        return None
+    try:
+        if isinstance(window, (str, bytes)) or np.iscomplexobj(window) or holds_bool(window):
+            raise TypeError
+        values = tuple(float(v) for v in window)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"window must be None or (x_min, x_max, y_min, y_max) in metres, got {window!r}"
+        ) from None
+    if len(values) != 4 or not all(np.isfinite(values)) or \
+            max(abs(v) for v in values) > MAX_MAGNITUDE:
+        raise ValueError(
+            "window must be None or four finite numbers (x_min, x_max, y_min, y_max), "
+            f"got {window!r}"
+        )
+    if not (values[1] > values[0] and values[3] > values[2]):
+        raise ValueError(f"window must have x_min < x_max and y_min < y_max, got {window!r}")
+    return values
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,7 +287,10 @@ def _distances(path, px, py, window, resolution):
 
 
 def _check_resolution(resolution):
-    return check_resolution("resolution", resolution, minimum=10)
+    if (isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral)
+            or resolution < 10):
+        raise ValueError(f"resolution must be an integer >= 10, got {resolution!r}")
+    return check_resolution("resolution", int(resolution), minimum=10)
 
 
 def link_distances(path, q, l, n_links: int | None = None, *, window=None,
