@@ -334,6 +334,8 @@ KINDS = {
     "fontsize": _fontsize, "linewidth": _linewidth, "alpha": _alpha, "loc": _loc,
     "levels": _levels, "resolution": _resolution, "frames": _frames,
     "window": lambda name, value: check_window(name, value),
+    "window_or_auto": lambda name, value: None if isinstance(value, str) and value == "auto"
+    else check_window(name, value),
     "figsize": lambda name, value: check_figsize(name, value),
     "callable": _callable_any, "obstacles": _obstacles, "flag": _anything,
     "own": _anything,

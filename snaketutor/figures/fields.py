@@ -282,7 +282,7 @@ def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
     return art
 
 
-@checked()
+@checked(window="window_or_auto")
 def draw_guidance_case(ax_plane, ax_error, path: Path, k: float, h: float, start,
                        *, duration: float = 6.0, dt: float = 0.01, window=PATH_WINDOW,
                        field: bool = True):
