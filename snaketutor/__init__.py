@@ -3,6 +3,8 @@ Adjustment for AIAUVs".
 
 Modules, in the order data flows through them (nothing lower imports anything higher):
 
+- :mod:`snaketutor.limits`         -- bounds on the work one call may ask for (links, horizon
+  steps, samples, obstacles, ...), overridable per call, per block or per process
 - :mod:`snaketutor.symbolic`       -- sympy derivations of K, the forward kinematics (4)-(5),
   the Lyapunov argument (10) and the links' equations of motion
 - :mod:`snaketutor.kinematics`     -- (1), (4), (5) for numpy arrays and CasADi symbols

@@ -74,6 +74,16 @@ def check_links(name: str, value, minimum: int = 2) -> int:
     return check_limit("max_links", name, check_int(name, value, minimum=minimum))
 
 
+def check_chain(name: str, value, *, dims: int = 1) -> int:
+    """A number of links that sizes a vector (``dims=1``) or a matrix (``dims=2``), not a
+    model that is built (that is :func:`check_links`): an integer >= 2 whose ``value ** dims``
+    entries are within the limit ``max_grid_points``."""
+    n = check_int(name, value, minimum=2)
+    check_limit("max_grid_points", name, n ** dims,
+                what=f"{name} x {name} matrix entries" if dims == 2 else "entries")
+    return n
+
+
 def check_instance(name: str, value, kind, accepts: str):
     """``value`` when it is an instance of ``kind`` (a class, a tuple of classes or a
     runtime-checkable protocol); a class instead of an instance, or anything else, is refused
@@ -306,7 +316,8 @@ def check_axes(name: str, ax, *, optional: bool = True):
                                                                   else ""))
 
 
-def check_sequence(name: str, value, check=None, *, minimum: int = 1) -> list:
+def check_sequence(name: str, value, check=None, *, minimum: int = 1,
+                   item: str = "item") -> list:
     """``value`` as a list (a list, a tuple, a range or another iterable that is not text or
     a mapping) of at least ``minimum`` items, each passed through ``check(f"{name}[i]", item)``
     when given."""
@@ -316,7 +327,8 @@ def check_sequence(name: str, value, check=None, *, minimum: int = 1) -> list:
                         f"{_shown(value)} ({type(value).__name__})")
     items = list(value)
     if len(items) < minimum:
-        raise ValueError(f"{name} must hold at least {minimum} item"
+        count = "one" if minimum == 1 else str(minimum)
+        raise ValueError(f"{name} must hold at least {count} {item}"
                          f"{'s' if minimum != 1 else ''}, got {len(items)}")
     if check is not None:
         items = [check(f"{name}[{i}]", v) for i, v in enumerate(items)]

@@ -22,8 +22,8 @@ import numpy as np
 
 from ._validation import (
     as_finite_array,
+    check_chain,
     check_int,
-    check_links,
     check_real,
     check_text,
     is_symbolic,
@@ -73,7 +73,7 @@ def addition_matrix(n: int) -> np.ndarray:
     array([[1., 1., 0.],
            [0., 1., 1.]])
     """
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     return np.eye(n - 1, n) + np.eye(n - 1, n, k=1)
 
 
@@ -102,7 +102,7 @@ def difference_matrix(n: int) -> np.ndarray:
     array([[ 1., -1.,  0.],
            [ 0.,  1., -1.]])
     """
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     return np.eye(n - 1, n) - np.eye(n - 1, n, k=1)
 
 
@@ -141,7 +141,7 @@ def k_matrix(n: int) -> np.ndarray:
     array([[ 0.5, -0.5],
            [ 0.5, -0.5]])
     """
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     return _k_matrix_cached(n).copy()
 
 

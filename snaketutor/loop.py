@@ -37,7 +37,13 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_callable, check_int, check_limit, check_links, check_progress
+from ._validation import (
+    check_callable,
+    check_chain,
+    check_int,
+    check_limit,
+    check_progress,
+)
 from .mpc import MPCSolveError
 
 __all__ = ["Controller", "Plant", "Estimator", "Sample", "ClosedLoop", "input_after_failure",
@@ -187,7 +193,7 @@ def input_after_failure(last_plan, since: int, n_links: int) -> np.ndarray:
     """The input applied when a solve fails: the last successful plan's input ``since``
     samples after it was made (its last input once it runs out), zero without any plan."""
     since = check_int("since", since, minimum=0)
-    n_links = check_links("n_links", n_links)
+    n_links = check_chain("n_links", n_links)
     if last_plan is None:
         return np.zeros(n_links + 2)
     u = getattr(last_plan, "u", None)

@@ -29,7 +29,7 @@ from ._validation import (
     SYMBOLIC_TYPES,
     as_finite_array,
     check_callable,
-    check_links,
+    check_chain,
     check_real,
     is_symbolic,
     symbolic_length,
@@ -75,7 +75,7 @@ def current_vector(n_links: int, current):
     >>> current_vector(3, (-0.2, 0.1))
     array([-0.2,  0.1,  0. ,  0. ,  0. ])
     """
-    n = check_links("n_links", n_links)
+    n = check_chain("n_links", n_links)
     cx, cy, symbolic = _current_pair(current)
     if symbolic:
         kind = type(current)
@@ -201,6 +201,8 @@ def rk4_step(f, q, u, dt, *args):
     >>> rk4_step(kinematic_model, [0, 0, 0, 0], [1.0, 0, 0, 0.5], 0.1, (-0.2, 0.1))
     array([0.08, 0.01, 0.  , 0.05])
     """
+    if not callable(f):
+        raise TypeError(f"f must be callable as f(q, u, *args), got {type(f).__name__}")
     check_callable("f", f, 2 + len(args), "f(q, u, *args)")
     dt = check_real("dt", dt, positive=True)
     if not is_symbolic(q) and not isinstance(q, ca.DM):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_links
+from ._validation import check_chain
 from .paths import Sinusoid
 
 __all__ = ["PAPER_CURRENT", "PAPER_START", "PAPER_DURATION", "STOCHASTIC_STD",
@@ -42,5 +42,5 @@ def paper_path() -> Sinusoid:
 
 def paper_initial_state(n_links: int = 6) -> np.ndarray:
     """The paper's start: p = (-1, -1) m and all link angles zero (Section 4)."""
-    n = check_links("n_links", n_links)
+    n = check_chain("n_links", n_links)
     return np.r_[PAPER_START, np.zeros(n)]

@@ -36,9 +36,9 @@ import numpy as np
 from ._validation import (
     MAX_MAGNITUDE,
     as_finite_array,
+    check_chain,
     check_int,
     check_limit,
-    check_links,
     check_real,
     check_resolution,
     holds_bool,
@@ -564,7 +564,7 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = -1, sca
     array([1.06066 , 1.06066 , 0.785398, 0.785398, 0.785398])
     """
     check_path(path)
-    n = check_links("n_links", n_links)
+    n = check_chain("n_links", n_links)
     l = check_real("l", l, positive=True)
     start = as_finite_array("start", start)
     if start.shape != (2,):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ._validation import check_links
+from ._validation import check_chain, check_links
 
 __all__ = [
     "addition_matrix_sym",
@@ -38,13 +38,13 @@ __all__ = [
 
 def addition_matrix_sym(n: int) -> sp.Matrix:
     """Exact addition matrix ``A`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j in (i, i + 1) else 0)
 
 
 def difference_matrix_sym(n: int) -> sp.Matrix:
     """Exact difference matrix ``D`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j == i else (-1 if j == i + 1 else 0))
 
 
@@ -69,7 +69,7 @@ def kinematic_symbols(n: int):
 
     ``l`` is positive (half a link's length); the angles are real.
     """
-    n = check_links("n", n)
+    n = check_chain("n", n)
     px, py = sp.symbols("p_x p_y", real=True)
     l = sp.Symbol("l", positive=True)
     theta = sp.Matrix(sp.symbols(f"theta_1:{n + 1}", real=True))

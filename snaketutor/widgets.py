@@ -22,7 +22,7 @@ import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._validation import as_finite_array, check_links, check_real
+from ._validation import as_finite_array, check_chain, check_real
 from .figures import (
     clearance_over_time,
     closed_loop_summary,
@@ -205,7 +205,7 @@ def _wave_robot_alt(n_links, l, amplitude_deg, phase_deg, phase_step_deg, headin
 _draw_wave_robot.alt_text = _wave_robot_alt
 
 
-@checked(n_links="links")
+@checked(n_links="own")
 def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     """Number of links, link half-length and a joint-angle wave -> the drawn robot.
 
@@ -228,7 +228,7 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     ipywidgets.VBox
         The sliders and the figure; display it (last line of a cell).
     """
-    n_links = check_links("n_links", n_links)
+    n_links = check_chain("n_links", n_links)
     if n_links > 20:
         raise ValueError(f"n_links must be at most 20 in the explorer, got {n_links}")
     l = check_real("l", l, positive=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_int, check_links, check_real
+from .._validation import check_chain, check_int, check_real
 from ..kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
 from ._common import (
     ATOL,
@@ -124,7 +124,7 @@ def check_k_matrix(K_or_function, n: int = 6) -> CheckPassed:
     snaketutor.exercises.ExerciseError: your K has the wrong sign in row 2 for N = 6: the other
     rows are right
     """
-    n = check_links("n", n)
+    n = check_chain("n", n, dims=2)
     if callable(K_or_function):
         sizes = [n] + [m for m in (2, 3, 5) if m != n]
         for m in sizes:
@@ -219,7 +219,7 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     snaketutor.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass ...
     """
     _check_callable("fn", fn, "fn(q, l)")
-    n = check_links("n", n)
+    n = check_chain("n", n)
     l = check_real("l", l, positive=True)
     samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))

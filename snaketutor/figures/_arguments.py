@@ -54,7 +54,8 @@ def _index(name, value):
 
 
 def _text(name, value):
-    check_text(name, value, empty=True)
+    if value is not None:                  # None: no text (matplotlib's convention)
+        check_text(name, value, empty=True)
 
 
 def _word(name, value):

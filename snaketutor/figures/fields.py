@@ -142,7 +142,7 @@ def draw_guidance_field(ax, path: Path, k: float, h: float, *, window=PATH_WINDO
 _DECOMPOSITION_COLORS = {"tangential": "tab:blue", "normal": "tab:orange", "field": "k"}
 
 
-@checked()
+@checked(ax="axes?")
 def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
                                 window=PATH_WINDOW, levels=None, arrow_scale=None,
                                 annotate: int | None = 0, fontsize: float = 10.0,
@@ -389,7 +389,7 @@ def draw_path(ax, path: Path, window, *, resolution: int = 400, color="k", linew
     return ax
 
 
-@checked(aspect="positive?")
+@checked(aspect="positive?", points="own")
 def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
                     min_width: float = 4.0, aspect: float | None = 4 / 3,
                     closed_extent: float = 12.0, resolution: int = 241):

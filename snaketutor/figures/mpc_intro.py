@@ -154,7 +154,7 @@ def draw_receding_horizon(ax_y, ax_u, dt, plans_y, plans_u, *, every: int = 5,
     return drawn
 
 
-@checked()
+@checked(pattern="own")
 def draw_sparsity(ax, pattern, *, title: str | None = None, color: str = "tab:blue",
                   fontsize: float = 9.0):
     """The nonzero pattern of a matrix (a constraint Jacobian, a Hessian): one coloured cell

@@ -90,7 +90,7 @@ def profile_figure(profiles, *, figsize=None):
     return fig
 
 
-@checked()
+@checked(recorded="own", live="own")
 def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label="live",
                   figsize=(7.0, 4.4)):
     """From the baseline to the default: the median solve time of each step (log scale).

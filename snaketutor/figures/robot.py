@@ -24,7 +24,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .._validation import check_int, check_links, check_real
+from .._validation import check_chain, check_int, check_real
 from ..kinematics import link_ends, link_positions, link_velocities, n_links_of
 from ._arguments import checked
 
@@ -127,7 +127,7 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     >>> relative_angles(q[2:]).round(12).tolist(), bool(abs(q[2:].mean()) < 1e-15)
     ([0.2, -0.2], True)
     """
-    n = check_links("n", n)
+    n = check_chain("n", n)
     amplitude = check_real("amplitude", amplitude)
     phase = check_real("phase", phase)
     phase_step = check_real("phase_step", phase_step)
@@ -253,7 +253,7 @@ def draw_offsets(ax, q, l, *, color="tab:purple", label="offsets from p"):
     return ax
 
 
-@checked()
+@checked(centre_xy="own")
 def draw_corridor(ax, centre_xy, half_width: float, *, color="0.6", margin: float = 2.5):
     """Fill the walls of a corridor of half-width ``half_width`` around a centre line.
 

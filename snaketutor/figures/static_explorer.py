@@ -44,7 +44,13 @@ from importlib.resources import files
 import contourpy  # matplotlib's own dependency
 import numpy as np
 
-from .._validation import check_int, check_links, check_real, check_sequence, check_text
+from .._validation import (
+    check_chain,
+    check_int,
+    check_real,
+    check_sequence,
+    check_text,
+)
 from ..guidance import guidance_vector, integral_curve
 from ..kinematics import head_position, link_ends, link_positions, relative_angles
 from ..mpc import MPCSettings
@@ -154,8 +160,8 @@ class Control:
                               and math.isclose(float(v), float(value), rel_tol=1e-9,
                                                abs_tol=1e-12)):
                 return i
-        raise ValueError(f"{value!r} is not one of the values of the control {self.name!r} "
-                         f"({list(self.values)})")
+        raise ValueError(f"{value!r} is not a value of the control {self.name!r} (values: "
+                         f"{list(self.values)})")
 
 
 def _is_number(v) -> bool:
@@ -952,7 +958,7 @@ def _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
                               math.radians(phase_step_deg), math.radians(heading_deg))
 
 
-@checked(n_links="links_seq", l="positives", amplitude_deg="reals", phase_deg="reals",
+@checked(n_links="own", l="positives", amplitude_deg="reals", phase_deg="reals",
          phase_step_deg="reals", heading_deg="reals")
 def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                                amplitude_deg=(0.0, 10.0, 20.0, 30.0, 40.0),
@@ -993,7 +999,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                        default=preferred if preferred in values else None)
 
     controls = [
-        control("n_links", "links N", [check_links("n_links", n) for n in n_links], 6,
+        control("n_links", "links N", [check_chain("n_links", n) for n in n_links], 6,
                 "", int),
         control("l", "half-length l", [check_real("l", v, positive=True) for v in l], 0.2,
                 " m"),

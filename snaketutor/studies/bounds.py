@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._validation import as_finite_array, check_current, check_links, check_real
+from .._validation import as_finite_array, check_chain, check_current, check_real
 from ..kinematics import k_matrix, link_positions
 from ..mpc import MPCSettings
 from ..paths import Line, Path, Sinusoid, check_path
@@ -58,7 +58,7 @@ def link_speed_bounds(n_links: int = _PAPER.n_links, half_length: float = _PAPER
     >>> link_speed_bounds(2, 0.5, angular_rate_limit=1.0, current=(0.0, 0.0)).round(4)
     array([1.9142, 1.9142])
     """
-    n = check_links("n_links", n_links)
+    n = check_chain("n_links", n_links, dims=2)
     l = check_real("half_length", half_length, positive=True)
     v = check_real("linear_rate_limit", linear_rate_limit, positive=True)
     w = check_real("angular_rate_limit", angular_rate_limit, positive=True)

@@ -347,7 +347,8 @@ def horizon_sweep(solvers=SWEEP_SOLVERS, horizons=SWEEP_HORIZONS, *, dt: float =
     steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
     dt = check_real("dt", dt, positive=True)
     horizons = tuple(check_sequence("horizons", horizons,
-                                    lambda name, h: check_real(name, h, positive=True)))
+                                    lambda name, h: check_real(name, h, positive=True),
+                                    item="horizon"))
     for i, h in enumerate(horizons):
         try:
             ShapeMPC.settings_for(horizon=h, dt=dt)    # each a positive multiple of dt

@@ -189,7 +189,11 @@ def sampling_study(cases=PAPER_CONJECTURE, *, duration: float = PAPER_DURATION,
     ----------
     Section 5 of the paper (the conjecture); (11a) and Table 1 (the error).
     """
-    pairs = check_sequence("cases", cases, _pair)
+    if isinstance(cases, tuple) and len(cases) == 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in cases):
+        raise TypeError(f"cases must be a sequence of (T, delta) pairs [s], got the single pair "
+                        f"{cases!r}: wrap it in a list")
+    pairs = check_sequence("cases", cases, _pair, item="(T, delta) pair")
     duration = check_real("duration", duration, positive=True)
     grid = check_real("grid", grid, positive=True)
     BACKENDS.check(solver).resolve_jit(jit)        # a wrong solver or jit is refused here

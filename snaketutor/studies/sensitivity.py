@@ -34,7 +34,6 @@ from ..mpc import MPCSettings, ShapeMPC
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import SimulationResult, simulate
 from .readings import error_definitions, window
-from .table1 import check_settings
 
 __all__ = ["Variant", "SENSITIVITY_VARIANTS", "SensitivityRow", "SensitivityStudy",
            "sensitivity", "PENALTY_VARIANTS", "PenaltyRow", "current_penalty", "penalty_ratio"]
@@ -65,7 +64,9 @@ class Variant:
     def __post_init__(self):
         check_text("group", self.group)
         check_text("label", self.label)
-        check_settings(self.settings)
+        if not isinstance(self.settings, dict):
+            raise TypeError(f"settings must be a dict of ShapeMPC settings, got "
+                            f"{type(self.settings).__name__}")
         check_flag("stated", self.stated)
 
 
