@@ -34,6 +34,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import sys
 import warnings
 from pathlib import Path as FilePath
@@ -102,6 +103,51 @@ _SOLVER_FLAGS = (
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     pass
+
+
+def _add_limit_flag(sub) -> None:
+    from .limits import Limits
+
+    sub.add_argument("--limit", action="append", default=[], metavar="NAME=VALUE",
+                     help="raise (or lower) a bound on the work of the run, e.g. "
+                          "max_samples=60000; NAME one of " + ", ".join(Limits.field_names())
+                          + " (snaketutor.limits.Limits, where the defaults are explained)")
+
+
+def _limits_from(args, sub_parser):
+    """The limits of the run: the active ones with every ``--limit NAME=VALUE`` applied."""
+    from .limits import active_limits, limits_from_text
+
+    if any(not entry.strip() for entry in args.limit):
+        sub_parser.error("argument --limit: expected NAME=VALUE, got an empty value")
+    try:
+        return limits_from_text(",".join(args.limit), "argument --limit",
+                                base=active_limits())
+    except (TypeError, ValueError) as exc:
+        sub_parser.error(str(exc))
+
+
+def _with_flag(message: str, sub_parser) -> str:
+    """A package error as the command line reports it: prefixed ``argument --flag:`` when it
+    begins with the name of a setting that has a flag (``horizon must be ...``)."""
+    word = re.match(r"[A-Za-z_][A-Za-z0-9_]*", message)     # "Q[0] = ..." names Q
+    first = word.group(0) if word else ""
+    for action in sub_parser._actions:
+        if action.dest == first and action.option_strings:
+            return f"argument {action.option_strings[0]}: {message}"
+    return message
+
+
+def _degrees(sub_parser, flag: str, value: float, *, positive: bool = False,
+             below: float | None = None) -> None:
+    """A flag in degrees checked in degrees (before it becomes radians)."""
+    if positive and not value > 0:
+        sub_parser.error(f"argument {flag}: must be > 0 degrees, got {value:g}")
+    if below is not None and not value < below:
+        sub_parser.error(f"argument {flag}: must be below {below:g} degrees, got {value:g}")
+    if abs(value) > 1e9:
+        sub_parser.error(f"argument {flag}: must be at most 1e+09 degrees in magnitude, got "
+                         f"{value:g}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -218,6 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(created if needed; existing figures of these names are replaced)")
     o.add_argument("--json", action="store_true", help="print the metrics as JSON")
     o.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    _add_limit_flag(sim)
 
     tab = sub.add_parser(
         "table1", formatter_class=_Formatter,
@@ -236,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     tab.add_argument("--csv", default=None, metavar="FILE",
                      help="also write the table as CSV (an existing file is replaced)")
     tab.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    _add_limit_flag(tab)
     parser.subcommands = {"simulate": sim, "table1": tab}   # for errors named by subcommand
     return parser
 
@@ -296,22 +344,31 @@ def _check_destinations(sub_parser, outputs) -> None:
 def _simulate(args, parser, stdout, stderr, session) -> int:
     import numpy as np
 
+    from .limits import override
     from .mpc import ShapeMPC
     from .obstacles import load_obstacles
     from .paths import path_from_spec
     from .progress import TextProgress
-    from .simulation import simulate
+    from .simulation import FAILURE_WARNING_FRACTION, simulate
 
     sim_parser = parser.subcommands["simulate"]
     if args.out is not None and FilePath(args.out).suffix not in (".npz", ".json"):
         sim_parser.error(f"argument --out: {args.out!r} must end in .npz or .json")
+    for flag, target in (("--out", args.out), ("--plot", args.plot)):
+        if target is not None and not target.strip():
+            sim_parser.error(f"argument {flag}: must name a "
+                             f"{'folder' if flag == '--plot' else 'file'}, got an empty name")
     _check_destinations(sim_parser, [
         (flag, value, files, folder) for flag, value, files, folder in (
             ("--out", args.out, (), False), ("--plot", args.plot, FIGURE_FILES, True))
         if value is not None])
-    for flag, value in (("--joint-limit", args.joint_limit),):
-        if not 0 < value < 180:
-            sim_parser.error(f"argument {flag}: must be between 0 and 180 degrees, got {value:g}")
+    if not 0 < args.joint_limit < 180:
+        sim_parser.error(f"argument --joint-limit: must be between 0 and 180 degrees, got "
+                         f"{args.joint_limit:g}")
+    _degrees(sim_parser, "--angular-rate-limit", args.angular_rate_limit, positive=True)
+    if args.current_rotate is not None:
+        _degrees(sim_parser, "--current-rotate", args.current_rotate)
+    limits = _limits_from(args, sim_parser)
     if args.plot is not None:
         _plotting()                        # before the run: a broken matplotlib shows now
     try:
@@ -336,19 +393,20 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
         extra["link_weights"] = args.link_weights
     try:
         jit = {"auto": None, "on": True, "off": False}[args.jit]
-        mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
-        q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
-        progress = None if args.quiet else TextProgress("simulate", stream=stderr)
-        session.progress = progress
         current, estimate = _current_and_estimate(args, sim_parser)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", RuntimeWarning)
-            result = simulate(mpc, q0, args.duration, current, estimate=estimate,
-                              seed=args.seed, progress=progress,
-                              measurement_noise=args.measurement_noise,
-                              obstacles=field or None)
+        with override(limits):
+            mpc = ShapeMPC(path, solver=args.solver, jit=jit, **_settings_from(args), **extra)
+            q0 = None if args.q0 is None else np.asarray(args.q0, dtype=float)
+            progress = None if args.quiet else TextProgress("simulate", stream=stderr)
+            session.progress = progress
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", RuntimeWarning)
+                result = simulate(mpc, q0, args.duration, current, estimate=estimate,
+                                  seed=args.seed, progress=progress,
+                                  measurement_noise=args.measurement_noise,
+                                  obstacles=field or None)
     except (ValueError, TypeError) as exc:
-        sim_parser.error(str(exc))
+        sim_parser.error(_with_flag(str(exc), sim_parser))
     for w in caught:
         print(f"warning: {str(w.message).splitlines()[0]}", file=stderr)
     n_solves = len(result.solve_times)
@@ -357,6 +415,7 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
         print(f"error: every one of the {n_solves} solves failed, so the run says nothing "
               f"about the controller; the first failure: {first}", file=stderr)
         return 1
+    too_many = len(result.failures) > FAILURE_WARNING_FRACTION * n_solves
     if args.json:
         print(json.dumps(result.metrics, indent=2), file=stdout)
     else:
@@ -385,6 +444,11 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
     session.written.extend(batch.written)
     for name in batch.written:
         print(f"wrote {name}", file=stdout)
+    if too_many:
+        print(f"error: {len(result.failures)} of the {n_solves} solves failed (more than "
+              f"{FAILURE_WARNING_FRACTION:.0%}), so the metrics describe the fallback inputs "
+              "more than the controller (exit code 1)", file=stderr)
+        return 1
     return 0
 
 
@@ -459,6 +523,7 @@ def _plot(result, folder: FilePath, batch: FileBatch) -> None:
 
 
 def _table1(args, parser, stdout, stderr, session) -> int:
+    from .limits import override
     from .progress import TextProgress
     from .studies.table1 import table1
     from .tables import format_table1, write_table1_csv
@@ -466,13 +531,15 @@ def _table1(args, parser, stdout, stderr, session) -> int:
     tab_parser = parser.subcommands["table1"]
     if args.csv is not None:
         _check_destinations(tab_parser, [("--csv", args.csv, (), False)])
+    limits = _limits_from(args, tab_parser)
     progress = None if args.quiet else TextProgress("table1", stream=stderr)
     session.progress = progress
     try:
-        rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
-                      half_length=args.half_length, keep_results=False)
+        with override(limits):
+            rows = table1(progress, cases=args.cases, duration=args.duration, seed=args.seed,
+                          half_length=args.half_length, keep_results=False)
     except (ValueError, TypeError) as exc:
-        tab_parser.error(str(exc))
+        tab_parser.error(_with_flag(str(exc), tab_parser))
     print(format_table1(rows), file=stdout)
     print(f"\n(our numbers: {args.duration:g} s per case; solve times are wall times on this "
           f"machine)", file=stdout)
@@ -492,6 +559,14 @@ def main(argv=None, *, stdout=None, stderr=None) -> int:
     every solve failed; 130 after Ctrl-C, with one line on stderr saying what was written
     (all of a run's outputs, or none).
     """
+    for name, stream in (("stdout", stdout), ("stderr", stderr)):
+        if stream is not None and not callable(getattr(stream, "write", None)):
+            raise TypeError(f"{name} must be None or a text stream with a write method, got "
+                            f"{type(stream).__name__}")
+    if argv is not None and (not isinstance(argv, (list, tuple)) or not all(
+            isinstance(a, str) for a in argv)):
+        raise TypeError(f"argv must be None or a list of strings (the arguments after the "
+                        f"program's name), got {str(argv)[:60]!r}")
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
     session = _Session()

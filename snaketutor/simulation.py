@@ -14,6 +14,7 @@ Section 4 and Table 1 of the paper.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import os
@@ -27,15 +28,23 @@ import numpy as np
 from ._files import parse_json
 from ._npz import MAX_JSON_DEPTH, read_npz, text_of, write_npz
 from ._validation import (
+    as_finite_array,
     check_configuration,
+    check_instance,
     check_int,
+    check_limit,
+    check_progress,
     check_real,
+    check_text,
+    check_times,
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
 from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
+from .kalman import KalmanCurrent
 from .kinematics import relative_angles
+from .limits import using
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
 from .obstacles import check_obstacles, check_start_clear, clearance, interval_clearances
@@ -45,7 +54,8 @@ from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initi
 __all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics",
            "obstacle_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
-           "input_after_failure"]
+           "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning",
+           "check_result"]
 
 ESTIMATES = tuple(ESTIMATORS)
 """How the MPC's current estimate V_c_hat is formed (Section 4): the names of
@@ -53,6 +63,15 @@ ESTIMATES = tuple(ESTIMATORS)
 
 ACTIVE_TOLERANCE = math.radians(0.1)
 """[rad] a relative-angle constraint counts as active within 0.1 deg of phi_max (our reading)."""
+
+FAILURE_WARNING_FRACTION = 0.25
+"""A run in which more than this fraction of the solves failed ends with a
+:class:`FailedSolvesWarning` (the command line then exits with code 1): its metrics describe
+the fallback inputs more than the controller."""
+
+
+class FailedSolvesWarning(RuntimeWarning):
+    """More than :data:`FAILURE_WARNING_FRACTION` of a run's solves failed."""
 
 
 def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limit,
@@ -85,10 +104,19 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
         ``max_joint_violation`` [rad], ``max_input_violation``: largest excess over the limits
         (0 when satisfied).
     """
-    e = np.abs(np.asarray(link_errors, dtype=float))
-    phi = np.abs(np.asarray(joint_angles, dtype=float))
-    u = np.asarray(u, dtype=float)
-    times = np.asarray(solve_times, dtype=float)
+    e = as_finite_array("link_errors", link_errors)
+    if e.ndim != 2 or e.shape[0] < 1 or e.shape[1] < 2:
+        raise ValueError(f"link_errors must have shape (K+1, N), N >= 2, got {e.shape}")
+    k1, n = e.shape
+    e = np.abs(e)
+    phi = np.abs(_shaped("joint_angles", joint_angles, (k1, n - 1), "link_errors"))
+    u = _shaped("u", u, (k1 - 1, n + 2), "link_errors")
+    times = check_times("solve_times", solve_times, k1 - 1)
+    joint_limit = check_real("joint_limit", joint_limit, positive=True)
+    limits = _shaped("input_limits", input_limits, (n + 2,), "link_errors")
+    if np.any(limits <= 0):
+        raise ValueError(f"input_limits must be > 0, got {limits.tolist()}")
+    active_tolerance = check_real("active_tolerance", active_tolerance, nonnegative=True)
     active = np.any(phi >= joint_limit - active_tolerance, axis=1)
     return {
         "avg_link_error": float(e.mean()),
@@ -98,9 +126,18 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
                               else float("nan")),
         "active_constraints": int(active.sum()),
         "max_joint_violation": float(np.clip(phi - joint_limit, 0, None).max(initial=0.0)),
-        "max_input_violation": float(np.clip(np.abs(u) - np.asarray(input_limits)[None, :], 0,
+        "max_input_violation": float(np.clip(np.abs(u) - limits[None, :], 0,
                                              None).max(initial=0.0)),
     }
+
+
+def _shaped(name: str, value, shape: tuple, source: str = "") -> np.ndarray:
+    """``value`` as a finite float array of exactly ``shape`` (read from ``source``)."""
+    arr = as_finite_array(name, value)
+    if arr.shape != shape:
+        origin = f" (from the shape of {source})" if source else ""
+        raise ValueError(f"{name} must have shape {shape}{origin}, got {arr.shape}")
+    return arr
 
 
 @dataclass
@@ -486,9 +523,20 @@ def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
     ``saturated_fraction`` (of the ticks' components at their limit) and, when ``limits``
     (the controller's, shape (N+2,)) is given, ``force_limit``, ``torque_limit``.
     """
-    F = np.asarray(forces, dtype=float)
-    worst = np.asarray(max_tracking_errors, dtype=float)
-    e = np.asarray(tracking_errors, dtype=float)
+    F = as_finite_array("forces", forces)
+    if F.ndim != 3 or min(F.shape) < 1 or F.shape[2] < 4:
+        raise ValueError(f"forces must have shape (K, n_c, N+2) with K, n_c >= 1, got "
+                         f"{F.shape}")
+    K, m = F.shape[0], F.shape[2]
+    worst = _shaped("max_tracking_errors", max_tracking_errors, (K, m), "forces")
+    e = _shaped("tracking_errors", tracking_errors, (K, m), "forces")
+    saturated = _shaped("saturated", saturated, (K,), "forces")
+    if np.any((saturated < 0) | (saturated > 1)):
+        raise ValueError("saturated must hold fractions in [0, 1]")
+    if limits is not None:
+        limits = _shaped("limits", limits, (m,), "forces")
+        if np.any(limits <= 0):
+            raise ValueError(f"limits must be > 0, got {limits.tolist()}")
     return {
         "max_tracking_position": float(worst[:, :2].max()),
         "max_tracking_angle": float(worst[:, 2:].max()),
@@ -525,9 +573,10 @@ def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float 
             robot = SnakeDynamics(s.n_links, s.half_length)
             return DynamicPlant(robot, s.dt, true_current), "dynamic"
         raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
-    if not isinstance(plant, Plant):
-        raise ValueError(f"plant must be one of {PLANTS} or a Plant object (dt, reset, state, "
-                         f"measure, step), got {type(plant).__name__}")
+    accepts = f"one of {PLANTS} or a Plant object (dt, reset, state, measure, step)"
+    if not inspect.isclass(plant) and not isinstance(plant, Plant):
+        raise ValueError(f"plant must be {accepts}, got {type(plant).__name__}")
+    check_instance("plant", plant, Plant, accepts)
     if measurement_noise > 0:
         raise ValueError("measurement_noise applies to the plants made by name; a Plant "
                          "object measures as it does itself: give measurement_noise = 0")
@@ -616,7 +665,8 @@ def _json_safe(value):
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
              estimate="known", seed: int = 0, progress=None, obstacles=None, *,
-             measurement_noise: float = 0.0, plant="kinematic") -> SimulationResult:
+             measurement_noise: float = 0.0, plant="kinematic",
+             limits=None) -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
     robot's dynamics under a low-level controller, ``plant="dynamic"``).
 
@@ -668,11 +718,33 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
         plant with a ``current`` must have ``current`` as its true current. A plant with a
         ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
-        errors recorded.
+        errors recorded. The Kalman filter (``estimate="kalman"`` or a
+        :class:`~snaketutor.kalman.KalmanCurrent`) needs the kinematic plant: its model is (3),
+        and with any other plant it is refused (see Raises).
+    limits : snaketutor.limits.Limits, optional
+        The bounds on the work of this call (default the active ones,
+        :func:`snaketutor.limits.active_limits`): ``duration / delta`` samples at most
+        ``max_samples``.
 
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    TypeError, ValueError
+        For an argument that is not accepted (checked before the first sample; the message
+        names it), for more samples than the limit ``max_samples``, and for the Kalman filter
+        with a plant that is not a :class:`~snaketutor.plants.KinematicPlant`: the filter's
+        model (3) takes the commanded velocity ``u_p`` as the centre of mass's rate, while the
+        dynamic plant's low-level controller realises the plan's reference, so the current is
+        not observable as the filter models it (measured on the paper's setting: 148 of 150
+        solves failed, the joints reached 134-156 deg).
+
+    Warns
+    -----
+    FailedSolvesWarning
+        When more than :data:`FAILURE_WARNING_FRACTION` of the solves failed.
 
     Notes
     -----
@@ -682,27 +754,46 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     first successful plan there is no plan to fall back on: the input is zero (the robot drifts
     with the current).
     """
-    if not isinstance(mpc, ShapeMPC):
-        raise TypeError(f"mpc must be a ShapeMPC, got {type(mpc).__name__}")
+    with using(limits):
+        return _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+                         measurement_noise, plant)
+
+
+def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+              measurement_noise, plant) -> SimulationResult:
+    check_instance("mpc", mpc, ShapeMPC, "a ShapeMPC")
     s = mpc.settings
     n = s.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
     duration = check_real("duration", duration, positive=True)
-    K = whole_multiple("duration", duration, s.dt)
+    K = check_limit("max_samples", "duration", whole_multiple("duration", duration, s.dt),
+                    what="duration / dt samples")
     true_current = check_current_profile("current", current)
     seed = check_int("seed", seed, minimum=0)
     noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
+    check_progress(progress)
     field_ = mpc.obstacles if obstacles is None else check_obstacles("obstacles", obstacles)
     check_start_clear("q0", q, field_, s.half_length)
     if isinstance(estimate, str):
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
-    elif isinstance(estimate, Estimator):
-        estimator = estimate
-        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     else:
-        raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
-                         f"{estimate!r}")
+        accepts = f"one of {ESTIMATES} or an Estimator object (reset, estimate, applied)"
+        if not inspect.isclass(estimate) and not isinstance(estimate, Estimator):
+            raise ValueError(f"estimate must be {accepts}, got {estimate!r}"[:300])
+        estimator = check_instance("estimate", estimate, Estimator, accepts)
+        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
+    kinematic = (isinstance(plant, str) and plant == "kinematic") or \
+        isinstance(plant, KinematicPlant)
+    if isinstance(estimator, KalmanCurrent) and not kinematic:
+        shown = plant if isinstance(plant, str) else type(plant).__name__
+        raise ValueError(
+            f"estimate={estimate_name!r} (the Kalman filter) works with the kinematic plant "
+            f"only, not with plant={shown!r}: the filter's model (3) takes the commanded "
+            "velocity u_p as the rate of the centre of mass, while the dynamic plant's "
+            "low-level controller realises the plan's reference, so the current is not "
+            "observable as the filter models it (on the paper's setting 148 of 150 solves "
+            "failed). Use plant='kinematic', or estimate='known', 'stochastic' or 'unknown'.")
     plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
                                     seed=seed)
     loop = ClosedLoop(mpc, plant, estimator, q)
@@ -710,7 +801,7 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     def warn(sample):
         if sample.failure is not None:
             warnings.warn(f"t = {sample.t:.2f} s: {sample.failure}; applying the previous "
-                          f"plan's next input", RuntimeWarning, stacklevel=4)
+                          f"plan's next input", RuntimeWarning, stacklevel=5)
 
     steps = []
     observers = [warn]
@@ -739,6 +830,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
+    if len(failures) > FAILURE_WARNING_FRACTION * K:
+        warnings.warn(f"{len(failures)} of the {K} solves failed (more than "
+                      f"{FAILURE_WARNING_FRACTION:.0%}): the run's metrics describe the "
+                      f"fallback inputs more than the controller; the first failure, at "
+                      f"t = {failures[0][0] * s.dt:.2f} s: "
+                      f"{failures[0][1].splitlines()[0]}", FailedSolvesWarning, stacklevel=3)
     if field_:                                       # beyond the paper: Fig. 1's clearance
         ticks = [st.q for st in steps] if steps else None
         metrics.update(obstacle_metrics(qs, field_, s.half_length, ticks=ticks))
@@ -783,3 +880,15 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                             position_estimates=positions, true_currents=currents,
                             covariances=covariances, forces=forces,
                             tracking_errors=tracking)
+
+
+def check_result(name: str, result, *, dynamic: bool = False) -> SimulationResult:
+    """``result`` when it is a :class:`SimulationResult` (with ``dynamic``: of a dynamic
+    plant, with its forces and tracking errors); otherwise an error naming ``name``."""
+    check_text("name", name)
+    check_instance(name, result, SimulationResult, "a SimulationResult (what simulate "
+                   "returns)")
+    if dynamic and (result.forces is None or result.tracking_errors is None):
+        raise ValueError(f"{name} must be a run of the dynamic plant (simulate(..., "
+                         f"plant='dynamic'): with forces and tracking errors)")
+    return result
