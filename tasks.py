@@ -186,8 +186,10 @@ def bench(args: list[str]) -> None:
 # Mutation testing
 # --------------------------------------------------------------------------------------------
 
-# The paper-concept modules, each with the test files that exercise it (its doctests are added).
-# mutmut runs, for every mutant, only those of these tests that call the mutated function.
+# The paper-concept modules, each with the test files that exercise it (its doctests are added);
+# a module of a subpackage is named by its path, "solvers/ipm". An entry may also be a pytest
+# node id (a file's fast tests only). mutmut runs, for every mutant, only those of these tests
+# that call the mutated function.
 MUTATION_TESTS = {
     "kinematics": ["tests/test_kinematics.py", "tests/test_kinematics_figures.py",
                    "tests/test_symbolic.py"],
@@ -197,13 +199,21 @@ MUTATION_TESTS = {
     "guidance": ["tests/test_guidance.py"],
     "model": ["tests/test_model.py"],
     "shape_metrics": ["tests/test_shape_metrics.py"],
-    # slow to test (every test builds and solves MPC problems): only when named
+    "obstacles": ["tests/test_obstacles.py"],
+    # slow to test (their tests run closed loops or build and solve MPC problems): only when
+    # named
     "mpc": ["tests/test_mpc.py"],
     "simulation": ["tests/test_simulation.py"],
     "loop": ["tests/test_loop.py"],
+    "currents": ["tests/test_estimation.py"],
+    "estimators": ["tests/test_loop.py", "tests/test_estimation.py"],
+    "kalman": ["tests/test_estimation.py"],
+    "plants": ["tests/test_loop.py", "tests/test_estimation.py", "tests/test_dynamics.py"],
+    "dynamics": ["tests/test_dynamics.py"],
+    "solvers/ipm": ["tests/test_backends.py"],
 }
 MUTATE_DEFAULT = ("kinematics", "symbolic", "paths", "expressions", "guidance", "model",
-                  "shape_metrics")
+                  "shape_metrics", "obstacles")
 MUTANTS = ROOT / "mutants"
 
 
@@ -234,25 +244,36 @@ def _mutate(args: list[str]) -> None:
                         help="forget earlier results and test every mutant again")
     parser.add_argument("--survivors", action="store_true",
                         help="print the diff of every surviving mutant")
+    parser.add_argument("--sample", type=int, default=None, metavar="N",
+                        help="test only N of each module's mutants, drawn at random (seeded "
+                             "by --seed); the table counts those N")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="the seed of --sample's draw (default 0)")
     opts = parser.parse_args(args)
-    unknown = [m for m in opts.modules if m not in MUTATION_TESTS]
+    modules = [m.replace(".", "/") for m in opts.modules]     # solvers.ipm = solvers/ipm
+    unknown = [m for m in modules if m not in MUTATION_TESTS]
     if unknown:
         sys.exit(f"mutate: no module {', '.join(unknown)}; known: {', '.join(MUTATION_TESTS)}")
     if opts.max_children < 1:
         sys.exit("mutate: --max-children must be at least 1")
+    if opts.sample is not None and opts.sample < 1:
+        sys.exit("mutate: --sample must be at least 1")
     rows = []
-    for module in opts.modules or MUTATE_DEFAULT:
+    for module in modules or MUTATE_DEFAULT:
         started = time.monotonic()
         work = _prepare_mutation_run(module, fresh=opts.fresh)
-        print(f"\n== mutmut: snaketutor/{module}.py against "
+        names = [] if opts.sample is None else _sample_mutants(work, module, opts.sample,
+                                                               opts.seed)
+        what = f"a sample of {len(names)} mutants (seed {opts.seed}) of " if names else ""
+        print(f"\n== mutmut: {what}snaketutor/{module}.py against "
               f"{' '.join(MUTATION_TESTS[module])} (+ its doctests) ==", flush=True)
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the mutants must win
         mutmut = Path(sys.executable).parent / "mutmut"
-        subprocess.run([str(mutmut), "run", "--max-children", str(opts.max_children)],
+        subprocess.run([str(mutmut), "run", "--max-children", str(opts.max_children), *names],
                        cwd=work, env=env, check=False)
-        counts, survivors = _mutation_counts(work, module)
+        counts, survivors = _mutation_counts(work, module, only=names or None)
         counts["minutes"] = (time.monotonic() - started) / 60
-        rows.append((module, counts))
+        rows.append((module + (f" ({len(names)})" if names else ""), counts))
         if opts.survivors:
             for name in survivors:
                 subprocess.run([str(mutmut), "show", name], cwd=work, env=env, check=False)
@@ -263,6 +284,28 @@ def _mutate(args: list[str]) -> None:
     _print_mutation_table(rows)
 
 
+def _sample_mutants(work: Path, module: str, n: int, seed: int) -> list[str]:
+    """``n`` of the module's mutant names (all of them when it has fewer), drawn at random
+    with ``seed`` from the mutants mutmut makes of the source as it is now."""
+    import random
+
+    from mutmut.configuration import reset_config
+    from mutmut.mutation.file_mutation import mutate_file_contents
+    from mutmut.utils.format_utils import get_mutant_name
+
+    target = Path("snaketutor") / f"{module}.py"
+    here = Path.cwd()
+    os.chdir(work)                  # mutmut reads its configuration from the working folder
+    try:
+        reset_config()
+        mutated = mutate_file_contents(str(target), (ROOT / target).read_text())
+    finally:
+        os.chdir(here)
+        reset_config()
+    names = sorted(get_mutant_name(target, name) for name in mutated.mutant_names)
+    return sorted(random.Random(seed).sample(names, min(n, len(names))))
+
+
 def _prepare_mutation_run(module: str, *, fresh: bool) -> Path:
     """mutants/<module>/: the source and tests (links) and a pyproject.toml with [tool.mutmut].
 
@@ -271,7 +314,7 @@ def _prepare_mutation_run(module: str, *, fresh: bool) -> Path:
     is tested again (tests may have been added since)."""
     import json
 
-    work = MUTANTS / module
+    work = MUTANTS / module.replace("/", ".")
     if fresh:
         shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
@@ -320,14 +363,17 @@ def _doctest_ids(target: str) -> list[str]:
     return [line.strip() for line in out.splitlines() if line.startswith(target + "::")]
 
 
-def _mutation_counts(work: Path, module: str):
-    """({status: count}, [surviving mutant names]) from mutmut's record of one module."""
+def _mutation_counts(work: Path, module: str, only=None):
+    """({status: count}, [surviving mutant names]) from mutmut's record of one module (of the
+    mutants ``only`` when given)."""
     import json
 
     from mutmut.stats import status_by_exit_code
 
     meta = work / "mutants" / "snaketutor" / f"{module}.py.meta"
     codes = json.loads(meta.read_text())["exit_code_by_key"] if meta.exists() else {}
+    if only is not None:
+        codes = {name: codes.get(name) for name in only}
     counts = {"mutants": len(codes), "killed": 0, "survived": 0, "timeout": 0, "other": 0}
     survivors = []
     for name, code in sorted(codes.items()):
@@ -346,11 +392,11 @@ def _mutation_counts(work: Path, module: str):
 
 
 def _print_mutation_table(rows) -> None:
-    print("\nmodule         mutants  killed  survived  timeout  other  score   minutes")
+    print("\nmodule               mutants  killed  survived  timeout  other  score   minutes")
     for module, c in rows:
         checked = c["killed"] + c["survived"] + c["timeout"] + c["other"]
         score = 100 * (c["killed"] + c["timeout"]) / checked if checked else float("nan")
-        print(f"{module:<14} {c['mutants']:>7}  {c['killed']:>6}  {c['survived']:>8}  "
+        print(f"{module:<20} {c['mutants']:>7}  {c['killed']:>6}  {c['survived']:>8}  "
               f"{c['timeout']:>7}  {c['other']:>5}  {score:5.1f} %  {c['minutes']:7.1f}")
     print("score = (killed + timeout) / mutants; other = no test reached it, or not checked")
 

@@ -64,7 +64,9 @@ def test_link_clearances_batch_shapes_and_link_order():
     batch = np.broadcast_to(q, (3, 4, 8)).copy()
     d = link_clearances(batch, FIELD, L)
     assert d.shape == (3, 4, 3, 6)
-    assert np.array_equal(d[2, 1], link_clearances(q, FIELD, L))
+    # a batch and a single configuration take different code paths in numpy (SIMD widths):
+    # equal to a few ulp, not bit for bit
+    np.testing.assert_allclose(d[2, 1], link_clearances(q, FIELD, L), rtol=4e-16, atol=4e-16)
     assert clearance(batch, FIELD, L).shape == (3, 4)
     # a disc at the head's end point: the head (last link) touches it, the tail does not
     (_, _), (bx, by) = link_ends(q, L)
