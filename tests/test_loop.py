@@ -8,6 +8,8 @@ the order of the steps, the fallback input after a failure, lock-step, refusals.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -244,3 +246,67 @@ def test_simulate_accepts_an_estimator_object():
     assert a.info["estimate"] == "UnknownCurrent" and b.info["estimate"] == "unknown"
     with pytest.raises(ValueError, match="estimate must be one of"):
         simulate(mpc, duration=0.5, estimate=42)
+
+
+class CovarianceEstimator(RecordingEstimator):
+    """A recording estimator that also reports a covariance (as a filter does), and the state
+    it was reset to."""
+
+    covariance = [[1, 0], [0, 2]]                  # integers: the loop records floats
+
+    def reset(self, q0):
+        super().reset(q0)
+        self.reset_to = None if q0 is None else np.array(q0)
+
+
+def test_a_sample_records_the_estimate_the_covariance_and_consistent_times():
+    est = CovarianceEstimator()
+    loop = ClosedLoop(HoldStill(fail_at={1}), Drifter(), est, np.arange(8.0))
+    np.testing.assert_array_equal(est.reset_to, np.arange(8.0))     # the plant's start
+    for _ in range(2):                                  # a successful step, then a failed one
+        before = time.perf_counter()
+        s = loop.step()
+        elapsed = time.perf_counter() - before
+        np.testing.assert_array_equal(s.current_estimate, [0.3, -0.1])
+        assert 0.0 <= s.call_time <= s.wall_time <= elapsed
+        assert s.covariance.dtype == float
+        np.testing.assert_array_equal(s.covariance, [[1.0, 0.0], [0.0, 2.0]])
+    assert s.failure is not None
+    assert ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(),
+                      np.zeros(8)).step().covariance is None
+
+
+def test_the_protocol_refusal_names_every_member_and_the_type():
+    with pytest.raises(TypeError, match=r"^estimator must implement the Estimator protocol of "
+                                        r"snaketutor\.loop \(reset, estimate, applied\), got "
+                                        r"Drifter without estimate, applied$"):
+        ClosedLoop(HoldStill(), Drifter(), Drifter(), np.zeros(8))
+
+
+def test_run_and_lockstep_refuse_a_progress_that_is_not_callable_before_any_step():
+    loop = ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
+    message = r"^progress must be None or a callable progress\(done, total\), got int$"
+    with pytest.raises(TypeError, match=message):
+        loop.run(2, progress=42)
+    with pytest.raises(TypeError, match=message):
+        run_lockstep([loop], 2, progress=42)
+    assert loop.k == 0
+
+
+def test_lockstep_returns_each_loops_samples_and_reports_progress_per_round():
+    loops = [ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
+             for _ in range(2)]
+    seen, progress = [[], []], []
+    out = run_lockstep(loops, 3, observers=[lambda i, s: seen[i].append(s)],
+                       progress=lambda done, total: progress.append((done, total)))
+    assert progress == [(1, 3), (2, 3), (3, 3)]
+    assert out == seen and all(isinstance(s, Sample) for s in out[0] + out[1])
+    assert [s.k for s in out[1]] == [0, 1, 2] and [loop.k for loop in loops] == [3, 3]
+    assert len(run_lockstep(loops, 1)[0]) == 1                     # one round is allowed
+    for steps, error, match in [(0, ValueError, "^steps must be an integer >= 1, got 0$"),
+                                (2.0, TypeError, "^steps must be an integer, got 2.0")]:
+        with pytest.raises(error, match=match):
+            run_lockstep(loops, steps)
+    with pytest.raises(TypeError, match="^loops must be a non-empty list of ClosedLoop "
+                                        "objects$"):
+        run_lockstep([loops[0], "loop"], 2)
