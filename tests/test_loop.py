@@ -310,3 +310,71 @@ def test_lockstep_returns_each_loops_samples_and_reports_progress_per_round():
     with pytest.raises(TypeError, match="^loops must be a non-empty list of ClosedLoop "
                                         "objects$"):
         run_lockstep([loops[0], "loop"], 2)
+
+
+class NoisyRecorder:
+    """An estimator registered by name whose constructor takes the sensor's sigma."""
+
+    def __init__(self, current, seed=0, measurement_noise=0.0):
+        self.args = (current, seed, measurement_noise)
+
+    def reset(self, q0):
+        pass
+
+    def estimate(self, t, measurement):
+        return measurement, np.zeros(2)
+
+    def applied(self, u):
+        pass
+
+
+class SeededRecorder(NoisyRecorder):
+    def __init__(self, current, seed=0):
+        self.args = (current, seed)
+
+
+def test_make_estimator_hands_on_the_current_the_seed_and_the_sensors_sigma(monkeypatch):
+    monkeypatch.setitem(ESTIMATORS, "noisy", NoisyRecorder)       # the registry's own use
+    monkeypatch.setitem(ESTIMATORS, "seeded", SeededRecorder)
+    assert make_estimator("noisy", CURRENT, seed=5, measurement_noise=0.02).args == (
+        CURRENT, 5, 0.02)
+    assert make_estimator("seeded", CURRENT, seed=7).args == (CURRENT, 7)
+    assert make_estimator("seeded", CURRENT).args == (CURRENT, 0)   # the default seed
+    y = np.zeros(8)
+    default = make_estimator("stochastic", CURRENT)
+    np.testing.assert_array_equal(default.estimate(0.0, y)[1],
+                                  np.random.default_rng(0).normal(CURRENT, STOCHASTIC_STD))
+    for bad, error, match in [(-0.01, ValueError, "^measurement_noise must be >= 0"),
+                              ("0.1", TypeError, "^measurement_noise must be a real number")]:
+        with pytest.raises(error, match=match):
+            make_estimator("known", CURRENT, measurement_noise=bad)
+    with pytest.raises(ValueError, match="^seed must be an integer >= 0, got -1$"):
+        make_estimator("kalman", CURRENT, seed=-1)
+
+
+def test_the_stochastic_estimate_is_seeded_by_default_and_follows_a_profile():
+    from snaketutor.currents import StepCurrent
+
+    y = np.zeros(8)
+    est = StochasticCurrent(CURRENT)                        # seed 0 by default
+    np.testing.assert_array_equal(est.estimate(0.0, y)[1],
+                                  np.random.default_rng(0).normal(CURRENT, STOCHASTIC_STD))
+    step = StochasticCurrent(StepCurrent(1.0, (0.25, -0.2)), std=0.0)
+    np.testing.assert_array_equal(step.estimate(0.5, y)[1], CURRENT)
+    np.testing.assert_array_equal(step.estimate(1.5, y)[1], [0.25, -0.2])
+    for kwargs, error, match in [
+            (dict(seed=-1), ValueError, "^seed must be an integer >= 0, got -1$"),
+            (dict(seed=1.5), TypeError, "^seed must be an integer, got 1.5"),
+            (dict(std=-0.1), ValueError, "^std must be >= 0, got -0.1$"),
+            (dict(std="0.04"), TypeError, "^std must be a real number")]:
+        with pytest.raises(error, match=match):
+            StochasticCurrent(CURRENT, **kwargs)
+
+
+@pytest.mark.parametrize("cls", [KnownCurrent, StochasticCurrent, UnknownCurrent])
+def test_every_estimator_names_a_bad_current(cls):
+    with pytest.raises(ValueError, match=r"^current must be \(V_cx, V_cy\) in m/s, got shape "
+                                         r"\(3,\)$"):
+        cls((1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match=r"^current\(t\) must return a finite pair"):
+        cls(lambda t: (np.nan, 0.0))
