@@ -154,7 +154,8 @@ class RandomWalkCurrent:
     dt : float
         [s] the interval over which each ``a_k`` is held (the loop's delta).
     duration : float
-        [s] how long the walk is drawn; after it the current stays at its last value.
+        [s] how long the walk is drawn (in whole intervals, the last one reaching it); from
+        then on the current stays at its last value.
     start : (float, float)
         ``V_0`` [m/s], default the paper's current.
     seed : int
@@ -168,7 +169,7 @@ class RandomWalkCurrent:
         self.duration = check_real("duration", duration, positive=True)
         self.start = _pair("start", start)
         self.seed = check_int("seed", seed, minimum=0)
-        n = int(math.ceil(self.duration / self.dt - 1e-9)) + 1
+        n = int(math.ceil(self.duration / self.dt - 1e-9))   # the intervals that cover it
         rng = np.random.default_rng(self.seed)
         self._a = rng.normal(0.0, self.process_std, (n, 2))
         self._v = np.vstack([self.start, self.start + self.dt * np.cumsum(self._a, axis=0)])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from snaketutor.currents import (
     TidalCurrent,
     check_current_profile,
     current_samples,
+    is_time_varying,
     parse_current_step,
 )
 from snaketutor.estimators import ESTIMATORS, StochasticCurrent, make_estimator
@@ -100,6 +102,83 @@ def test_bad_inputs_name_the_argument(mpc):
         StepCurrent(-1.0, (0.0, 0.0))
     with pytest.raises(ValueError, match="current-step must be T:VX,VY"):
         parse_current_step("6;0.25")
+
+
+def test_random_walk_is_drawn_over_its_duration_then_held():
+    w = RandomWalkCurrent(process_std=0.3, dt=0.1, duration=2.0, seed=4)
+    np.testing.assert_array_equal(w(0.0), PAPER_CURRENT)      # it starts at `start`
+    end = w(2.0)
+    for t in (2.05, 2.1, 7.0, 1e6):                           # held from the duration on
+        np.testing.assert_array_equal(w(t), end)
+    assert np.abs(w(1.95) - end).max() > 1e-3                 # moving in the last interval
+    np.testing.assert_allclose(w(2.0 - 1e-9), end, atol=1e-8)  # continuously
+    short = RandomWalkCurrent(process_std=0.3, dt=0.1, duration=1.95, seed=4)
+    np.testing.assert_array_equal(short(2.0), short(5.0))     # the last interval reaches past
+    np.testing.assert_array_equal(short(1.9), w(1.9))         # the same draws
+    assert np.abs(short(1.96) - short(2.0)).max() > 1e-4
+    still = RandomWalkCurrent(process_std=0.0, dt=0.1, duration=1.0, start=(0.1, 0.2))
+    np.testing.assert_array_equal(current_samples(still, [0.0, 0.55, 3.0]),
+                                  np.tile([0.1, 0.2], (3, 1)))
+
+
+def test_profiles_store_floats_and_describe_themselves():
+    assert repr(StepCurrent(1, [1, 2], (3, 4))) == (
+        "StepCurrent(t_step=1.0, after=(1.0, 2.0), before=(3.0, 4.0))")
+    assert repr(RotatingCurrent(1, 0, 0)) == "RotatingCurrent(speed=1.0, rate=0.0, angle0=0.0)"
+    assert repr(TidalCurrent((0, 0), [1, 1], 2)) == (
+        "TidalCurrent(mean=(0.0, 0.0), amplitude=(1.0, 1.0), period=2.0)")
+    assert repr(RandomWalkCurrent()) == ("RandomWalkCurrent(process_std=0.2, dt=0.1, "
+                                         "duration=15, start=(-0.2, 0.1), seed=0)")
+    assert STEP.describe() == "a step from (-0.2, 0.1) to (0.25, -0.2) m/s at t = 6 s"
+    assert RotatingCurrent().describe() == "a current of 0.224 m/s turning at 6 deg/s"
+    assert TidalCurrent().describe() == "a tide (-0.2, 0.1) + (0.15, 0.0) sin(2 pi t / 20 s) m/s"
+    assert RandomWalkCurrent().describe() == ("a random walk from (-0.2, 0.1) m/s, its rate of "
+                                              "change N(0, 0.2^2) m/s^2 held over 0.1 s")
+    assert np.array_equal(RotatingCurrent(speed=0.0)(3.0), [0.0, 0.0])
+    assert np.array_equal(parse_current_step("2:0.1,0", before=(0.3, 0.4))(1.0), [0.3, 0.4])
+
+
+@pytest.mark.parametrize("make, error, match", [
+    (lambda: StepCurrent(1.0, (1, 2, 3)), ValueError, r"after must be \(V_cx, V_cy\)"),
+    (lambda: StepCurrent(1.0, (1, 2), (1, 2, 3)), ValueError, r"before must be \(V_cx"),
+    (lambda: StepCurrent("1", (1, 2)), TypeError, "t_step must be a real number"),
+    (lambda: RotatingCurrent(speed=-0.1), ValueError, "speed must be >= 0, got -0.1$"),
+    (lambda: RotatingCurrent(rate="fast"), TypeError, "rate must be a real number"),
+    (lambda: RotatingCurrent(angle0=math.inf), ValueError, "angle0 must be finite"),
+    (lambda: TidalCurrent(mean=(1, 2, 3)), ValueError, r"mean must be \(V_cx"),
+    (lambda: TidalCurrent(amplitude=(1,)), ValueError, r"amplitude must be \(V_cx"),
+    (lambda: TidalCurrent(period=0.0), ValueError, "period must be > 0, got 0.0$"),
+    (lambda: TidalCurrent(period=-20.0), ValueError, "period must be > 0, got -20.0$"),
+    (lambda: RandomWalkCurrent(process_std=-0.1), ValueError, "process_std must be >= 0"),
+    (lambda: RandomWalkCurrent(dt=0.0), ValueError, "dt must be > 0, got 0.0$"),
+    (lambda: RandomWalkCurrent(dt=-0.1), ValueError, "dt must be > 0, got -0.1$"),
+    (lambda: RandomWalkCurrent(duration=0.0), ValueError, "duration must be > 0, got 0.0$"),
+    (lambda: RandomWalkCurrent(duration=-1.0), ValueError, "duration must be > 0"),
+    (lambda: RandomWalkCurrent(start=(1, 2, 3)), ValueError, r"start must be \(V_cx"),
+    (lambda: RandomWalkCurrent(seed=-1), ValueError, "seed must be an integer >= 0, got -1$"),
+    (lambda: RandomWalkCurrent(seed=0.5), TypeError, "seed must be an integer, got 0.5"),
+    (lambda: current_samples((1, 2, 3), [0.0]), ValueError, r"current must be \(V_cx"),
+])
+def test_profile_parameters_are_refused_by_name(make, error, match):
+    with pytest.raises(error, match="^" + match):
+        make()
+
+
+def test_current_functions_and_samples():
+    assert is_time_varying(STEP) and is_time_varying(lambda t: (0.0, 0.0))
+    assert not is_time_varying((0.1, 0.2)) and not is_time_varying(np.zeros(2))
+    np.testing.assert_array_equal(current_samples((0.1, 0.2), [0, 1, 2]),
+                                  np.tile([0.1, 0.2], (3, 1)))
+    assert current_samples((0.1, 0.2), 4.0).shape == (1, 2)
+    np.testing.assert_array_equal(current_samples(STEP, [5, 6]), [PAPER_CURRENT, (0.25, -0.2)])
+    for bad, message in [
+            (lambda t: 1 / 0, "wind(t) failed at t = 0 s: ZeroDivisionError: division by zero"),
+            (lambda t: (math.nan, 0.0), "wind(t) must return a finite pair (V_cx, V_cy) [m/s]; "
+                                        "at t = 0 s: wind(t) must contain only finite values"),
+            (lambda t: (1.0, 2.0, 3.0), "wind(t) must return a pair (V_cx, V_cy) [m/s], shape "
+                                        "(2,); at t = 0 s it returned shape (3,)")]:
+        with pytest.raises(ValueError, match="^" + re.escape(message)):
+            check_current_profile("wind", bad)
 
 
 # --- the plant's sensors --------------------------------------------------------------
