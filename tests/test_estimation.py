@@ -328,6 +328,125 @@ def test_kalman_is_built_with_the_sensors_sigma():
     assert isinstance(make_estimator("stochastic", STEP), StochasticCurrent)
 
 
+def test_the_filter_is_the_kalman_recursion_on_irregular_samples():
+    """Against the recursion written out in numpy (predict with F, B, Q of the interval,
+    update with the measured p): the matrices follow an irregular sampling, the first
+    interval is predicted with no input, the angles are handed on as measured."""
+    sr, sa, s0, v0 = 0.02, 0.3, 0.25, np.array([0.1, -0.05])
+    kf = KalmanCurrent(measurement_std=sr, process_std=sa, initial_current=v0,
+                       initial_current_std=s0)
+    assert kf.covariance is None and kf.history == []
+    rng = np.random.default_rng(8)
+    R, u, x, P, t_prev = sr ** 2 * np.eye(2), np.zeros(2), None, None, None
+    for k, t in enumerate([0.0, 0.1, 0.2, 0.45, 0.5, 1.7, 1.8, 1.8 + 1e-6]):
+        y = np.r_[rng.normal(0.0, 1.0, 2), rng.uniform(-1.0, 1.0, 6)]
+        q_hat, v_hat = kf.estimate(t, y)
+        if k == 0:
+            x, P = np.r_[y[:2], v0], np.diag([sr ** 2, sr ** 2, s0 ** 2, s0 ** 2])
+            K, innovation = np.zeros((4, 2)), np.zeros(2)
+        else:
+            F, B, H, Q = transition_matrices(t - t_prev, sa)
+            x, P = F @ x + B @ u, F @ P @ F.T + Q
+            innovation = y[:2] - H @ x
+            K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
+            x, P = x + K @ innovation, (np.eye(4) - K @ H) @ P
+        t_prev = t
+        np.testing.assert_allclose(q_hat[:2], x[:2], rtol=1e-10, atol=1e-13)
+        np.testing.assert_array_equal(q_hat[2:], y[2:])
+        np.testing.assert_allclose(v_hat, x[2:], rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(kf.covariance, P, rtol=1e-9, atol=1e-15)
+        h = kf.history[-1]
+        assert set(h) == {"t", "x", "P", "K", "innovation"} and h["t"] == t
+        np.testing.assert_allclose(h["x"], x, rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(h["P"], P, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(h["K"], K, rtol=1e-9, atol=1e-13)
+        np.testing.assert_allclose(h["innovation"], innovation, rtol=1e-10, atol=1e-13)
+        if k > 0:                         # the first interval: no input was applied
+            u = rng.normal(0.0, 0.3, 8)
+            kf.applied(u)
+            u = u[:2]
+    assert len(kf.history) == 8
+    covariance = kf.covariance
+    covariance[:] = 0.0                   # a copy: the filter's own is untouched
+    assert kf.covariance[0, 0] > 0
+    with pytest.raises(ValueError, match=r"^t must increase between estimates, got 1\.8 "
+                                         r"after 1\.800001$"):
+        kf.estimate(1.8, np.zeros(8))
+    kf.reset(None)
+    assert kf.covariance is None and kf.history == []
+    np.testing.assert_array_equal(kf.estimate(5.0, np.ones(8))[1], v0)   # it starts again
+
+
+def test_the_filter_assumes_the_sensors_sigma_and_never_less_than_a_millimetre():
+    assert KalmanCurrent().measurement_std == MIN_MEASUREMENT_STD
+    assert KalmanCurrent(measurement_noise=0.02).measurement_std == 0.02
+    assert KalmanCurrent(measurement_std=0.05, measurement_noise=0.02).measurement_std == 0.05
+    assert KalmanCurrent(measurement_std=0.0).measurement_std == MIN_MEASUREMENT_STD
+    assert repr(KalmanCurrent(measurement_std=0.05, process_std=0.4)) == (
+        "KalmanCurrent(measurement_std=0.05, process_std=0.4)")
+    kf = KalmanCurrent(initial_current_std=0.3)
+    kf.estimate(0.0, np.zeros(8))
+    np.testing.assert_allclose(kf.covariance, np.diag([1e-6, 1e-6, 0.09, 0.09]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("make, error, match", [
+    (lambda: KalmanCurrent(seed=-1), ValueError, "seed must be an integer >= 0, got -1$"),
+    (lambda: KalmanCurrent(seed=0.5), TypeError, "seed must be an integer"),
+    (lambda: KalmanCurrent(measurement_noise=-0.01), ValueError,
+     "measurement_noise must be >= 0"),
+    (lambda: KalmanCurrent(measurement_std=-0.01), ValueError, "measurement_std must be >= 0"),
+    (lambda: KalmanCurrent(measurement_std="1cm"), TypeError,
+     "measurement_std must be a real number"),
+    (lambda: KalmanCurrent(process_std=-1.0), ValueError, "process_std must be >= 0"),
+    (lambda: KalmanCurrent(initial_current=(1, 2, 3)), ValueError,
+     r"initial_current must be \(V_cx, V_cy\)"),
+    (lambda: KalmanCurrent(initial_current_std=0.0), ValueError,
+     "initial_current_std must be > 0, got 0.0$"),
+    (lambda: KalmanCurrent().estimate(0.0, [np.nan] * 8), ValueError,
+     "measurement must contain only finite"),
+    (lambda: KalmanCurrent().applied([np.inf] * 8), ValueError, "u must contain only finite"),
+    (lambda: transition_matrices(0.0, 0.2), ValueError, "dt must be > 0, got 0.0$"),
+    (lambda: transition_matrices(-0.1, 0.2), ValueError, "dt must be > 0"),
+    (lambda: transition_matrices(0.1, -0.2), ValueError, "process_std must be >= 0"),
+    (lambda: scalar_steady_gain(-1.0, 1.0), ValueError, "q must be >= 0, got -1.0$"),
+    (lambda: scalar_steady_gain(1.0, 0.0), ValueError, "r must be > 0, got 0.0$"),
+    (lambda: scalar_steady_gain(1.0, -1.0), ValueError, "r must be > 0"),
+    (lambda: alpha_beta_gains(0.0, 0.2, 0.01), ValueError, "dt must be > 0"),
+    (lambda: alpha_beta_gains(-0.1, 0.2, 0.01), ValueError, "dt must be > 0"),
+    (lambda: alpha_beta_gains(0.1, -0.2, 0.01), ValueError, "process_std must be >= 0"),
+    (lambda: alpha_beta_gains(0.1, 0.2, 0.0), ValueError, "measurement_std must be > 0"),
+    (lambda: alpha_beta_gains(0.1, 0.2, -0.01), ValueError, "measurement_std must be > 0"),
+    (lambda: nees([np.nan, 0.0], np.eye(2)), ValueError, "errors must contain only finite"),
+    (lambda: nees([0.0, 0.0], np.full((2, 2), np.inf)), ValueError,
+     "covariances must contain only finite"),
+    (lambda: nees([1.0, 2.0], np.eye(3)), ValueError,
+     r"covariances must have shape \(2, 2\) for errors of shape \(2,\), got \(3, 3\)$"),
+    (lambda: nees(np.zeros((5, 2)), np.eye(2)), ValueError,
+     r"covariances must have shape \(5, 2, 2\) for errors of shape \(5, 2\), got \(2, 2\)$"),
+    (lambda: nees_bounds(0), ValueError, "dim must be an integer >= 1, got 0$"),
+    (lambda: nees_bounds(4, runs=0), ValueError, "runs must be an integer >= 1, got 0$"),
+    (lambda: nees_bounds(4, runs=2.0), TypeError, "runs must be an integer"),
+    (lambda: nees_bounds(4, confidence=0.0), ValueError, "confidence must be > 0"),
+    (lambda: nees_bounds(4, confidence=-0.5), ValueError, "confidence must be > 0"),
+    (lambda: nees_bounds(4, confidence=1.0), ValueError,
+     r"confidence must be in \(0, 1\), got 1\.0$"),
+    (lambda: nees_bounds(4, confidence=1.5), ValueError, r"confidence must be in \(0, 1\)"),
+])
+def test_the_filters_functions_refuse_bad_input_by_name(make, error, match):
+    with pytest.raises(error, match="^" + match):
+        make()
+
+
+def test_nees_bounds_are_the_chi_square_quantiles():
+    from scipy import stats
+
+    for dim, runs, confidence in [(1, 1, 0.95), (4, 1, 0.9), (4, 50, 0.99), (2, 3, 0.5)]:
+        want = stats.chi2.ppf([(1 - confidence) / 2, (1 + confidence) / 2], dim * runs) / runs
+        np.testing.assert_allclose(nees_bounds(dim, runs, confidence), want, rtol=1e-12)
+    assert nees_bounds(4) == nees_bounds(4, 1, 0.95)
+    assert scalar_steady_gain(0.0, 1.0) == 0.0             # nothing to follow: no gain
+
+
 # --- the closed loop ------------------------------------------------------------------
 
 @pytest.mark.parametrize("sigma", [0.0, 0.01])
