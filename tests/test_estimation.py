@@ -372,6 +372,9 @@ def test_the_filter_is_the_kalman_recursion_on_irregular_samples():
     with pytest.raises(ValueError, match=r"^t must increase between estimates, got 1\.8 "
                                          r"after 1\.800001$"):
         kf.estimate(1.8, np.zeros(8))
+    with pytest.raises(ValueError, match=r"^t must increase between estimates, got 1\.800001 "
+                                         r"after 1\.800001$"):
+        kf.estimate(1.8 + 1e-6, np.zeros(8))          # the same time twice
     kf.reset(None)
     assert kf.covariance is None and kf.history == []
     np.testing.assert_array_equal(kf.estimate(5.0, np.ones(8))[1], v0)   # it starts again
