@@ -8,6 +8,7 @@ the JIT cache. No timings are asserted.
 
 from __future__ import annotations
 
+import time
 import warnings
 
 import casadi as ca
@@ -19,11 +20,13 @@ from snaketutor import _jitcc
 from snaketutor.kinematics import relative_angles
 from snaketutor.model import kinematic_model, rk4_step
 from snaketutor.mpc import MPCSolveError, ShapeMPC
+from snaketutor.obstacles import Disc, link_clearances
 from snaketutor.paths import Circle, Sinusoid
 from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
 from snaketutor.solvers import BACKENDS
 from snaketutor.solvers.banded import check_linear_dynamics
-from snaketutor.solvers.ipm import solve_ipm
+from snaketutor.solvers.base import LimitMultipliers
+from snaketutor.solvers.ipm import BANDED_PARTS, IPMResult, limit_multipliers, solve_ipm
 from snaketutor.solvers.rti import RTIBackend
 
 CURRENT = np.array(PAPER_CURRENT)
@@ -393,3 +396,136 @@ def test_jit_works_where_the_cache_cannot_be_written(tmp_path, monkeypatch):
         assert blocker.read_text() == "" and list(tmp_path.iterdir()) == [blocker]
     finally:
         jit_mod.clear_caches()
+
+
+# ---- the structured interior point itself (fast: what mutation testing of ipm runs)
+
+def _perturbed(ocp, plan, scale=0.05, seed=1):
+    return ocp.to_x(plan.q) + scale * np.random.default_rng(seed).standard_normal(ocp.nx)
+
+
+def test_ipm_reports_every_iteration_and_the_time_of_each_part(ocp_and_point):
+    mpc, ocp, plan, q0 = ocp_and_point
+    trace, timings = [], {}
+    start = time.perf_counter()
+    res = solve_ipm(ocp, _perturbed(ocp, plan), q0, CURRENT, tol=1e-10, max_iter=60,
+                    trace=trace, timings=timings)
+    elapsed = time.perf_counter() - start
+    assert isinstance(res, IPMResult) and res.converged and res.status == "converged"
+    assert [t["iteration"] for t in trace] == list(range(res.iterations + 1))
+    assert set(trace[0]) == {"iteration", "dual", "primal", "mu", "min_slack", "max_sigma",
+                             "reg"}
+    assert trace[0]["reg"] == 0.0 and all(t["min_slack"] > 0 for t in trace)
+    assert all(t["max_sigma"] > 0 and t["mu"] > 0 for t in trace)
+    last = trace[-1]
+    assert res.kkt_error <= 1e-10 and max(last["primal"], last["mu"]) <= res.kkt_error
+    assert trace[0]["mu"] > 1e3 * last["mu"]                # the barrier was driven down
+    assert res.cost == pytest.approx(ocp.cost(res.x, q0, CURRENT), rel=1e-12)
+    assert res.cost == pytest.approx(plan.cost, rel=1e-7)   # ipopt's optimum, to its tol
+    # every part timed, and together no longer than the call
+    assert set(timings) == set(BANDED_PARTS) and all(v > 0 for v in timings.values())
+    assert sum(timings.values()) <= elapsed
+    assert res.z.shape == (ocp.n_limits,) and (res.z > 0).all()
+
+
+def test_ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates(ocp_and_point):
+    mpc, ocp, plan, q0 = ocp_and_point
+    x_bad = _perturbed(ocp, plan)
+    for max_iter in (0, 2):
+        res = solve_ipm(ocp, x_bad, q0, CURRENT, tol=1e-10, max_iter=max_iter)
+        assert (res.converged, res.status, res.iterations) == (False, "iteration limit",
+                                                               max_iter)
+        assert res.kkt_error > 1e-10 and np.isfinite(res.cost)
+    np.testing.assert_array_equal(solve_ipm(ocp, x_bad, q0, CURRENT, max_iter=0).x, x_bad)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                    # and without a numpy warning
+        res = solve_ipm(ocp, np.full(ocp.nx, np.nan), q0, CURRENT)
+    assert not res.converged and res.status == "nan or inf in the iterates"
+    assert res.iterations == 0 and not np.isfinite(res.kkt_error)
+
+
+def test_ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it(ocp_and_point):
+    """The QP of the real-time iteration built at the optimum x* with the exact Hessian has
+    x* as its solution (the NLP's KKT conditions at x* are the QP's)."""
+    mpc, ocp, plan, q0 = ocp_and_point
+    x_star = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, plan.multipliers.z, tol=1e-12).x
+    _, grad, band = ocp.evaluate(x_star, q0, CURRENT)
+    res = solve_ipm(ocp, _perturbed(ocp, plan, seed=4), q0, CURRENT, tol=1e-12, max_iter=80,
+                    model=(grad, band, x_star))
+    assert res.converged and np.isnan(res.cost)           # a QP's cost is not the NLP's
+    np.testing.assert_allclose(res.x, x_star, atol=1e-10)
+    # a Newton matrix that no multiple of the identity repairs is reported, not factorised
+    hopeless = np.zeros_like(band)
+    hopeless[::ocp.kd + 1] = -1e30
+    res = solve_ipm(ocp, x_star, q0, CURRENT, model=(grad, hopeless, x_star))
+    assert not res.converged
+    assert res.status == "the Newton matrix could not be made positive definite"
+
+
+@pytest.fixture(scope="module")
+def obstacle_problem():
+    """A disc beside the robot's tail at the paper's start: the margin's rows are active in
+    the first plan (solved cold, by ipopt)."""
+    disc = Disc((0.0, -0.7), 0.15)
+    mpc = ShapeMPC(Sinusoid(), obstacles=[disc], horizon=0.5, tol=1e-10)
+    q0 = paper_initial_state()
+    return mpc, disc, q0, mpc.solve(q0, current=CURRENT)
+
+
+def test_ipm_keeps_the_obstacle_margin_from_a_perturbed_start(obstacle_problem):
+    mpc, disc, q0, plan = obstacle_problem
+    ocp = mpc.backend.ocp
+    d_plan = link_clearances(plan.q[1:], [disc], 0.2)
+    assert d_plan.min() == pytest.approx(0.05, abs=1e-6)   # active in ipopt's plan
+    res = solve_ipm(ocp, _perturbed(ocp, plan, scale=0.02), q0, CURRENT, tol=1e-10,
+                    max_iter=80)
+    assert res.converged
+    np.testing.assert_allclose(res.x, ocp.to_x(plan.q), atol=1e-6)
+    qs, _ = ocp.to_plan(res.x, q0, CURRENT)
+    d = link_clearances(qs[1:], [disc], 0.2)
+    assert d.min() >= 0.05 - 1e-7
+    z_obstacles = res.z[ocp.n_limits:]                     # the rows' multipliers
+    assert z_obstacles.size > 0 and (z_obstacles > 0).all() and z_obstacles.max() > 1e-3
+    assert res.cost == pytest.approx(plan.cost, rel=1e-7)
+
+
+def test_a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt():
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5, tol=1e-10)
+    q = paper_initial_state()
+    first = mpc.solve(q, current=CURRENT)
+    assert first.status.solver == "ipopt"                  # a run's first solve is cold
+    q1 = rk4_step(kinematic_model, q, first.u[0], 0.1, CURRENT)
+    with mpc.backend.profiling():
+        plan = mpc.solve(q1, current=CURRENT)
+    st = plan.status
+    assert (st.success, st.solver, st.code) == (True, "ipm", "converged")
+    assert st.message == "the structured interior point converged"
+    assert st.iterations >= 1 and st.fallback_from is None and mpc.backend.fallbacks == 0
+    assert set(st.timings) == set(BANDED_PARTS)
+    assert 0 < sum(st.timings.values()) <= st.solve_time
+    q2 = rk4_step(kinematic_model, q1, plan.u[0], 0.1, CURRENT)
+    assert mpc.solve(q2, current=CURRENT).status.timings == {}   # outside profiling()
+    ref = ShapeMPC(Sinusoid(), horizon=0.5, solver="ipopt", tol=1e-10)
+    ref.solve(q, current=CURRENT)
+    want = ref.solve(q1, current=CURRENT)
+    np.testing.assert_allclose(plan.q, want.q, atol=1e-6)
+    np.testing.assert_allclose(plan.u, want.u, atol=1e-5)
+    assert plan.cost == pytest.approx(want.cost, rel=1e-8)
+
+
+def test_ipms_fallback_names_the_attempt_and_jit_is_reported():
+    mpc = ShapeMPC(Sinusoid(), horizon=0.5, ipm_max_iter=1, jit=False)
+    assert mpc.backend.jit is False
+    q = paper_initial_state()
+    mpc.solve(q, current=CURRENT)
+    plan = mpc.solve(q + 0.02, current=CURRENT)
+    attempt = plan.status.fallback_from
+    assert plan.success and plan.status.solver == "ipopt" and mpc.backend.fallbacks == 1
+    assert attempt.message == ("the structured interior point stopped (iteration limit after "
+                               "1 iterations)")
+    assert attempt.iterations == 1 and attempt.code == "iteration limit"
+    assert 0 < attempt.solve_time <= plan.status.solve_time
+    assert isinstance(plan.multipliers, LimitMultipliers)  # handed on in ipm's rows
+    with pytest.raises(TypeError, match="^multipliers must be LimitMultipliers or "
+                                        "NLPMultipliers, got float$"):
+        limit_multipliers(mpc.backend.ocp, None, 3.0)
