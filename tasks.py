@@ -208,7 +208,14 @@ MUTATION_TESTS = {
     "currents": ["tests/test_estimation.py"],
     "estimators": ["tests/test_loop.py", "tests/test_estimation.py"],
     "kalman": ["tests/test_estimation.py"],
-    "plants": ["tests/test_loop.py", "tests/test_estimation.py", "tests/test_dynamics.py"],
+    # the plants: test_loop (the kinematic plant) and test_dynamics' tests of the dynamic
+    # plant (not its closed loops and studies)
+    "plants": ["tests/test_loop.py", *(f"tests/test_dynamics.py::test_{name}" for name in (
+        "the_dynamic_plant_is_its_controller_and_robot_tick_by_tick",
+        "the_dynamic_plants_default_controller_and_its_refusals",
+        "a_diverging_low_level_loop_is_reported_not_carried_on",
+        "bad_plant_settings_are_named", "the_dynamic_plant_refuses_what_it_does_not_model",
+        "a_stiff_low_level_loop_makes_the_plant_kinematic"))],
     "dynamics": ["tests/test_dynamics.py"],
     # the structured interior point: test_backends' fast tests of it (its closed loops and
     # random scenarios take minutes a mutant)

@@ -408,3 +408,131 @@ def test_the_dynamic_explorer_and_its_static_companion(paper_pair):
     markup = closed_loop_static_explorer(runs, ("bandwidth", "force_scale"))
     assert markup.count("<input type='range'") == 1        # one slider: the bandwidth
     assert "bandwidth ω" in markup
+
+
+# ------------------------------------------------------------------ the dynamic plant, tick by tick
+
+
+def _plan(q0, q1, current):
+    """The two members of a plan the dynamic plant reads: its first two configurations and
+    the current it was made with."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(q=np.array([q0, q1, q1]), current=np.array(current))
+
+
+def _ticks_by_hand(robot, ctrl, rate, substeps, q, qd, q_ref0, v_ref, vc_hat, vc, n_c):
+    """The low-level loop written out with the public pieces: the computed torque at every
+    tick, held while SnakeDynamics.step integrates the true robot."""
+    qs, qds, forces = [q], [qd], []
+    for j in range(n_c):
+        tau = ctrl(q, qd, q_ref0 + (j / rate) * v_ref, v_ref, np.zeros(N + 2), vc_hat)
+        q, qd = robot.step(q, qd, tau, 1.0 / rate, vc, substeps=substeps)
+        qs.append(q)
+        qds.append(qd)
+        forces.append(tau)
+    return np.array(qs), np.array(qds), np.array(forces)
+
+
+def test_the_dynamic_plant_is_its_controller_and_robot_tick_by_tick(robot):
+    ctrl = ComputedTorque(robot, bandwidth=15.0, force_limit=20.0, torque_limit=5.0)
+    plant = DynamicPlant(robot, 0.1, PAPER_CURRENT, controller=ctrl, control_rate=50.0,
+                         substeps=3)
+    assert (plant.n_control, plant.n_links, plant.substeps, plant.control_rate) == (5, N, 3, 50)
+    assert plant.describe() == {"robot": robot.describe(), "controller": ctrl.describe(),
+                                "control_rate": 50.0, "substeps": 3}
+    assert plant.last_step is None and np.array_equal(plant.state, np.zeros(N + 2))
+    q0 = np.r_[0.1, -0.2, 0.05 * np.arange(N)]
+    qd0 = np.r_[0.05, 0.0, 0.02 * np.ones(N)]
+    plant.reset(q0, qdot0=qd0)
+    np.testing.assert_array_equal(plant.velocity, qd0)
+    y = plant.measure()
+    np.testing.assert_array_equal(y, q0)
+    assert y is not plant.state
+    vc_hat = np.array([-0.1, 0.05])
+    q1 = q0 + np.r_[0.03, 0.01, 0.02 * np.ones(N)]
+    plant.step(np.zeros(N + 2), _plan(q0, q1, vc_hat))       # the plan's first interval
+    v_ref = (q1 - q0) / 0.1
+    qs, qds, forces = _ticks_by_hand(robot, ctrl, 50.0, 3, q0, qd0, q0, v_ref, vc_hat,
+                                     np.array(PAPER_CURRENT), 5)
+    step = plant.last_step
+    np.testing.assert_allclose(step.forces, forces, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(step.q, qs, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(step.qdot, qds, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(plant.state, qs[-1], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(plant.velocity, qds[-1], rtol=1e-9, atol=1e-10)
+    q_ref = q0 + np.arange(6)[:, None] * 0.02 * v_ref
+    np.testing.assert_allclose(step.q_ref, q_ref, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(step.qdot_ref, np.tile(v_ref, (6, 1)), rtol=1e-12)
+    np.testing.assert_allclose(step.tracking_error, qs[-1] - q1, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(step.velocity_error, qds[-1] - v_ref, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(step.max_tracking_error, np.abs(qs - q_ref).max(axis=0),
+                               rtol=1e-9, atol=1e-12)
+    at_limit = np.abs(forces) >= ctrl.limits * (1 - 1e-9)
+    assert 0 < at_limit.mean() < 1 and step.saturated == pytest.approx(at_limit.mean())
+    # without a plan (a failed solve): from where it is, u plus the last plan's current
+    u = np.r_[0.2, -0.1, 0.1 * np.ones(N)]
+    q, qd = plant.state.copy(), plant.velocity.copy()
+    plant.step(u, None)
+    v_ref = u + np.r_[vc_hat, np.zeros(N)]
+    qs, _, forces = _ticks_by_hand(robot, ctrl, 50.0, 3, q, qd, q, v_ref, vc_hat,
+                                   np.array(PAPER_CURRENT), 5)
+    np.testing.assert_allclose(plant.last_step.forces, forces, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(plant.state, qs[-1], rtol=1e-9, atol=1e-12)
+    # reset forgets the plan's current, the last step and the velocity
+    plant.reset(q0)
+    assert plant.last_step is None and np.array_equal(plant.velocity, np.zeros(N + 2))
+    plant.step(u, None)
+    qs, _, _ = _ticks_by_hand(robot, ctrl, 50.0, 3, q0, np.zeros(N + 2), q0, u,
+                              np.zeros(2), np.array(PAPER_CURRENT), 5)
+    np.testing.assert_allclose(plant.state, qs[-1], rtol=1e-9, atol=1e-12)
+
+
+def test_the_dynamic_plants_default_controller_and_its_refusals(robot):
+    plant = DynamicPlant(robot, 0.1, PAPER_CURRENT)
+    assert isinstance(plant.controller, ComputedTorque) and plant.controller.model is robot
+    assert plant.controller.describe() == ComputedTorque(robot).describe()
+    assert (plant.n_control, plant.substeps, plant.dt) == (10, 2, 0.1)
+    np.testing.assert_array_equal(plant.current, PAPER_CURRENT)
+    assert DynamicPlant(robot, 0.1, PAPER_CURRENT, control_rate=10.0).n_control == 1
+    assert DynamicPlant(robot, 0.3, PAPER_CURRENT, control_rate=10.0).n_control == 3
+    for kwargs, error, match in [
+            (dict(robot="robot"), TypeError, "robot must be a SnakeDynamics, got str$"),
+            (dict(dt=0.0), ValueError, "dt must be > 0, got 0.0$"),
+            (dict(current=(1.0,)), ValueError, r"current must be \(V_cx, V_cy\)"),
+            (dict(controller="pd"), TypeError, "controller must be a ComputedTorque, got str$"),
+            (dict(controller=ComputedTorque(SnakeDynamics(n_links=4))), ValueError,
+             "controller must be built for 6 links, got a model of 4$"),
+            (dict(control_rate=0.0), ValueError, "control_rate must be > 0"),
+            (dict(control_rate=15.0), ValueError,
+             r"control_rate must make dt \* control_rate a whole number of controller ticks "
+             r"per sample, got 15 Hz with dt = 0\.1 s \(1\.5 ticks\)$"),
+            (dict(control_rate=5.0), ValueError, r".*\(0\.5 ticks\)$"),
+            (dict(control_rate=1000.0001), ValueError, r".*\(100 ticks\)$"),
+            (dict(substeps=0), ValueError, "substeps must be an integer >= 1, got 0$"),
+            (dict(substeps=2.0), TypeError, "substeps must be an integer")]:
+        with pytest.raises(error, match="^" + match):
+            DynamicPlant(**{"robot": robot, "dt": 0.1, "current": PAPER_CURRENT, **kwargs})
+    for args, match in [((np.zeros(3),), r"^q0 must have length n_links \+ 2 = 8"),
+                        ((np.zeros(8), np.zeros(3)), r"^qdot0 must have length n_links \+ 2")]:
+        with pytest.raises(ValueError, match=match):
+            plant.reset(*args)
+    plant.reset(np.zeros(N + 2))
+    with pytest.raises(ValueError, match=r"^u must have length n_links \+ 2 = 8"):
+        plant.step(np.zeros(3))
+
+
+def test_a_diverging_low_level_loop_is_reported_not_carried_on(robot):
+    wild = ComputedTorque(robot, bandwidth=1e4, force_limit=1e9, torque_limit=1e9)
+    plant = DynamicPlant(robot, 0.1, PAPER_CURRENT, controller=wild, control_rate=10.0,
+                         substeps=1)
+    plant.reset(np.zeros(N + 2))
+    with pytest.raises(FloatingPointError, match="^the dynamic plant's state is no longer "
+                                                 r"finite \(the controller's gains are too "
+                                                 r"high for its rate\?\)$"):
+        with np.errstate(all="ignore"):
+            for _ in range(5):
+                last = plant.state.copy()
+                plant.step(np.ones(N + 2))
+    np.testing.assert_array_equal(plant.state, last)              # not carried on
+    assert np.all(np.isfinite(plant.state))

@@ -378,3 +378,89 @@ def test_every_estimator_names_a_bad_current(cls):
         cls((1.0, 2.0, 3.0))
     with pytest.raises(ValueError, match=r"^current\(t\) must return a finite pair"):
         cls(lambda t: (np.nan, 0.0))
+
+
+# ---- the kinematic plant, member by member
+
+def test_the_kinematic_plant_reads_as_built_and_starts_at_rest_at_zero():
+    plant = KinematicPlant(4, 0.25, (0.1, -0.3))
+    assert (plant.n_links, plant.dt, plant.measurement_noise, plant.seed) == (4, 0.25, 0.0, 0)
+    np.testing.assert_array_equal(plant.current, [0.1, -0.3])
+    assert plant.t == 0.0 and np.array_equal(plant.state, np.zeros(6))   # before any reset
+    np.testing.assert_array_equal(plant.measure(), np.zeros(6))           # exact by default
+    q0 = np.arange(6.0)
+    plant.reset(q0)
+    q0[0] = 99.0                                   # the plant keeps its own copy
+    np.testing.assert_array_equal(plant.state, np.arange(6.0))
+    for k in range(1, 4):
+        plant.step(np.zeros(6))
+        assert plant.t == k * 0.25
+    plant.reset(np.zeros(6))
+    assert plant.t == 0.0
+    truth = plant.true_current()
+    truth[0] = 5.0                                 # a copy, not the plant's current
+    np.testing.assert_array_equal(plant.true_current(3.0), [0.1, -0.3])
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    (dict(n_links=1), ValueError, "n_links must be an integer >= 2, got 1$"),
+    (dict(n_links=6.0), TypeError, "n_links must be an integer"),
+    (dict(dt=0.0), ValueError, "dt must be > 0, got 0.0$"),
+    (dict(dt=-0.1), ValueError, "dt must be > 0"),
+    (dict(current=(1.0, 2.0, 3.0)), ValueError, r"current must be \(V_cx, V_cy\)"),
+    (dict(current=lambda t: (1.0,)), ValueError, r"current\(t\) must return a pair"),
+    (dict(measurement_noise=-0.01), ValueError, "measurement_noise must be >= 0"),
+    (dict(measurement_noise="1cm"), TypeError, "measurement_noise must be a real number"),
+    (dict(seed=-1), ValueError, "seed must be an integer >= 0, got -1$"),
+    (dict(seed=0.5), TypeError, "seed must be an integer"),
+])
+def test_the_kinematic_plant_refuses_bad_settings_by_name(kwargs, error, match):
+    with pytest.raises(error, match="^" + match):
+        KinematicPlant(**{"n_links": 6, "dt": 0.1, "current": CURRENT, **kwargs})
+
+
+def test_the_plants_noise_is_its_own_seeded_stream_on_p_only():
+    from snaketutor.plants import NOISE_STREAM
+
+    q0 = np.r_[0.3, -0.4, 0.1 * np.arange(6)]
+    plant = KinematicPlant(6, 0.1, CURRENT, measurement_noise=0.02, seed=7)
+    before = plant.measure()                       # seeded from the start, reset or not
+    plant.reset(q0)
+    rng = np.random.default_rng((7, NOISE_STREAM))
+    for _ in range(3):
+        y = plant.measure()
+        np.testing.assert_array_equal(y[:2], q0[:2] + rng.normal(0.0, 0.02, 2))
+        np.testing.assert_array_equal(y[2:], q0[2:])
+    np.testing.assert_array_equal(before[:2], np.random.default_rng((7, NOISE_STREAM)).normal(
+        0.0, 0.02, 2))
+    assert plant.measure() is not plant.state
+
+
+def test_a_time_varying_current_is_integrated_exactly_for_cubics():
+    """q(t + delta) = q + delta u + int V_c dt, the integral by two Gauss nodes: exact for
+    a current cubic in t, and the current is evaluated at the plant's own time."""
+    a, b, c, d = np.array([0.1, -0.2]), np.array([0.3, 0.05]), np.array([-0.4, 0.2]), \
+        np.array([0.25, -0.1])
+
+    def cubic(t):
+        return a + b * t + c * t ** 2 + d * t ** 3
+
+    def integral(t0, t1):
+        return sum(k * (t1 ** (n + 1) - t0 ** (n + 1)) / (n + 1)
+                   for n, k in enumerate((a, b, c, d)))
+
+    plant = KinematicPlant(2, 0.5, cubic)
+    q = np.array([1.0, 2.0, 0.3, -0.1])
+    plant.reset(q)
+    u = np.array([0.2, -0.1, 0.05, 0.4])
+    for k in range(3):
+        t0 = 0.5 * k
+        q = q + 0.5 * u + np.r_[integral(t0, t0 + 0.5), 0.0, 0.0]
+        np.testing.assert_allclose(plant.step(u), q, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(plant.true_current(), cubic(t0 + 0.5), rtol=1e-15)
+    np.testing.assert_allclose(plant.true_current(0.2), cubic(0.2), rtol=1e-15)
+    for bad, match in [(np.zeros(3), r"^u must have length n_links \+ 2 = 4, got shape "
+                                     r"\(3,\)$"),
+                       ([np.nan] * 4, "^u must contain only finite")]:
+        with pytest.raises(ValueError, match=match):
+            plant.step(bad)
