@@ -216,7 +216,10 @@ MUTATION_TESTS = {
         "a_diverging_low_level_loop_is_reported_not_carried_on",
         "bad_plant_settings_are_named", "the_dynamic_plant_refuses_what_it_does_not_model",
         "a_stiff_low_level_loop_makes_the_plant_kinematic"))],
-    "dynamics": ["tests/test_dynamics.py"],
+    # the dynamics: test_dynamics without its closed loops, study and explorer (plants',
+    # simulation's and the widgets' business, minutes a mutant)
+    "dynamics": ["tests/test_dynamics.py", "-k", "not (dynamic_loop_follows or "
+                 "dynamic_result_saves or gap_study or dynamic_explorer)"],
     # the structured interior point: test_backends' fast tests of it (its closed loops and
     # random scenarios take minutes a mutant)
     "solvers/ipm": [f"tests/test_backends.py::test_{name}" for name in (
