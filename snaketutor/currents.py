@@ -163,7 +163,8 @@ class RandomWalkCurrent:
     dt : float
         [s] the interval over which each ``a_k`` is held (the loop's delta).
     duration : float
-        [s] how long the walk is drawn; after it the current stays at its last value.
+        [s] how long the walk is drawn (in whole intervals, the last one reaching it); from
+        then on the current stays at its last value.
     start : (float, float)
         ``V_0`` [m/s], default the paper's current.
     seed : int
@@ -180,9 +181,9 @@ class RandomWalkCurrent:
         self.duration = check_real("duration", duration, positive=True)
         self.start = _pair("start", start)
         self.seed = check_int("seed", seed, minimum=0)
-        with using(limits):
+        with using(limits):     # the intervals that cover the duration
             n = check_limit("max_random_walk_steps", "duration",
-                            int(math.ceil(self.duration / self.dt - 1e-9)) + 1,
+                            int(math.ceil(self.duration / self.dt - 1e-9)),
                             what="duration / dt intervals")
         rng = np.random.default_rng(self.seed)
         self._a = rng.normal(0.0, self.process_std, (n, 2))
