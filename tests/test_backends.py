@@ -488,7 +488,8 @@ def test_ipm_keeps_the_obstacle_margin_from_a_perturbed_start(obstacle_problem):
     mpc, disc, q0, plan = obstacle_problem
     ocp = mpc.backend.ocp
     d_plan = link_clearances(plan.q[1:], [disc], 0.2)
-    assert d_plan.min() == pytest.approx(0.05, abs=1e-6)   # active in ipopt's plan
+    assert d_plan.min() >= 0.05 - 1e-6                     # the margin kept at the samples
+    assert mpc.constraint_report(plan, q0).active_obstacles   # and active in ipopt's plan
     res = solve_ipm(ocp, _perturbed(ocp, plan, scale=0.02), q0, CURRENT, tol=1e-10,
                     max_iter=80)
     assert res.converged

@@ -118,11 +118,11 @@ def test_obstacles_are_refused_by_count_rows_and_file_size(tmp_path):
 
 def test_a_random_walk_is_refused_before_it_is_drawn():
     refused(lambda: RandomWalkCurrent(dt=1e-6, duration=1e6), "duration",
-            "1000000000001", "max_random_walk_steps = 1000000")
+            "1000000000000", "max_random_walk_steps = 1000000")
 
 
 def test_a_limit_is_raised_per_call_for_a_block_and_for_the_process(mpc, monkeypatch):
-    walk = dict(dt=0.01, duration=20_000.0)                       # 2 000 001 intervals
+    walk = dict(dt=0.01, duration=20_000.0)                       # 2 000 000 intervals
     with pytest.raises(ValueError, match="max_random_walk_steps"):
         RandomWalkCurrent(**walk)
     more = Limits(max_random_walk_steps=3_000_000)

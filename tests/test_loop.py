@@ -285,7 +285,7 @@ def test_the_protocol_refusal_names_every_member_and_the_type():
 
 def test_run_and_lockstep_refuse_a_progress_that_is_not_callable_before_any_step():
     loop = ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
-    message = r"^progress must be None or a callable progress\(done, total\), got int$"
+    message = r"^progress must be None or a callable progress\(done, total\), got 42 \(int\)$"
     with pytest.raises(TypeError, match=message):
         loop.run(2, progress=42)
     with pytest.raises(TypeError, match=message):

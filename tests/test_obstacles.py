@@ -511,9 +511,12 @@ def test_a_disc_is_stored_as_floats_and_refuses_a_scalar_centre():
     assert d.to_dict() == {"center": [1.0, 2.0], "radius": 1.0}
     assert repr(d) == "Disc(center=(1.0, 2.0), radius=1.0)"
     assert d.describe() == "disc at (1.00, 2.00) m of radius 1.00 m"
-    for center in (1.0, [[0.0, 0.0]]):
-        with pytest.raises(TypeError, match=r"^center must be a pair \(x, y\) of finite "
-                                            r"numbers \[m\]"):
+    with pytest.raises(TypeError, match=r"^center must be a pair \(x, y\) of finite "
+                                        r"numbers \[m\]"):
+        Disc("ab", 1.0)
+    for center, shape in ((1.0, r"\(\)"), ([[0.0, 0.0]], r"\(1, 2\)")):
+        with pytest.raises(ValueError, match=r"^center must be a pair \(x, y\) \[m\], got "
+                                             r"shape " + shape):
             Disc(center, 1.0)
 
 

@@ -113,7 +113,7 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     return fig
 
 
-@checked(results="result_map")
+@checked(results="result_map", per_interval="count", mark_samples="flag")
 def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
                         per_interval: int = 10, mark_samples: bool = False):
     """Each run's exact clearance (the smallest over links and discs) against time, along the
