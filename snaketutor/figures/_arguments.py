@@ -19,6 +19,7 @@ from .._validation import (
     as_finite_array,
     check_axes,
     check_callable,
+    check_chain,
     check_figsize,
     check_instance,
     check_int,
@@ -198,9 +199,12 @@ def _gain(name, value):
 
 
 def _direction(name, value):
-    if isinstance(value, bool) or value not in (1, -1):
-        raise ValueError(f"{name} must be +1 or -1 (the direction of travel in (9)), got "
-                         f"{value!r}")
+    from ..guidance import check_direction
+
+    try:
+        check_direction(value)
+    except (TypeError, ValueError) as exc:
+        raise type(exc)(str(exc).replace("h must", f"{name} must", 1)) from None
 
 
 def _directions(name, value):
@@ -256,6 +260,10 @@ def _frames(name, value):
 
 def _links(name, value):
     check_links(name, value)
+
+
+def _chain(name, value):
+    check_chain(name, value)
 
 
 def _callable_any(name, value):
@@ -330,7 +338,7 @@ KINDS = {
     "array3": _shaped(3), "points": _shaped(2, 2), "configuration": _configuration,
     "configurations": _configurations, "pair": _pair, "interval": _interval,
     "times": _times, "reals": _reals, "positives": _positives, "nonnegs": _nonnegs,
-    "texts": _texts, "links": _links, "links_seq": _links_seq, "gain": _gain,
+    "texts": _texts, "links": _links, "chain": _chain, "links_seq": _links_seq, "gain": _gain,
     "direction": _direction, "directions": _directions, "uid": _uid, "pixels": _pixels,
     "fontsize": _fontsize, "linewidth": _linewidth, "alpha": _alpha, "loc": _loc,
     "levels": _levels, "resolution": _resolution, "frames": _frames,
@@ -379,7 +387,7 @@ ARGUMENTS = {
     "linear_rate_limit": "positive", "linewidth": "linewidth", "live": "rows",
     "live_label": "text", "margin": "nonneg", "mark_com": "flag", "mark_head": "flag",
     "max_frames": "frames", "max_width_px": "pixels", "min_width": "nonneg",
-    "multipliers": "array3", "n": "links", "ncols": "count", "nees_by_label": "mapping",
+    "multipliers": "array3", "n": "chain", "ncols": "count", "nees_by_label": "mapping",
     "noises": "nonnegs", "obstacle_names": "texts", "obstacles": "obstacles", "p": "pair",
     "pad": "nonneg", "panel_size": "figsize", "paper": "mapping", "paper_value": "positive",
     "path": "path", "paths": "mapping", "pattern": "matrix", "phase": "real",

@@ -78,7 +78,7 @@ def _error_unit(result) -> str:
     return "[unit of Φ]"
 
 
-@checked()
+@checked(result="own")
 def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     """Sample indices nearest to ``times`` [s] (those inside the run only).
 
@@ -88,6 +88,9 @@ def snapshot_indices(result, times=SNAPSHOT_TIMES) -> list[int]:
     >>> snapshot_indices(SimpleNamespace(t=np.arange(0, 15.05, 0.1)), (3, 6, 20))
     [30, 60]
     """
+    if isinstance(result, type) or not hasattr(result, "t"):
+        raise TypeError(f"result must be a SimulationResult (or anything with its sample times "
+                        f"t), got {type(result).__name__}")
     t = np.asarray(result.t, dtype=float)
     out = []
     for s in times:

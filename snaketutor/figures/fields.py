@@ -142,7 +142,7 @@ def draw_guidance_field(ax, path: Path, k: float, h: float, *, window=PATH_WINDO
 _DECOMPOSITION_COLORS = {"tangential": "tab:blue", "normal": "tab:orange", "field": "k"}
 
 
-@checked(ax="axes?")
+@checked(ax="axes?", annotate="index?")
 def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
                                 window=PATH_WINDOW, levels=None, arrow_scale=None,
                                 annotate: int | None = 0, fontsize: float = 10.0,

@@ -25,7 +25,6 @@ import numpy as np
 from .._validation import (
     as_finite_array,
     check_flag,
-    check_instance,
     check_real,
     check_sequence,
 )
@@ -353,7 +352,10 @@ of :data:`ERROR_DEFINITIONS`, which names some of its cells (``mean_abs`` is
 
 
 def _reading(name: str, value) -> Reading:
-    return check_instance(name, value, Reading, "a Reading")
+    if isinstance(value, type) or not isinstance(value, Reading):
+        raise ValueError(f"readings must be a non-empty sequence of Reading objects; {name} is "
+                         f"{value!r}"[:200])
+    return value
 
 
 def reading_values(result: SimulationResult, readings=READING_GRID, *,

@@ -346,9 +346,12 @@ def horizon_sweep(solvers=SWEEP_SOLVERS, horizons=SWEEP_HORIZONS, *, dt: float =
     chosen = _variants(solvers, "solvers")
     steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
     dt = check_real("dt", dt, positive=True)
-    horizons = tuple(check_sequence("horizons", horizons,
-                                    lambda name, h: check_real(name, h, positive=True),
-                                    item="horizon"))
+    try:
+        horizons = tuple(check_sequence("horizons", horizons,
+                                        lambda name, h: check_real(name, h, positive=True),
+                                        item="horizon"))
+    except TypeError:
+        raise TypeError(f"horizons must be a sequence of numbers [s], got {horizons!r}") from None
     for i, h in enumerate(horizons):
         try:
             ShapeMPC.settings_for(horizon=h, dt=dt)    # each a positive multiple of dt

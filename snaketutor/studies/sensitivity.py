@@ -34,6 +34,7 @@ from ..mpc import MPCSettings, ShapeMPC
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import SimulationResult, simulate
 from .readings import error_definitions, window
+from .table1 import check_settings
 
 __all__ = ["Variant", "SENSITIVITY_VARIANTS", "SensitivityRow", "SensitivityStudy",
            "sensitivity", "PENALTY_VARIANTS", "PenaltyRow", "current_penalty", "penalty_ratio"]
@@ -200,6 +201,8 @@ def sensitivity(progress=None, *, duration: float = PAPER_DURATION, durations=(1
     durations = check_sequence("durations", durations,
                                lambda name, d: check_real(name, d, positive=True), minimum=0)
     variants = check_sequence("variants", variants, _variant, minimum=0)
+    for v in variants:
+        check_settings(v.settings)
     if transient >= min([duration] + durations):
         raise ValueError(f"transient = {transient} s must be shorter than every duration")
     long_duration = max([duration] + durations)
@@ -366,6 +369,8 @@ def current_penalty(progress=None, *, variants=PENALTY_VARIANTS, duration: float
     duration = check_real("duration", duration, positive=True)
     horizon = check_real("horizon", horizon, positive=True)
     variants = check_sequence("variants", variants, _variant)
+    for v in variants:
+        check_settings(v.settings)
     reuse = check_sequence("reuse", reuse, lambda name, r: check_instance(
         name, r, SimulationResult, "a SimulationResult"), minimum=0)
     path = str(paper_path().expr)
