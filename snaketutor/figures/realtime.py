@@ -230,7 +230,7 @@ def horizon_sweep_figure(sweep, paper=None, *, figsize=(7.0, 4.8)):
     return fig
 
 
-@checked(cases="sampling_cases")
+@checked(cases="own")
 def sampling_figure(cases, *, figsize=(7.0, 6.0)):
     """The sampling study: the link error on the common grid, the solve time and the load.
 
