@@ -171,9 +171,10 @@ def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = 
 
 
 def as_finite_array(name: str, value, *, last_dim: int | None = None,
-                    maximum: float = MAX_MAGNITUDE) -> np.ndarray:
+                    maximum: float = MAX_MAGNITUDE, finite: bool = True) -> np.ndarray:
     """Convert ``value`` to a float array, refusing non-numeric, complex, ragged and non-finite
-    entries and entries larger than ``maximum`` in magnitude.
+    entries and entries larger than ``maximum`` in magnitude (with ``finite=False`` nan and inf
+    are kept: for arguments that document them as ignored).
 
     With ``last_dim`` the array must have at least one axis whose last length is ``last_dim``.
     """
@@ -199,11 +200,12 @@ def as_finite_array(name: str, value, *, last_dim: int | None = None,
         raise ValueError(
             f"{name} must have length {last_dim} along its last axis, got shape {arr.shape}"
         )
-    if not np.all(np.isfinite(arr)):
+    if finite and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must contain only finite values (no nan or inf)")
-    if arr.size and np.abs(arr).max() > maximum:
+    kept = arr if finite else arr[np.isfinite(arr)]
+    if kept.size and np.abs(kept).max() > maximum:
         raise ValueError(f"{name} must contain values of at most {maximum:g} in magnitude, got "
-                         f"{_beyond(np.abs(arr).max(), maximum)}")
+                         f"{_beyond(np.abs(kept).max(), maximum)}")
     return arr
 
 

@@ -728,6 +728,8 @@ SPECS.update({
     "guidance_window.aspect": Spec(lambda: 4 / 3, none_ok=True),
     "kinematics_static_explorer.l": Spec(lambda: (0.2,)),
     "fontsize": Spec(lambda: 10.0), "zorder": Spec(lambda: 1.0),
+    **{name: Spec(lambda: "a label", none_ok=True) for name in (
+        "y_label", "u_label", "value_label", "lam_label", "recorded_label", "live_label")},
     "draw_limit_multipliers.steps": Spec(lambda: False),
     # widgets
     "render_into.out": Spec(lambda: _mod("ipywidgets").Output()),
@@ -786,6 +788,7 @@ SPECS.update({
     "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
     "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
     "check_result.name": Spec(lambda: "result"),
+    "check_result.dynamic": Spec(lambda: False),
     # the command line
     "main.argv": Spec(lambda: ["simulate", "--help"], none_ok=True, category="any"),
     "main.stdout": Spec(lambda: io.StringIO(), none_ok=True),
@@ -983,6 +986,12 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("snaketutor.solvers.base.Backend", "*", "*"):
         "skip: an abstract base class (never instantiated); every back-end built on it is "
         "audited",
+    ("snaketutor.figures.fields.guidance_window", "points", "nan"):
+        "non-finite points are ignored (documented)",
+    ("snaketutor.figures.fields.guidance_window", "points", "inf"):
+        "non-finite points are ignored (documented)",
+    ("snaketutor.figures.mpc_intro.draw_sparsity", "pattern", "bool"):
+        "a boolean array of the structural nonzeros (documented)",
     ("*", "obstacles", "none"):
         "None means no obstacles (check_obstacles documents it): an empty field",
     ("snaketutor.loop.Plant*", "*", "*"): "skip: a protocol, not an implementation",

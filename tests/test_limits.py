@@ -76,7 +76,8 @@ def test_links_are_refused_before_anything_is_built():
     msg = refused(lambda: MPCSettings(n_links=100000), "n_links = 100000", "max_links = 20")
     assert msg.startswith("n_links")
     refused(lambda: ShapeMPC(Sinusoid(), n_links=100000), "n_links = 100000")
-    refused(lambda: k_matrix(100000), "n = 100000", "max_links")
+    refused(lambda: k_matrix(100000), "n: n x n matrix entries = 10000000000",
+            "max_grid_points = 1000000")
 
 
 def test_horizon_steps_are_refused_before_anything_is_built():

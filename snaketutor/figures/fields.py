@@ -423,7 +423,11 @@ def guidance_window(path: Path, points, *, reach: float = 1.5, pad: float = 0.4,
     pad = check_real("pad", pad, nonnegative=True)
     if aspect is not None:
         aspect = check_real("aspect", aspect, positive=True)
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = as_finite_array("points", points, finite=False)   # non-finite ones are ignored
+    if pts.ndim == 0 or pts.shape[-1] != 2:
+        raise ValueError(f"points must have shape (..., 2), points (x, y) [m], got shape "
+                         f"{pts.shape}")
+    pts = pts.reshape(-1, 2)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if not len(pts):
         raise ValueError("points must hold at least one finite point (x, y)")

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import as_finite_array, check_int, check_real
 from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, link_positions
 from ..model import current_vector
@@ -187,7 +187,10 @@ def draw_sparsity(ax, pattern, *, title: str | None = None, color: str = "tab:bl
     from matplotlib.colors import ListedColormap
     from matplotlib.ticker import MaxNLocator
 
-    nonzero = np.asarray(pattern) != 0
+    if isinstance(pattern, np.ndarray) and pattern.dtype == bool:
+        nonzero = pattern                      # the structural nonzeros, given as booleans
+    else:
+        nonzero = as_finite_array("pattern", pattern) != 0
     if nonzero.ndim != 2:
         raise ValueError(f"pattern must be a 2-D array, got shape {nonzero.shape}")
     m, n = nonzero.shape

@@ -108,9 +108,16 @@ def ladder_figure(recorded, live=None, *, recorded_label="recorded", live_label=
     -------
     matplotlib Figure
     """
+    for name, rows in (("recorded", recorded), ("live", live)):
+        if (rows is not None or name == "recorded") and (isinstance(
+                rows, (str, bytes, dict)) or not hasattr(rows, "__iter__")):
+            raise TypeError(f"{name} must be rows of snaketutor.studies.realtime.ladder(), got "
+                            f"{type(rows).__name__}")
     recorded = list(recorded)
     if not recorded or not all(isinstance(r, dict) and "median_ms" in r for r in recorded):
         raise TypeError("recorded must be rows of snaketutor.studies.realtime.ladder()")
+    if live is not None and not all(isinstance(r, dict) and "median_ms" in r for r in live):
+        raise TypeError("live must be rows of snaketutor.studies.realtime.ladder()")
     live_by = {r["variant"]: r for r in (live or [])}
     names = [r["variant"] for r in recorded]
     y = np.arange(len(names))[::-1]
@@ -243,6 +250,9 @@ def sampling_figure(cases, *, figsize=(7.0, 6.0)):
     matplotlib Figure
     """
 
+    if isinstance(cases, (str, bytes, dict)) or not hasattr(cases, "__iter__"):
+        raise TypeError(f"cases must be a non-empty list of SamplingCase objects, got "
+                        f"{type(cases).__name__}")
     cases = list(cases)
     if not cases or not all(isinstance(c, SamplingCase) for c in cases):
         raise TypeError("cases must be a non-empty list of SamplingCase objects "

@@ -24,7 +24,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .._validation import check_chain, check_int, check_real
+from .._validation import as_finite_array, check_chain, check_int, check_real
 from ..kinematics import link_ends, link_positions, link_velocities, n_links_of
 from ._arguments import checked
 
@@ -271,7 +271,7 @@ def draw_corridor(ax, centre_xy, half_width: float, *, color="0.6", margin: floa
         Half the corridor's width [m].
     """
     half_width = check_real("half_width", half_width, positive=True)
-    c = np.asarray(centre_xy, dtype=float)
+    c = as_finite_array("centre_xy", centre_xy)
     if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] < 3:
         raise ValueError(f"centre_xy must have shape (M, 2) with M >= 3, got {c.shape}")
     t = np.gradient(c, axis=0)

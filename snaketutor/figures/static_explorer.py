@@ -999,7 +999,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                        default=preferred if preferred in values else None)
 
     controls = [
-        control("n_links", "links N", [check_chain("n_links", n) for n in n_links], 6,
+        control("n_links", "links N", check_sequence("n_links", n_links, check_chain), 6,
                 "", int),
         control("l", "half-length l", [check_real("l", v, positive=True) for v in l], 0.2,
                 " m"),
