@@ -220,20 +220,10 @@ MUTATION_TESTS = {
     # simulation's and the widgets' business, minutes a mutant)
     "dynamics": ["tests/test_dynamics.py", "-k", "not (dynamic_loop_follows or "
                  "dynamic_result_saves or gap_study or dynamic_explorer)"],
-    # the structured interior point: test_backends' fast tests of it (its closed loops and
-    # random scenarios take minutes a mutant)
-    "solvers/ipm": [f"tests/test_backends.py::test_{name}" for name in (
-        "ipm_reports_every_iteration_and_the_time_of_each_part",
-        "ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates",
-        "ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it",
-        "ipm_keeps_the_obstacle_margin_from_a_perturbed_start",
-        "a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt",
-        "ipms_fallback_names_the_attempt_and_jit_is_reported",
-        "ipm_from_the_optimum_stays_and_from_a_perturbed_start_returns",
-        "ipm_falls_back_to_ipopt_and_says_so",
-        "a_failure_of_ipm_and_its_fallback_is_explained_in_words",
-        "ipm_on_another_path_and_robot_size",
-        "backend_list_names_the_default_first")],
+    # the structured interior point: test_backends' tests of it by name, not the closed loops
+    # and random scenarios that compare every back-end (minutes a mutant), nor hpipm's
+    "solvers/ipm": ["tests/test_backends.py", "-k",
+                    "ipm and not (closed_loop or random_scenarios or hpipm)"],
 }
 MUTATE_DEFAULT = ("kinematics", "symbolic", "paths", "expressions", "guidance", "model",
                   "shape_metrics", "obstacles")

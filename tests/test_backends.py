@@ -26,7 +26,13 @@ from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_init
 from snaketutor.solvers import BACKENDS
 from snaketutor.solvers.banded import check_linear_dynamics
 from snaketutor.solvers.base import LimitMultipliers
-from snaketutor.solvers.ipm import BANDED_PARTS, IPMResult, limit_multipliers, solve_ipm
+from snaketutor.solvers.ipm import (
+    BANDED_PARTS,
+    IpmBackend,
+    IPMResult,
+    limit_multipliers,
+    solve_ipm,
+)
 from snaketutor.solvers.rti import RTIBackend
 
 CURRENT = np.array(PAPER_CURRENT)
@@ -426,6 +432,55 @@ def test_ipm_reports_every_iteration_and_the_time_of_each_part(ocp_and_point):
     assert set(timings) == set(BANDED_PARTS) and all(v > 0 for v in timings.values())
     assert sum(timings.values()) <= elapsed
     assert res.z.shape == (ocp.n_limits,) and (res.z > 0).all()
+    # the error it stops on is the largest of the scaled dual residual, primal residual, mu
+    grad = ocp.evaluate(res.x, q0, CURRENT)[1]
+    assert res.kkt_error == pytest.approx(max(last["dual"] / max(1.0, np.abs(grad).max()),
+                                              last["primal"], last["mu"]), rel=1e-12)
+    # the times are added to what the dict already holds
+    held = dict.fromkeys(BANDED_PARTS, 100.0)
+    start = time.perf_counter()
+    solve_ipm(ocp, _perturbed(ocp, plan), q0, CURRENT, tol=1e-10, max_iter=60, timings=held)
+    elapsed = time.perf_counter() - start
+    assert all(v > 100.0 for v in held.values()) and sum(held.values()) - 400.0 <= elapsed
+
+
+def _slacks(ocp, x, q0):
+    """The limits' slacks ``G x + h`` at ``x``, raised to the solver's least slack 1e-6."""
+    return np.maximum(ocp.G @ x + ocp.limit_offsets(q0, CURRENT), 1e-6)
+
+
+def test_ipm_starts_its_multipliers_as_documented(ocp_and_point):
+    """z = 1e-4 / s by default, a given z raised to 1e-10 and to mu_floor / s."""
+    mpc, ocp, plan, q0 = ocp_and_point
+    x = _perturbed(ocp, plan)
+    s = _slacks(ocp, x, q0)
+    for z, mu_floor, z_start in [
+            (None, 1e-9, 1e-4 / s),
+            (np.zeros(ocp.n_limits), 1e-9, np.maximum(1e-10, 1e-9 / s)),
+            (np.zeros(ocp.n_limits), 0.0, np.full(ocp.n_limits, 1e-10)),
+            (np.full(ocp.n_limits, 0.5), 1e-9, np.full(ocp.n_limits, 0.5))]:
+        trace = []
+        solve_ipm(ocp, x, q0, CURRENT, z, max_iter=0, mu_floor=mu_floor, trace=trace)
+        first = trace[0]
+        assert first["mu"] == pytest.approx(np.mean(s * z_start), rel=1e-12)
+        assert first["max_sigma"] == pytest.approx(np.max(z_start / s), rel=1e-12)
+        assert first["min_slack"] == pytest.approx(s.min(), rel=1e-12)
+
+
+def test_ipm_from_a_start_outside_the_limits_ends_inside_them(ocp_and_point):
+    mpc, ocp, plan, q0 = ocp_and_point
+    zigzag = np.zeros((ocp.M, ocp.nq))
+    zigzag[:, 2:] = 0.1 * (-1.0) ** np.arange(ocp.n)      # every joint bent 0.2 rad more
+    x = ocp.to_x(plan.q) + zigzag.ravel()
+    g = ocp.G @ x + ocp.limit_offsets(q0, CURRENT)
+    assert g.min() < -0.1
+    trace = []
+    res = solve_ipm(ocp, x, q0, CURRENT, tol=1e-10, max_iter=80, trace=trace)
+    assert trace[0]["primal"] == pytest.approx(np.abs(np.minimum(g - 1e-6, 0.0)).max(),
+                                               rel=1e-12)
+    assert res.converged
+    assert (ocp.G @ res.x + ocp.limit_offsets(q0, CURRENT)).min() >= -1e-9
+    np.testing.assert_allclose(res.x, ocp.to_x(plan.q), atol=1e-6)
 
 
 def test_ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates(ocp_and_point):
@@ -436,12 +491,19 @@ def test_ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates(ocp_and_poi
         assert (res.converged, res.status, res.iterations) == (False, "iteration limit",
                                                                max_iter)
         assert res.kkt_error > 1e-10 and np.isfinite(res.cost)
+        assert res.z.shape == (ocp.n_limits,) and (res.z > 0).all()
     np.testing.assert_array_equal(solve_ipm(ocp, x_bad, q0, CURRENT, max_iter=0).x, x_bad)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")                    # and without a numpy warning
-        res = solve_ipm(ocp, np.full(ocp.nx, np.nan), q0, CURRENT)
-    assert not res.converged and res.status == "nan or inf in the iterates"
-    assert res.iterations == 0 and not np.isfinite(res.kkt_error)
+    # the defaults: tol 1e-8 and 30 iterations
+    res = solve_ipm(ocp, x_bad, q0, CURRENT)
+    assert res.converged and 1e-10 < res.kkt_error <= 1e-8
+    res = solve_ipm(ocp, x_bad, q0, CURRENT, tol=0.0)    # never met
+    assert (res.converged, res.status, res.iterations) == (False, "iteration limit", 30)
+    for start, iterations in [(np.nan, 0), (1e300, 0), (1e150, 1)]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                # and without a numpy warning
+            res = solve_ipm(ocp, np.full(ocp.nx, start), q0, CURRENT)
+        assert not res.converged and res.status == "nan or inf in the iterates"
+        assert res.iterations == iterations and not np.isfinite(res.kkt_error)
 
 
 def test_ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it(ocp_and_point):
@@ -460,6 +522,31 @@ def test_ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it(ocp_and_po
     res = solve_ipm(ocp, x_star, q0, CURRENT, model=(grad, hopeless, x_star))
     assert not res.converged
     assert res.status == "the Newton matrix could not be made positive definite"
+
+
+def _holding(ocp, q0):
+    """x of the robot holding q0 over the horizon: every limit comfortably slack."""
+    return ocp.to_x(np.tile(q0, (ocp.M + 1, 1)))
+
+
+def test_ipm_repairs_an_indefinite_newton_matrix_by_the_first_multiple_that_works(
+        ocp_and_point):
+    """A QP with one direction of negative curvature -3000: the identity is added in steps of
+    ten from 100 reg_min (reg_min = 1e-8 where the diagonal is below 1) until the factorisation
+    works (1e4 here, the twelfth try), the next iteration starts from a third of it; beyond
+    twelve tries the failure is reported."""
+    mpc, ocp, plan, q0 = ocp_and_point
+    x = _holding(ocp, q0)
+    assert (ocp.G @ x + ocp.limit_offsets(q0, CURRENT)).min() > 0.1
+    band = np.zeros((ocp.kd + 1) * ocp.nx)
+    band[ocp.kd + 1] = -3e3                                # the diagonal entry of column 1
+    trace = []
+    solve_ipm(ocp, x, q0, CURRENT, max_iter=2, model=(np.zeros(ocp.nx), band, x), trace=trace)
+    assert [t["reg"] for t in trace] == pytest.approx([0.0, 1e4, 1e4 / 3], rel=1e-12)
+    band[ocp.kd + 1] = -3e4
+    res = solve_ipm(ocp, x, q0, CURRENT, max_iter=2, model=(np.zeros(ocp.nx), band, x))
+    assert res.status == "the Newton matrix could not be made positive definite"
+    assert res.iterations == 0 and not res.converged
 
 
 @pytest.fixture(scope="module")
@@ -487,6 +574,46 @@ def test_ipm_keeps_the_obstacle_margin_from_a_perturbed_start(obstacle_problem):
     z_obstacles = res.z[ocp.n_limits:]                     # the rows' multipliers
     assert z_obstacles.size > 0 and (z_obstacles > 0).all() and z_obstacles.max() > 1e-3
     assert res.cost == pytest.approx(plan.cost, rel=1e-7)
+    # timed, and mu the mean over the limits and the obstacle rows alike (1e-4 at the start)
+    trace, timings = [], {}
+    again = solve_ipm(ocp, _perturbed(ocp, plan, scale=0.02), q0, CURRENT, tol=1e-10,
+                      max_iter=80, trace=trace, timings=timings)
+    np.testing.assert_array_equal(again.x, res.x)
+    assert set(timings) == set(BANDED_PARTS) and all(v > 0 for v in timings.values())
+    assert trace[0]["mu"] == pytest.approx(1e-4, rel=1e-12)
+
+
+def test_ipm_sizes_its_repair_by_the_hessian_where_there_are_obstacle_rows(obstacle_problem):
+    """With obstacle rows reg_min is 1e-8 times the largest diagonal entry of the Lagrangian's
+    Hessian (here the one negative entry, -2500): the repair is 2500 or ten times that."""
+    mpc, disc, q0, plan = obstacle_problem
+    ocp = mpc.backend.ocp
+    x = _holding(ocp, q0)
+    band = np.zeros((ocp.kd + 1) * ocp.nx)
+    band[ocp.kd + 1] = -2.5e3
+    trace = []
+    solve_ipm(ocp, x, q0, CURRENT, max_iter=1, model=(np.zeros(ocp.nx), band, x), trace=trace)
+    ratio = trace[1]["reg"] / 2.5e3
+    assert min(abs(ratio - 1.0), abs(ratio - 10.0)) < 1e-9
+
+
+def test_ipopts_multipliers_are_converted_into_ipms_rows(ocp_and_point):
+    """A cold ipopt solve's multipliers (NLPMultipliers) in the interior point's rows: warm-
+    started with them at ipopt's optimum, it stays there within three iterations."""
+    from snaketutor.solvers.base import NLPMultipliers, SolveRequest
+    from snaketutor.solvers.nlpsol import ColdIpopt
+
+    mpc, ocp, _, q0 = ocp_and_point
+    ipopt = ColdIpopt(mpc.functions, mpc.settings)
+    guess = mpc.initial_guess(q0, CURRENT)
+    sol = ipopt.solve(SolveRequest(q0, CURRENT, *guess, None, guess))
+    assert sol.status.success and isinstance(sol.multipliers, NLPMultipliers)
+    z = limit_multipliers(ocp, ipopt, sol.multipliers)
+    assert isinstance(z, LimitMultipliers) and z.z.shape == (ocp.n_limits,)
+    res = solve_ipm(ocp, ocp.to_x(sol.q), q0, CURRENT, z.z, tol=1e-9)
+    assert res.converged and res.iterations <= 3
+    np.testing.assert_allclose(res.x, ocp.to_x(sol.q), atol=1e-6)
+    assert limit_multipliers(ocp, ipopt, z) is z              # already in ipm's rows
 
 
 def test_a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt():
@@ -496,8 +623,11 @@ def test_a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt()
     assert first.status.solver == "ipopt"                  # a run's first solve is cold
     q1 = rk4_step(kinematic_model, q, first.u[0], 0.1, CURRENT)
     with mpc.backend.profiling():
+        start = time.perf_counter()
         plan = mpc.solve(q1, current=CURRENT)
+        elapsed = time.perf_counter() - start
     st = plan.status
+    assert 0 < st.solve_time <= elapsed
     assert (st.success, st.solver, st.code) == (True, "ipm", "converged")
     assert st.message == "the structured interior point converged"
     assert st.iterations >= 1 and st.fallback_from is None and mpc.backend.fallbacks == 0
@@ -511,6 +641,9 @@ def test_a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt()
     np.testing.assert_allclose(plan.q, want.q, atol=1e-6)
     np.testing.assert_allclose(plan.u, want.u, atol=1e-5)
     assert plan.cost == pytest.approx(want.cost, rel=1e-8)
+    loose = ShapeMPC(Sinusoid(), horizon=0.5, tol=1e-2)    # the tolerance is the settings'
+    loose.solve(q, current=CURRENT)
+    assert loose.solve(q1, current=CURRENT).status.iterations < st.iterations
 
 
 def test_ipms_fallback_names_the_attempt_and_jit_is_reported():
@@ -518,14 +651,25 @@ def test_ipms_fallback_names_the_attempt_and_jit_is_reported():
     assert mpc.backend.jit is False
     q = paper_initial_state()
     mpc.solve(q, current=CURRENT)
+    start = time.perf_counter()
     plan = mpc.solve(q + 0.02, current=CURRENT)
-    attempt = plan.status.fallback_from
-    assert plan.success and plan.status.solver == "ipopt" and mpc.backend.fallbacks == 1
+    elapsed = time.perf_counter() - start
+    st, attempt = plan.status, plan.status.fallback_from
+    assert plan.success and st.solver == "ipopt" and mpc.backend.fallbacks == 1
+    assert (st.code, st.message) == ("Solve_Succeeded", "ipopt converged")   # ipopt's own
+    assert st.iterations > 1 and st.timings and all(v >= 0 for v in st.timings.values())
+    assert attempt.success is False and attempt.solver == "ipm"
     assert attempt.message == ("the structured interior point stopped (iteration limit after "
                                "1 iterations)")
     assert attempt.iterations == 1 and attempt.code == "iteration limit"
-    assert 0 < attempt.solve_time <= plan.status.solve_time
+    assert 0 < attempt.solve_time <= st.solve_time <= elapsed
     assert isinstance(plan.multipliers, LimitMultipliers)  # handed on in ipm's rows
+    mpc.solve(q + 0.03, current=CURRENT)
+    assert mpc.backend.fallbacks == 2
+    backend = IpmBackend(mpc.functions, mpc.settings)        # its defaults
+    assert backend.name == "ipm" and backend.jit is False
+    if jit_mod.compiler_available():
+        assert ShapeMPC(Sinusoid(), horizon=0.5, jit=True).backend.jit is True
     with pytest.raises(TypeError, match="^multipliers must be LimitMultipliers or "
                                         "NLPMultipliers, got float$"):
         limit_multipliers(mpc.backend.ocp, None, 3.0)
