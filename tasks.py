@@ -33,12 +33,14 @@ that no pinned version changes; once, and again when either file changes.
 
 ``mutate`` installs mutmut (tools/requirements-mutate.txt, pinned; a developer's tool, not in
 CI: it takes tens of minutes a module) into .venv the same way, then mutates each named module
-(``python3 tasks.py mutate paths shape_metrics``; by default every paper-concept module, see
-MUTATION_TESTS) against the tests that exercise it, one module after the other, and prints a
-table of mutants killed and survived per module. ``--max-children N`` sets the parallel workers
-(default: the cores), ``--fresh`` forgets earlier results (by default killed mutants are kept and
-only the others are tested again), ``--survivors`` prints the diff of every surviving mutant.
-Results and caches stay in mutants/ (ignored by git, pytest and ruff).
+(``python3 tasks.py mutate paths shape_metrics``, ``solvers/ipm`` for a subpackage's module; by
+default every paper-concept module, see MUTATION_TESTS) against the tests that exercise it, one
+module after the other, and prints a table of mutants killed and survived per module.
+``--max-children N`` sets the parallel workers (default: the cores), ``--fresh`` forgets earlier
+results (by default killed mutants are kept and only the others are tested again),
+``--survivors`` prints the diff of every surviving mutant, ``--sample N [--seed S]`` tests only N
+of each module's mutants drawn at random (for a module whose full run takes hours; the table
+then counts those N). Results and caches stay in mutants/ (ignored by git, pytest and ruff).
 
 ``test`` and ``pdf`` also install Debian's ``chromium`` (the browser test, tests/test_browser.py,
 and the PDF's printer) when it is missing and this is a root shell with apt-get (once);
@@ -187,9 +189,10 @@ def bench(args: list[str]) -> None:
 # --------------------------------------------------------------------------------------------
 
 # The paper-concept modules, each with the test files that exercise it (its doctests are added);
-# a module of a subpackage is named by its path, "solvers/ipm". An entry may also be a pytest
-# node id (a file's fast tests only). mutmut runs, for every mutant, only those of these tests
-# that call the mutated function.
+# a module of a subpackage is named by its path, "solvers/ipm". The entries are pytest's
+# arguments: files, node ids or "-k EXPRESSION" (a file's fast tests only). mutmut runs, for
+# every mutant, only those of these tests that call the mutated function. (Changing a module's
+# entry makes mutmut forget all of that module's results: the next run tests every mutant.)
 MUTATION_TESTS = {
     "kinematics": ["tests/test_kinematics.py", "tests/test_kinematics_figures.py",
                    "tests/test_symbolic.py"],
