@@ -31,12 +31,14 @@ executed notebooks without running the chapters again.
 
 ``mutate`` installs mutmut (tools/requirements-mutate.txt, pinned; a developer's tool, not in
 CI: it takes tens of minutes a module) into .venv the same way, then mutates each named module
-(``python3 tasks.py mutate paths shape_metrics``; by default every paper-concept module, see
-MUTATION_TESTS) against the tests that exercise it, one module after the other, and prints a
-table of mutants killed and survived per module. ``--max-children N`` sets the parallel workers
-(default: the cores), ``--fresh`` forgets earlier results (by default killed mutants are kept and
-only the others are tested again), ``--survivors`` prints the diff of every surviving mutant.
-Results and caches stay in mutants/ (ignored by git, pytest and ruff).
+(``python3 tasks.py mutate paths shape_metrics``, ``solvers/ipm`` for a subpackage's module; by
+default every paper-concept module, see MUTATION_TESTS) against the tests that exercise it, one
+module after the other, and prints a table of mutants killed and survived per module.
+``--max-children N`` sets the parallel workers (default: the cores), ``--fresh`` forgets earlier
+results (by default killed mutants are kept and only the others are tested again),
+``--survivors`` prints the diff of every surviving mutant, ``--sample N [--seed S]`` tests only N
+of each module's mutants drawn at random (for a module whose full run takes hours; the table
+then counts those N). Results and caches stay in mutants/ (ignored by git, pytest and ruff).
 
 ``test`` and ``pdf`` also install Debian's ``chromium`` (the browser test, tests/test_browser.py,
 and the PDF's printer) when it is missing and this is a root shell with apt-get (once);
@@ -185,9 +187,10 @@ def bench(args: list[str]) -> None:
 # --------------------------------------------------------------------------------------------
 
 # The paper-concept modules, each with the test files that exercise it (its doctests are added);
-# a module of a subpackage is named by its path, "solvers/ipm". An entry may also be a pytest
-# node id (a file's fast tests only). mutmut runs, for every mutant, only those of these tests
-# that call the mutated function.
+# a module of a subpackage is named by its path, "solvers/ipm". The entries are pytest's
+# arguments: files, node ids or "-k EXPRESSION" (a file's fast tests only). mutmut runs, for
+# every mutant, only those of these tests that call the mutated function. (Changing a module's
+# entry makes mutmut forget all of that module's results: the next run tests every mutant.)
 MUTATION_TESTS = {
     "kinematics": ["tests/test_kinematics.py", "tests/test_kinematics_figures.py",
                    "tests/test_symbolic.py"],
@@ -218,20 +221,10 @@ MUTATION_TESTS = {
     # simulation's and the widgets' business, minutes a mutant)
     "dynamics": ["tests/test_dynamics.py", "-k", "not (dynamic_loop_follows or "
                  "dynamic_result_saves or gap_study or dynamic_explorer)"],
-    # the structured interior point: test_backends' fast tests of it (its closed loops and
-    # random scenarios take minutes a mutant)
-    "solvers/ipm": [f"tests/test_backends.py::test_{name}" for name in (
-        "ipm_reports_every_iteration_and_the_time_of_each_part",
-        "ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates",
-        "ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it",
-        "ipm_keeps_the_obstacle_margin_from_a_perturbed_start",
-        "a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt",
-        "ipms_fallback_names_the_attempt_and_jit_is_reported",
-        "ipm_from_the_optimum_stays_and_from_a_perturbed_start_returns",
-        "ipm_falls_back_to_ipopt_and_says_so",
-        "a_failure_of_ipm_and_its_fallback_is_explained_in_words",
-        "ipm_on_another_path_and_robot_size",
-        "backend_list_names_the_default_first")],
+    # the structured interior point: test_backends' tests of it by name, not the closed loops
+    # and random scenarios that compare every back-end (minutes a mutant), nor hpipm's
+    "solvers/ipm": ["tests/test_backends.py", "-k",
+                    "ipm and not (closed_loop or random_scenarios or hpipm)"],
 }
 MUTATE_DEFAULT = ("kinematics", "symbolic", "paths", "expressions", "guidance", "model",
                   "shape_metrics", "obstacles")
