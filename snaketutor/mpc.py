@@ -58,6 +58,7 @@ from .kinematics import head_position, head_velocity, relative_angles
 from .limits import using
 from .model import kinematic_model, rk4_step
 from .obstacles import (
+    MAX_SUBDIVISIONS,
     OBSTACLE_MARGIN,
     OBSTACLE_SIGMAS,
     OBSTACLE_SUBDIVISIONS,
@@ -447,7 +448,8 @@ class ShapeMPC:
         (default :data:`snaketutor.obstacles.OBSTACLE_SUBDIVISIONS`): more pieces, a bound
         closer to the true clearance and more rows. ``0`` keeps the rows at the samples
         only (:func:`snaketutor.obstacles.clearance_constraints` at q_1..q_M), WITHOUT the
-        guarantee between them: the formulation that measures what the other rows buy.
+        guarantee between them: the formulation that measures what the other rows buy. At
+        most :data:`snaketutor.obstacles.MAX_SUBDIVISIONS`.
     link_weights : {"paper", "head"}
         The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
         ``"head"``, the classical head-only following the paper argues against (the head's
@@ -515,7 +517,7 @@ class ShapeMPC:
         self.obstacle_sigmas = check_real("obstacle_sigmas", obstacle_sigmas, nonnegative=True)
         """k, the standard deviations of the position estimate added to the margin."""
         self.obstacle_subdivisions = check_int("obstacle_subdivisions", obstacle_subdivisions,
-                                               minimum=0)
+                                               minimum=0, maximum=MAX_SUBDIVISIONS)
         """s, the pieces of each interval in the rows along the motion (0: the samples
         only, no guarantee between them)."""
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,

@@ -68,7 +68,8 @@ from .kinematics import k_matrix, link_ends, n_links_of
 from .limits import active_limits, using
 
 __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS",
-           "TRAVEL_SMOOTHING", "MOTION_TOLERANCE", "check_obstacles",
+           "TRAVEL_SMOOTHING", "MOTION_TOLERANCE", "MOTION_PIECES", "MAX_SUBDIVISIONS",
+           "check_obstacles",
            "segment_distance_squared", "link_clearances", "clearance", "clearance_constraints",
            "link_end_weights", "rotation_bound", "motion_constraints",
            "interval_clearance_bound", "interval_clearances", "motion_clearance",
@@ -90,6 +91,11 @@ OBSTACLE_SUBDIVISIONS = 1
 horizon by default (ours: chosen by measurement, see the chapter *Threading a cluttered
 corridor*)."""
 
+MAX_SUBDIVISIONS = 32
+"""The most pieces :func:`motion_constraints` (and the MPC's ``obstacle_subdivisions``) cut an
+interval into: the rows and the build time grow linearly with them, and beyond a few pieces
+the bound no longer moves (the chapter *Threading a cluttered corridor* measures s = 1, 2)."""
+
 TRAVEL_SMOOTHING = 1e-5
 """epsilon [m^2] of the smooth maximum of a link's two end travels in
 :func:`motion_constraints`, ``(L_t^2 + L_h^2) / 2 + sqrt(((L_t^2 - L_h^2) / 2)^2 + eps^2)``,
@@ -97,7 +103,15 @@ which exceeds ``max(L_t^2, L_h^2)`` by at most eps (ours: a distance of about 0.
 
 MOTION_TOLERANCE = 1e-9
 """[m] how far :func:`motion_clearance` may be below the true smallest clearance along a
-motion (it is never above it, up to rounding)."""
+motion (it is never above it, up to rounding), unless the piece budget
+:data:`MOTION_PIECES` runs out first."""
+
+MOTION_PIECES = 1024
+"""The most pieces :func:`interval_clearances` keeps open in one interval. Near a link that
+passes over a disc's centre the distance behaves like ``|x|`` and both bounds close only
+linearly in the piece length (a tolerance of 1e-9 m would take some 10^9 pieces); an interval
+that reaches this many is closed with its guaranteed lower bound, then at most a few tenths of
+a millimetre below the minimum, where the link overlaps the disc by nearly its radius."""
 
 
 @dataclass(frozen=True)
@@ -346,7 +360,7 @@ def link_end_weights(n_links: int, half_length: float) -> np.ndarray:
     array([[0.75, 0.25],
            [0.25, 0.75]])
     """
-    n = check_int("n_links", n_links, minimum=2)
+    n = check_limit("max_links", "n_links", check_int("n_links", n_links, minimum=2))
     l = check_real("half_length", half_length, positive=True)
     tail, head = _end_coefficients(n, l)
     gamma = np.maximum(np.abs(tail), np.abs(head))
@@ -486,7 +500,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
     m = _check_margin(margin)
-    pieces = check_int("subdivisions", subdivisions, minimum=1)
+    pieces = check_int("subdivisions", subdivisions, minimum=1, maximum=MAX_SUBDIVISIONS)
     symbolic = is_symbolic(qa, qb)
     if not symbolic:
         if is_symbolic(m):
@@ -618,7 +632,8 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
 
 
 def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *,
-                        tol: float = MOTION_TOLERANCE) -> np.ndarray:
+                        tol: float = MOTION_TOLERANCE,
+                        max_pieces: int = MOTION_PIECES) -> np.ndarray:
     """The smallest clearance over each interval of the motion through the rows of ``q``.
 
     Between ``q[k]`` and ``q[k + 1]`` the configuration is taken to move on a straight line
@@ -626,8 +641,9 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
     does). Branch and bound: each interval's smallest exact clearance at the points evaluated
     so far (:func:`clearance`) is an upper bound of its minimum; every piece of the interval
     whose :func:`interval_clearance_bound` is not within ``tol`` of it is halved, until none
-    is left. The result is a lower bound of each interval's minimum and at most ``tol`` below
-    it (up to rounding).
+    is left or the interval has ``max_pieces`` open. The result is a lower bound of each
+    interval's minimum and at most ``tol`` below it (up to rounding) unless the budget ran
+    out (:data:`MOTION_PIECES`: only where a link passes close over a disc's centre).
 
     Parameters
     ----------
@@ -638,6 +654,8 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
         l [m].
     tol : float
         [m] > 0, default :data:`MOTION_TOLERANCE`.
+    max_pieces : int
+        >= 2, the most pieces open in one interval, default :data:`MOTION_PIECES`.
 
     Returns
     -------
@@ -659,6 +677,7 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
     tol = check_real("tol", tol, positive=True)
+    pieces = check_int("max_pieces", max_pieces, minimum=2)
     q = as_finite_array("q", q)
     n = n_links_of(q, n_links, "q")
     if q.ndim != 2 or len(q) < 2:
@@ -676,7 +695,8 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
         qa = start[iv] + t0[:, None] * step[iv]
         qb = start[iv] + t1[:, None] * step[iv]
         bound = interval_clearance_bound(qa, qb, obs, l, n).min(axis=(-2, -1))
-        done = bound >= upper[iv] - tol
+        # closed: within tol of the best value seen, or the interval's budget spent
+        done = (bound >= upper[iv] - tol) | (np.bincount(iv, minlength=K)[iv] > pieces // 2)
         np.minimum.at(lower, iv[done], bound[done])
         keep = ~done
         if not keep.any():

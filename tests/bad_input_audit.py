@@ -387,7 +387,21 @@ def _plans_y():
     return np.zeros((4, 4))
 
 
+def _motion():
+    return np.vstack([_q(), _q() + 0.05, _q() + 0.1])
+
+
 SPECS.update({
+    # motions between samples (obstacles)
+    "qa": Spec(_q),
+    "qb": Spec(lambda: _q() + 0.1),
+    "interval_clearances.q": Spec(_motion),
+    "motion_clearance.q": Spec(_motion),
+    "obstacle_metrics.q": Spec(_motion),
+    "obstacle_metrics.ticks": Spec(lambda: [np.vstack([a, 0.5 * (a + b), b]) for a, b
+                                            in zip(_motion()[:-1], _motion()[1:])],
+                                   none_ok=True),
+    "ShapeMPC.solve.covariance": Spec(lambda: 1e-4 * np.eye(4), none_ok=True),
     # simulation and its metrics
     "SimulationResult.load.filename": Spec(lambda: "no-such-file.npz"),
     "SimulationResult.save.filename": Spec(lambda: "/nonexistent-folder/run.npz"),

@@ -497,7 +497,8 @@ def test_the_dynamic_plants_default_controller_and_its_refusals(robot):
     assert DynamicPlant(robot, 0.1, PAPER_CURRENT, control_rate=10.0).n_control == 1
     assert DynamicPlant(robot, 0.3, PAPER_CURRENT, control_rate=10.0).n_control == 3
     for kwargs, error, match in [
-            (dict(robot="robot"), TypeError, "robot must be a SnakeDynamics, got str$"),
+            (dict(robot="robot"), TypeError,
+             r"robot must be a SnakeDynamics, got 'robot' \(str\)$"),
             (dict(dt=0.0), ValueError, "dt must be > 0, got 0.0$"),
             (dict(current=(1.0,)), ValueError, r"current must be \(V_cx, V_cy\)"),
             (dict(controller="pd"), TypeError, "controller must be a ComputedTorque, got str$"),

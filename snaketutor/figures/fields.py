@@ -216,6 +216,9 @@ def draw_guidance_decomposition(ax, path: Path, points, k: float, h: float, *,
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 4.4), layout="constrained")
     px, py = pts[:, 0], pts[:, 1]
+    if annotate is not None and not -len(px) <= int(annotate) < len(px):
+        raise ValueError(f"annotate must be the index of one of the {len(px)} points "
+                         f"(or None), got {int(annotate)}")
     phi, gx, gy = (np.asarray(v, dtype=float) * np.ones_like(px)
                    for v in path.phi_and_grad(px, py))
     parts = {
