@@ -399,7 +399,7 @@ SPECS.update({
     "motion_clearance.q": Spec(_motion),
     "obstacle_metrics.q": Spec(_motion),
     "obstacle_metrics.ticks": Spec(lambda: [np.vstack([a, 0.5 * (a + b), b]) for a, b
-                                            in zip(_motion()[:-1], _motion()[1:])],
+                                            in zip(_motion()[:-1], _motion()[1:], strict=True)],
                                    none_ok=True),
     "ShapeMPC.solve.covariance": Spec(lambda: 1e-4 * np.eye(4), none_ok=True),
     # simulation and its metrics
