@@ -26,7 +26,7 @@ import numbers
 import casadi as ca
 import numpy as np
 
-from ._validation import SYMBOLIC_TYPES, as_finite_array, check_real
+from ._validation import SYMBOLIC_TYPES, as_finite_array, check_limit, check_real
 from .model import rk4_step
 from .paths import check_path
 
@@ -234,7 +234,10 @@ def integral_curve(path, xi0, k, h, duration, dt):
     xi0 = as_finite_array("xi0", xi0, last_dim=2)
     if xi0.ndim > 2:
         raise ValueError(f"xi0 must have shape (2,) or (m, 2), got {xi0.shape}")
-    n = max(1, math.ceil(duration / dt - 1e-9))
+    ratio = duration / dt
+    n = check_limit("max_integration_steps", "dt",
+                    max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else math.inf,
+                    what="duration / dt steps")
     step = duration / n
 
     def field(xi, _u):

@@ -624,12 +624,24 @@ def obstacle_metrics(q, obstacles, half_length, *, ticks=None) -> dict:
     samples, ``collision_samples`` (samples with clearance < 0) and ``collision_intervals``
     (intervals along which some link overlaps a disc).
     """
-    q = np.asarray(q, dtype=float)
+    q = as_finite_array("q", q)
+    if q.ndim != 2 or len(q) < 2:
+        raise ValueError(f"q must have shape (K+1, N+2) with K >= 1 intervals, got {q.shape}")
     at = clearance(q, obstacles, half_length)
     if ticks is None:
         along = interval_clearances(q, obstacles, half_length)
     else:
-        along = np.array([interval_clearances(t, obstacles, half_length).min() for t in ticks])
+        if not isinstance(ticks, (list, tuple, np.ndarray)) or len(ticks) != len(q) - 1:
+            raise ValueError(f"ticks must be a sequence of {len(q) - 1} arrays (one per "
+                             f"interval, each of shape (n_c + 1, {q.shape[1]})), got "
+                             f"{type(ticks).__name__}")
+        along = np.empty(len(ticks))
+        for k, t in enumerate(ticks):
+            t = as_finite_array(f"ticks[{k}]", t)
+            if t.ndim != 2 or len(t) < 2 or t.shape[1] != q.shape[1]:
+                raise ValueError(f"ticks[{k}] must have shape (n_c + 1, {q.shape[1]}) with "
+                                 f"n_c >= 1 and as many columns as q, got {t.shape}")
+            along[k] = interval_clearances(t, obstacles, half_length).min()
         along = np.minimum(along, np.minimum(at[:-1], at[1:]))
     return {"min_clearance": float(along.min()), "min_sample_clearance": float(at.min()),
             "collision_samples": int(np.sum(at < 0)),

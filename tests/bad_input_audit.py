@@ -402,6 +402,7 @@ SPECS.update({
                                             in zip(_motion()[:-1], _motion()[1:], strict=True)],
                                    none_ok=True),
     "ShapeMPC.solve.covariance": Spec(lambda: 1e-4 * np.eye(4), none_ok=True),
+    "ShapeMPC.obstacle_tightening.covariance": Spec(lambda: 1e-4 * np.eye(4), none_ok=True),
     # simulation and its metrics
     "SimulationResult.load.filename": Spec(lambda: "no-such-file.npz"),
     "SimulationResult.save.filename": Spec(lambda: "/nonexistent-folder/run.npz"),

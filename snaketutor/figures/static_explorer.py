@@ -32,6 +32,7 @@ import dataclasses
 import functools
 import hashlib
 import html
+import inspect
 import itertools
 import json
 import math
@@ -307,6 +308,13 @@ def static_explorer(cases, controls: Sequence[Control], render: Callable[..., St
         cases = [dict(case) for case in cases]
     if not cases:
         raise ValueError("cases must hold at least one case")
+    if not callable(render):
+        raise TypeError(f"render must be callable as render(**case) -> StaticView, got "
+                        f"{type(render).__name__}")
+    try:
+        signature = inspect.signature(render)
+    except (TypeError, ValueError):                 # a builtin without a signature
+        signature = None
     keys, views = {}, []
     for case in cases:
         if set(case) != set(names):
@@ -315,8 +323,17 @@ def static_explorer(cases, controls: Sequence[Control], render: Callable[..., St
         key = ",".join(str(c.index(case[c.name])) for c in controls)
         if key in keys:
             raise ValueError(f"two cases with the same values: {case}")
+        if signature is not None:
+            try:
+                signature.bind(**case)
+            except TypeError as exc:
+                raise TypeError(f"render must accept the controls {names} as keywords, "
+                                f"render(**case) -> StaticView: {exc}") from None
         view = render(**case)
         if not isinstance(view, StaticView):
+            if not isinstance(view, tuple) or len(view) not in (2, 3):
+                raise TypeError(f"render must return a StaticView or a tuple (images, "
+                                f"alts[, note]), got {type(view).__name__}")
             view = StaticView(*view)
         if views and len(view.images) != len(views[0].images):
             raise ValueError("every case must have the same number of images")
