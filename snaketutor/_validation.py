@@ -150,6 +150,20 @@ MAX_MAGNITUDE = 1e9
 weights, gains, coordinates): larger ones are refused rather than overflowing to inf inside."""
 
 
+MIN_LENGTH = 1e-6
+"""[m] the shortest link half-length accepted: a micrometre (the squares of shorter lengths
+lose their digits, and below 1e-162 m they vanish)."""
+
+
+def check_length(name: str, value) -> float:
+    """Return a link's half-length ``value`` [m] as a float: finite, at least
+    :data:`MIN_LENGTH` and at most the largest magnitude accepted."""
+    value = check_real(name, value, positive=True)
+    if value < MIN_LENGTH:
+        raise ValueError(f"{name} must be a length of at least {MIN_LENGTH:g} m, got {value}")
+    return value
+
+
 def check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False,
                maximum: float = MAX_MAGNITUDE) -> float:
     """Return ``value`` as a finite ``float``; optionally require it to be > 0 or >= 0; its

@@ -44,6 +44,7 @@ from ._validation import (
     check_current,
     check_flag,
     check_int,
+    check_length,
     check_limit,
     check_links,
     check_real,
@@ -95,7 +96,7 @@ def fluid_parameters(half_length: float = 0.2, a: float = 0.03, b: float = 0.05,
     >>> round(p.mass, 4), round(p.added_mass, 4), [round(c, 4) for c in p.drag]
     (0.6597, 0.3958, [0.2639, 8.4])
     """
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     a = check_real("a", a, positive=True)
     b = check_real("b", b, positive=True)
     rho = check_real("density", density, positive=True)
@@ -248,7 +249,7 @@ class SnakeDynamics:
                  added_mass=None, added_inertia=None, linear_drag=None, quadratic_drag=None,
                  rotational_drag=None, fluid: bool = True):
         self.n_links = check_links("n_links", n_links)
-        self.half_length = check_real("half_length", half_length, positive=True)
+        self.half_length = check_length("half_length", half_length)
         check_flag("fluid", fluid)
         self.fluid = fluid
         ref = fluid_parameters(self.half_length)

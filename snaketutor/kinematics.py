@@ -24,7 +24,7 @@ from ._validation import (
     as_finite_array,
     check_chain,
     check_int,
-    check_real,
+    check_length,
     check_text,
     is_symbolic,
     symbolic_length,
@@ -260,7 +260,7 @@ def link_positions(q, l, n_links: int | None = None):
     >>> X.round(12), Y.round(12)
     (array([-1.,  0.,  1.]), array([0., 0., 0.]))
     """
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     px, py, theta, symbolic = _split(q, "q", n_links)
     n = n_links_of(q if not isinstance(q, ca.DM) else np.asarray(q).ravel())
     K = _k_matrix_cached(n)
@@ -309,7 +309,7 @@ def link_velocities(q, qdot, l, n_links: int | None = None):
     >>> Xd.round(12), Yd.round(12)
     (array([0., 0.]), array([-0.5,  0.5]))
     """
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     px, py, theta, sym_q = _split(q, "q", n_links)
     n = theta.shape[0] if sym_q else theta.shape[-1]
     dpx, dpy, dtheta, sym_qd = _split(qdot, "qdot", None)

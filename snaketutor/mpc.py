@@ -48,6 +48,7 @@ from ._validation import (
     check_current,
     check_instance,
     check_int,
+    check_length,
     check_limit,
     check_links,
     check_real,
@@ -152,7 +153,7 @@ class MPCSettings:
         n = check_links("n_links", self.n_links)
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         set_("n_links", n)
-        set_("half_length", check_real("half_length", self.half_length, positive=True))
+        set_("half_length", check_length("half_length", self.half_length))
         horizon = check_real("horizon", self.horizon, positive=True)
         dt = check_real("dt", self.dt, positive=True)
         check_limit("max_horizon_steps", "horizon", whole_multiple("horizon", horizon, dt),

@@ -59,6 +59,7 @@ import numpy as np
 from ._validation import (
     as_finite_array,
     check_int,
+    check_length,
     check_limit,
     check_real,
     check_text,
@@ -280,7 +281,7 @@ def link_clearances(q, obstacles, half_length, n_links: int | None = None):
     array([[0.618034, 0.5     ]])
     """
     obs = check_obstacles("obstacles", obstacles)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     d2 = _squared_distances(q, obs, l, n_links)
     if is_symbolic(d2):
         n = d2.shape[0] // max(len(obs), 1)
@@ -310,7 +311,7 @@ def clearance_constraints(q, obstacles, half_length, margin: float = 0.0,
     array([[0.89, 0.64]])
     """
     obs = check_obstacles("obstacles", obstacles)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     m = _check_margin(margin)
     d2 = _squared_distances(q, obs, l, n_links)
     if is_symbolic(d2):
@@ -361,7 +362,7 @@ def link_end_weights(n_links: int, half_length: float) -> np.ndarray:
            [0.25, 0.75]])
     """
     n = check_limit("max_links", "n_links", check_int("n_links", n_links, minimum=2))
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     tail, head = _end_coefficients(n, l)
     gamma = np.maximum(np.abs(tail), np.abs(head))
     return np.where(gamma < 1e-14 * l, 0.0, gamma)
@@ -403,7 +404,7 @@ def rotation_bound(qa, qb, half_length, n_links: int | None = None):
     >>> rotation_bound(qa, qb, 0.5).round(6)
     array([0.005, 0.015])
     """
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     symbolic = is_symbolic(qa, qb)
     if symbolic:
         n = n_links_of(qa, n_links, "qa")
@@ -498,7 +499,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
            [1.24, 1.28]]))
     """
     obs = check_obstacles("obstacles", obstacles)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     m = _check_margin(margin)
     pieces = check_int("subdivisions", subdivisions, minimum=1, maximum=MAX_SUBDIVISIONS)
     symbolic = is_symbolic(qa, qb)
@@ -587,7 +588,7 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
     array([[0.5, 0.5]])
     """
     obs = check_obstacles("obstacles", obstacles)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     if is_symbolic(qa, qb):
         raise TypeError("interval_clearance_bound is numpy only; the MPC's smooth rows are "
                         "motion_constraints")
@@ -675,7 +676,7 @@ def interval_clearances(q, obstacles, half_length, n_links: int | None = None, *
     array([0.1])
     """
     obs = check_obstacles("obstacles", obstacles)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     tol = check_real("tol", tol, positive=True)
     pieces = check_int("max_pieces", max_pieces, minimum=2)
     q = as_finite_array("q", q)

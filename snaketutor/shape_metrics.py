@@ -38,8 +38,8 @@ from ._validation import (
     as_finite_array,
     check_chain,
     check_int,
+    check_length,
     check_limit,
-    check_real,
     check_resolution,
     holds_bool,
     is_symbolic,
@@ -452,7 +452,7 @@ def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, sca
     """
     check_path(path)
     q = _check_q(q, n_links, numeric_only=True)
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     samples = check_int("samples", samples, minimum=1)
     scan = check_int("scan", scan, minimum=2)
     check_limit("max_grid_points", "scan", samples * scan, what="samples x scan points")
@@ -565,7 +565,7 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = -1, sca
     """
     check_path(path)
     n = check_chain("n_links", n_links)
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     start = as_finite_array("start", start)
     if start.shape != (2,):
         raise ValueError(f"start must be a point (x, y) in metres, got shape {start.shape}")

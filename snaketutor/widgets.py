@@ -22,7 +22,7 @@ import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._validation import as_finite_array, check_chain, check_real
+from ._validation import as_finite_array, check_chain, check_length, check_real
 from .figures import (
     clearance_over_time,
     closed_loop_summary,
@@ -231,7 +231,7 @@ def kinematics_explorer(n_links: int = 6, l: float = 0.2):
     n_links = check_chain("n_links", n_links)
     if n_links > 20:
         raise ValueError(f"n_links must be at most 20 in the explorer, got {n_links}")
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     if not 0.05 <= l <= 0.5:
         raise ValueError(f"l must be between 0.05 and 0.5 m in the explorer, got {l}")
     style = {"description_width": _LABEL}

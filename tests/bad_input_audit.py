@@ -778,7 +778,7 @@ SPECS.update({
     "obstacle_static_runs.duration": Spec(lambda: 0.2),
     # exercises (a student's function is the input)
     "check_mass_matrix.mass_matrix": Spec(lambda: _right_mass_matrix, arity=4,
-                                          aliases=("your function",)),
+                                          aliases=("your function", "your mass matrix")),
     "check_scalar_gain.gain": Spec(lambda: _mod("snaketutor.kalman")
                                    .scalar_steady_gain, arity=2, aliases=("your function",)),
     "check_guidance_vector.fn": Spec(lambda: _mod("snaketutor.guidance")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_chain, check_int, check_real
+from .._validation import check_chain, check_int, check_length
 from ..kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
 from ._common import (
     ATOL,
@@ -220,7 +220,7 @@ def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
     """
     _check_callable("fn", fn, "fn(q, l)")
     n = check_chain("n", n)
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     sizes = [n] + ([3] if n != 3 else [2])

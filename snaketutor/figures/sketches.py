@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc
 
-from .._validation import check_real
+from .._validation import check_length, check_real
 from ..kinematics import link_ends, link_positions
 from ._arguments import checked
 from .robot import CENTRE_COLOR, LINK_COLOR
@@ -110,7 +110,7 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     """
     theta_i = check_real("theta_i", theta_i)
     theta_next = check_real("theta_next", theta_next)
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     fs = _fontsize(fontsize)
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
@@ -232,7 +232,7 @@ def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0)
     theta = np.asarray(theta, dtype=float).ravel()
     if theta.size < 2 or not np.all(np.isfinite(theta)):
         raise ValueError(f"theta must hold at least two finite angles, got {theta.size}")
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     fs = _fontsize(fontsize)
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")

@@ -48,6 +48,7 @@ import numpy as np
 from .._validation import (
     check_chain,
     check_int,
+    check_length,
     check_real,
     check_sequence,
     check_text,
@@ -655,7 +656,7 @@ def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     str
         SVG markup (attributes in single quotes).
     """
-    l = check_real("l", l, positive=True)
+    l = check_length("l", l)
     width_px = check_int("width_px", width_px, minimum=200)
     panel, height = _plane_panel(window, width_px, left=52, right=10,
                                  bottom_extra=24 if legend else 0)
@@ -1018,7 +1019,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
     controls = [
         control("n_links", "links N", check_sequence("n_links", n_links, check_chain), 6,
                 "", int),
-        control("l", "half-length l", [check_real("l", v, positive=True) for v in l], 0.2,
+        control("l", "half-length l", [check_length("l", v) for v in l], 0.2,
                 " m"),
         control("amplitude_deg", "amplitude a", amplitude_deg, 20.0),
         control("phase_deg", "phase ψ", phase_deg, 90.0),

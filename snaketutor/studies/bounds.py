@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._validation import as_finite_array, check_chain, check_current, check_real
+from .._validation import as_finite_array, check_chain, check_current, check_length, check_real
 from ..kinematics import k_matrix, link_positions
 from ..mpc import MPCSettings
 from ..paths import Line, Path, Sinusoid, check_path
@@ -59,7 +59,7 @@ def link_speed_bounds(n_links: int = _PAPER.n_links, half_length: float = _PAPER
     array([1.9142, 1.9142])
     """
     n = check_chain("n_links", n_links, dims=2)
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     v = check_real("linear_rate_limit", linear_rate_limit, positive=True)
     w = check_real("angular_rate_limit", angular_rate_limit, positive=True)
     c = check_current("current", current)
@@ -134,7 +134,7 @@ def average_error_lower_bound(path: Path | None = None, q0=None, *,
     dt = check_real("dt", dt, positive=True)
     if power not in (1, 2) or isinstance(power, bool):
         raise ValueError(f"power must be 1 (mean |e|) or 2 (mean e^2), got {power!r}")
-    l = check_real("half_length", half_length, positive=True)
+    l = check_length("half_length", half_length)
     X, Y = link_positions(q0, l)
     e0 = np.abs(np.asarray(path.phi(X, Y), dtype=float))             # |e_p(0)|, (8a)
     s = link_speed_bounds(n, l, linear_rate_limit=linear_rate_limit,
