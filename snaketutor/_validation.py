@@ -154,13 +154,18 @@ MIN_LENGTH = 1e-6
 """[m] the shortest link half-length accepted: a micrometre (the squares of shorter lengths
 lose their digits, and below 1e-162 m they vanish)."""
 
+MAX_LENGTH = 1e4
+"""[m] the longest link half-length accepted: 10 km (a link's squared length stays within
+the largest magnitude the geometry accepts)."""
+
 
 def check_length(name: str, value) -> float:
-    """Return a link's half-length ``value`` [m] as a float: finite, at least
-    :data:`MIN_LENGTH` and at most the largest magnitude accepted."""
+    """Return a link's half-length ``value`` [m] as a float: finite, between
+    :data:`MIN_LENGTH` and :data:`MAX_LENGTH`."""
     value = check_real(name, value, positive=True)
-    if value < MIN_LENGTH:
-        raise ValueError(f"{name} must be a length of at least {MIN_LENGTH:g} m, got {value}")
+    if not MIN_LENGTH <= value <= MAX_LENGTH:
+        raise ValueError(f"{name} must be a length between {MIN_LENGTH:g} m and "
+                         f"{MAX_LENGTH:g} m, got {value}")
     return value
 
 
