@@ -36,7 +36,8 @@ def bench_row():
 # --------------------------------------------------------------------------------------------
 
 ROOT = Path(__file__).resolve().parent.parent
-BUILD_TIMEOUT = 900  # [s] for the full build inside the tests
+BUILD_TIMEOUT = 2400  # [s] for the full build inside the tests (about 10 min on an idle 2-core
+# machine, 15 and more when it is shared: a stuck kernel, not a slow machine, should fail it)
 
 
 def _tasks_module():
