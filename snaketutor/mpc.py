@@ -40,7 +40,6 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from ._validation import (
@@ -50,9 +49,7 @@ from ._validation import (
     check_real,
     whole_multiple,
 )
-from .guidance import guidance_vector
-from .kinematics import head_position, head_velocity, relative_angles
-from .model import kinematic_model, rk4_step
+from .kinematics import relative_angles
 from .obstacles import (
     OBSTACLE_MARGIN,
     OBSTACLE_SIGMAS,
@@ -61,13 +58,13 @@ from .obstacles import (
     link_clearances,
     motion_constraints,
 )
+from .ocp.shape import shape_ocp
 from .paths import Path, check_path
 from .shape_metrics import link_errors
 from .solvers import (
     BACKENDS,
     DEFAULT_SOLVER,
-    LimitMultipliers,
-    NLPMultipliers,
+    Multipliers,
     SolveRequest,
     SolverOptions,
     SolveStatus,
@@ -480,17 +477,22 @@ class ShapeMPC:
         self.settings = self.settings_for(n_links=n_links, half_length=half_length,
                                           horizon=horizon, dt=dt, **settings)
         spec = BACKENDS.check(solver)
-        if self.obstacles and not spec.obstacles:
+        if self.obstacles and not spec.obstacles:   # refused before anything is built
             raise ValueError(f"solver {solver!r} does not handle obstacle constraints; with "
                              f"obstacles use one of "
                              f"{sorted(k for k, v in BACKENDS.items() if v.obstacles)}")
         self.solver_name = solver
         spec.resolve_jit(jit)                  # a wrong jit is refused before anything is built
         self.jit = jit
-        self._functions = self._build_functions()
+        self.ocp = shape_ocp(path, self.settings, obstacles=self.obstacles,
+                             obstacle_margin=self.obstacle_margin,
+                             obstacle_subdivisions=self.obstacle_subdivisions)
+        """The optimal control problem (11)-(13) that the back-end solves
+        (:class:`snaketutor.ocp.StageOCP`, built by :func:`snaketutor.ocp.shape.shape_ocp`)."""
+        self._functions = dict(self.ocp.functions)
         self._plan_maps = self._plan_evaluators()
         start = time.perf_counter()
-        self._backend = BACKENDS.build(solver, self._functions, self.settings, jit=jit)
+        self._backend = BACKENDS.build(solver, self.ocp, self.settings.solver_options, jit=jit)
         self.build_time = time.perf_counter() - start
         """[s] time taken to build the solver (once)."""
         self._previous: MPCPlan | None = None
@@ -547,50 +549,6 @@ class ShapeMPC:
     def steps(self) -> int:
         """M, the number of intervals of the horizon."""
         return self.settings.steps
-
-    def _build_functions(self) -> dict[str, ca.Function]:
-        """Stage cost (12a), terminal cost (12b), dynamics (11b) and helpers as SX Functions."""
-        s = self.settings
-        n, l = s.n_links, s.half_length
-        q = ca.SX.sym("q", n + 2)
-        u = ca.SX.sym("u", n + 2)
-        vc = ca.SX.sym("vc", 2)
-        e_p = link_errors(self.path, q, l)                # (8a) at every link centre (4)
-        qdot = kinematic_model(q, u, vc)                  # (3) with the estimate V_c_hat
-        xd, yd = head_velocity(q, qdot, l)                # (5), last entries
-        xN, yN = head_position(q, l)                      # (4), last entries
-        chi_x, chi_y = guidance_vector(self.path, xN, yN, s.k, s.h)   # (9) at the head
-        Q, F, R = (ca.DM(np.asarray(w)) for w in (s.Q, s.F, s.R))
-        link_term = ca.dot(Q * e_p, e_p)                  # e_p^T Q e_p
-        input_term = ca.dot(R * u, u)                     # u^T R u
-        head_term = s.w_N * ((xd - chi_x) ** 2 + (yd - chi_y) ** 2)   # w_N ||pdot_N - v_g,N||^2
-        terminal = ca.dot(F * e_p, e_p)                   # (12b)
-        # the same cost as sums of squares, for Gauss-Newton: L = ||r_L||^2, E = ||r_E||^2
-        stage_residual = ca.vertcat(ca.sqrt(Q) * e_p, ca.sqrt(R) * u,
-                                    math.sqrt(s.w_N) * ca.vertcat(xd - chi_x, yd - chi_y))
-        terminal_residual = ca.sqrt(F) * e_p
-        q_next = rk4_step(kinematic_model, q, u, s.dt, vc)    # (11b), one RK4 step
-        phi = relative_angles(q[2:])                      # D theta (11c)
-        functions = {
-            "stage_cost": ca.Function("L", [q, u, vc], [link_term + input_term + head_term],
-                                      ["q", "u", "vc"], ["L"]),
-            "stage_terms": ca.Function("L_terms", [q, u, vc], [link_term, input_term, head_term],
-                                       ["q", "u", "vc"], ["link", "input", "head"]),
-            "terminal_cost": ca.Function("E", [q], [terminal], ["q"], ["E"]),
-            "stage_residual": ca.Function("r_L", [q, u, vc], [stage_residual],
-                                          ["q", "u", "vc"], ["r_L"]),
-            "terminal_residual": ca.Function("r_E", [q], [terminal_residual], ["q"], ["r_E"]),
-            "dynamics": ca.Function("F_rk4", [q, u, vc], [q_next], ["q", "u", "vc"], ["q_next"]),
-            "link_errors": ca.Function("e_p", [q], [e_p], ["q"], ["e_p"]),
-            "joint_angles": ca.Function("phi", [q], [phi], ["q"], ["phi"]),
-        }
-        if self.obstacles:               # beyond the paper: c(q_j, q_{j+1}, tightening) >= 0
-            q_next, tight = ca.SX.sym("q_next", n + 2), ca.SX.sym("tightening")
-            c = motion_constraints(q, q_next, self.obstacles, l, self.obstacle_margin + tight,
-                                   subdivisions=self.obstacle_subdivisions)
-            functions["obstacle_constraints"] = ca.Function(
-                "c_obs", [q, q_next, tight], [c], ["q", "q_next", "tightening"], ["c"])
-        return functions
 
     def _plan_evaluators(self):
         """e_p (8a) and phi (11c) along a plan: the mapped functions with zero-copy buffers."""
@@ -730,9 +688,11 @@ class ShapeMPC:
         cold = self.initial_guess(q, current)
         previous = self._previous
         qs, us = self.shifted_guess(q, current) if previous is not None else cold
-        request = SolveRequest(q, current, qs, us,
-                               previous.multipliers if previous is not None else None, cold,
-                               obstacle_tightening=tightening)
+        values = {"current": current}
+        if self.obstacles:
+            values["tightening"] = tightening
+        request = SolveRequest(q, self.ocp.parameter_vector(**values), qs, us,
+                               previous.multipliers if previous is not None else None, cold)
         try:
             solution = self._backend.solve(request)
         except Exception as exc:      # a solver's own error: a failed solve, explained
@@ -753,7 +713,7 @@ class ShapeMPC:
 
     def _make_plan(self, solution, current) -> MPCPlan:
         s = self.settings
-        qs, us = solution.q, solution.u
+        qs, us = solution.x, solution.u
         q_in, maps = self._plan_maps
         q_in[:] = qs
         for _, _, trigger, _ in maps:
@@ -842,13 +802,9 @@ class ShapeMPC:
         M, n, k = self.steps, self.n_links, len(self.obstacles)
         sub = self.obstacle_subdivisions
         mult = plan.multipliers
-        if isinstance(mult, LimitMultipliers):
-            z = np.asarray(mult.z)[-M * k * sub * 3 * n:]
-        elif isinstance(mult, NLPMultipliers):
-            nlp = self._backend.nlp          # the nlpsol back-ends: their StagedNLP
-            z = np.maximum(-np.concatenate([mult.lam_g[idx] for idx in nlp.obstacle_idx]), 0.0)
-        else:
+        if not isinstance(mult, Multipliers):
             raise ValueError("the plan carries no multipliers of its back-end")
+        z = mult.lower("obstacles")                    # read by group: (M, rows)
         z = np.asarray(z, dtype=float).reshape(M, k, sub, 3, n)
         return z if by_row else z.sum(axis=(2, 3))
 

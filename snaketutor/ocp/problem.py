@@ -243,6 +243,16 @@ class StageOCP:
             if any(j < 0 or j > last for j in g.stages):
                 raise ValueError(f"{self.name}: group {g.name!r} has stages outside 0..{last}")
 
+    # ------------------------------------------------------------------ transcribing
+    def transcription(self, *, bounds_in_g: bool = False):
+        """The problem as one NLP (:class:`~snaketutor.ocp.transcription.Transcription`),
+        built once per layout and shared by every solver of this problem."""
+        cache = self.__dict__.setdefault("_transcriptions", {})
+        if bounds_in_g not in cache:
+            from .transcription import Transcription  # the module imports this one
+            cache[bounds_in_g] = Transcription(self, bounds_in_g=bounds_in_g)
+        return cache[bounds_in_g]
+
     # ------------------------------------------------------------------ reading
     @property
     def np(self) -> int:

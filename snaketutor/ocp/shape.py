@@ -133,7 +133,7 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
         groups.append(ConstraintGroup("obstacles", "interval", range(M), 0.0, np.inf,
                                       f["obstacle_constraints"], parameters=("tightening",),
                                       equation="beyond the paper",
-                                      words="the obstacle constraints"))
+                                      words="obstacle constraints"))
     groups.append(ConstraintGroup("rate_limits", "input", range(M), -u_max, u_max,
                                   linear=True, equation="(11d)",
                                   words="the configuration-rate limits"))

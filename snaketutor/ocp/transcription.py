@@ -46,7 +46,8 @@ def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost:
     blocks : dict of str to symbol
         The parameter blocks by name (the first one is the model's ``p``).
     rows : callable
-        ``rows(group, j, expr, lower, upper, equality)`` receives every row block.
+        ``rows(group, j, expr, lower, upper, equality, sides)`` receives every row block;
+        ``sides`` is ``(lhs, rhs)`` of an equality (``expr = lhs - rhs``), None otherwise.
     cost : callable
         ``cost(expr)`` receives ``dt L(x_j, u_j, p)`` for j = 0..M-1, then ``E(x_M)``.
     bound : callable, optional
@@ -63,28 +64,29 @@ def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost:
         if stage is not None:
             stage(j)
         x_next = F(X[j], U[j], p)
-        rows(DYNAMICS, j, X[j + 1] - x_next, 0.0, 0.0, True)                        # (11b)
+        rows(DYNAMICS, j, X[j + 1] - x_next, 0.0, 0.0, True, (X[j + 1], x_next))   # (11b)
         if j == 0:
-            rows(INITIAL_STATE, 0, X[0] - x0, 0.0, 0.0, True)                       # (11e)
+            rows(INITIAL_STATE, 0, X[0] - x0, 0.0, 0.0, True, (X[0], x0))          # (11e)
         for g, stages in zip(ocp.groups, at, strict=True):
             if j not in stages:
                 continue
             extra = [blocks[b] for b in g.parameters]
             if g.kind == "state":
-                rows(g.name, j, g.function(X[j], *extra), g.lower, g.upper, False)
+                rows(g.name, j, g.function(X[j], *extra), g.lower, g.upper, False, None)
             elif g.kind == "interval":
-                rows(g.name, j, g.function(X[j], x_next, *extra), g.lower, g.upper, False)
+                rows(g.name, j, g.function(X[j], x_next, *extra), g.lower, g.upper, False,
+                     None)
             elif bound is not None:
                 bound(g.name, j, g.lower, g.upper)
             else:
-                rows(g.name, j, U[j], g.lower, g.upper, False)
+                rows(g.name, j, U[j], g.lower, g.upper, False, None)
         cost(ocp.dt * L(X[j], U[j], p))                                               # (11a)
     if stage is not None:
         stage(M)
     for g, stages in zip(ocp.groups, at, strict=True):
         if g.kind == "state" and M in stages:
             extra = [blocks[b] for b in g.parameters]
-            rows(g.name, M, g.function(X[M], *extra), g.lower, g.upper, False)
+            rows(g.name, M, g.function(X[M], *extra), g.lower, g.upper, False, None)
     cost(E(X[M]))                                                                    # E
 
 
@@ -141,7 +143,7 @@ class Transcription:
         pos = 0
         J = 0
 
-        def rows(name, j, expr, lo, hi, eq):
+        def rows(name, j, expr, lo, hi, eq, sides):
             nonlocal pos
             size = expr.shape[0]
             g.append(expr)

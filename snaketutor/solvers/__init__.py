@@ -27,21 +27,33 @@ from .base import (
     Backend,
     BackendSpec,
     LimitMultipliers,
+    Multipliers,
     NLPMultipliers,
     Registry,
     Solution,
     SolveRequest,
-    SolverOptions,
     SolveStatus,
+    Staged,
 )
-from .ipm import IpmBackend
-from .nlpsol import FatropBackend, IpoptBackend, SQPBackend
+from .ipm import IPM_OPTIONS, IpmBackend
+from .nlpsol import (
+    FATROP_OPTIONS,
+    IPOPT_OPTIONS,
+    ColdIpopt,
+    FatropBackend,
+    IpoptBackend,
+    SQPBackend,
+    ipopt_message,
+    ipopt_succeeded,
+)
 from .opti import OptiBackend
-from .rti import RTIBackend
+from .options import compose_options
+from .rti import RTI_OPTIONS, RTIBackend
 
-__all__ = ["BACKENDS", "Backend", "BackendSpec", "Registry", "SolveRequest", "Solution",
-           "SolveStatus", "SolverOptions", "NLPMultipliers", "LimitMultipliers",
-           "JITUnavailableWarning", "DEFAULT_SOLVER"]
+__all__ = ["BACKENDS", "Backend", "BackendSpec", "Registry", "Staged", "SolveRequest",
+           "Solution", "SolveStatus", "SolverOptions", "Multipliers", "NLPMultipliers",
+           "LimitMultipliers", "JITUnavailableWarning", "DEFAULT_SOLVER", "ipopt_succeeded",
+           "ipopt_message"]
 
 DEFAULT_SOLVER = "ipm"
 """The back-end :class:`~snaketutor.mpc.ShapeMPC` uses unless told otherwise."""
@@ -49,23 +61,35 @@ DEFAULT_SOLVER = "ipm"
 BACKENDS = Registry()
 """The back-ends by name (``name -> BackendSpec``), in the order of the book's ladder."""
 
+BACKENDS.register_helper("ipopt-cold", ColdIpopt, "one cold ipopt solve: the first solve of a "
+                         "run, and a fallback")
 BACKENDS.register("ipm", IpmBackend, "interior point written for this OCP: banded Newton "
-                  "systems, warm start (default)", jit_default=True, obstacles=True)
+                  "systems, warm start (default)", jit_default=True, nonlinear=True,
+                  options=IPM_OPTIONS, requires=frozenset({"eliminable_inputs"}),
+                  cold_start="ipopt-cold", fallback="ipopt-cold")
 BACKENDS.register("ipopt", IpoptBackend, "nlpsol + ipopt on SX, stage-interleaved, primal-dual "
-                  "warm start", obstacles=True)
+                  "warm start", nonlinear=True, options=IPOPT_OPTIONS)
 BACKENDS.register("fatrop", FatropBackend, "fatrop (structure-exploiting interior point), "
-                  "stage-wise, primal-dual warm start", obstacles=True)
+                  "stage-wise, primal-dual warm start", nonlinear=True, options=FATROP_OPTIONS)
 BACKENDS.register("sqp", SQPBackend, "SQP (sqpmethod), exact Hessian, qrqp QPs, primal warm "
-                  "start", obstacles=True)
+                  "start", nonlinear=True, cold_start="ipopt-cold")
 BACKENDS.register("rti", RTIBackend, "real-time iteration: one Gauss-Newton QP per sample "
-                  "(banded IPM), not converged", jit_default=True, converged=False)
+                  "(banded IPM), not converged", jit_default=True, converged=False,
+                  options=RTI_OPTIONS, cold_start="ipopt-cold",
+                  requires=frozenset({"eliminable_inputs", "least_squares"}))
 BACKENDS.register("rti-hpipm", RTIBackend, "real-time iteration, the QP solved by HPIPM, not "
-                  "converged", converged=False, preset={"qp": "hpipm"})
+                  "converged", converged=False, preset={"qp": "hpipm"}, cold_start="ipopt-cold",
+                  requires=frozenset({"least_squares"}))
 BACKENDS.register("rti-qrqp", RTIBackend, "real-time iteration, the QP solved exactly by qrqp "
                   "(active set; slow, for checks), not converged", converged=False,
-                  preset={"qp": "qrqp"})
+                  preset={"qp": "qrqp"}, cold_start="ipopt-cold",
+                  requires=frozenset({"least_squares"}))
 BACKENDS.register("opti", OptiBackend, "Opti + ipopt on an expanded SX graph, primal warm "
                   "start", compiles=False, preset={"expand": True, "warm_start": True})
 BACKENDS.register("opti-mx", OptiBackend, "Opti + ipopt on MX, cold start every solve (the "
                   "paper-faithful baseline)", compiles=False,
                   preset={"expand": False, "warm_start": False})
+
+SolverOptions = compose_options(BACKENDS.option_groups())
+"""The back-ends' numerical options, one frozen dataclass composed from what each back-end
+declares (:mod:`snaketutor.solvers.options`): ``SolverOptions(tol=1e-10)``."""

@@ -1,19 +1,23 @@
-"""The back-end protocol: what :class:`~snaketutor.mpc.ShapeMPC` hands a solver, what the
-solver hands back, and how it says how the solve went.
+"""The back-end protocol: what a controller hands a solver, what the solver hands back, and
+how it says how the solve went.
 
-Every back-end solves the SAME problem, the OCP (11)-(13) of the paper, from the pieces
-ShapeMPC builds once (CasADi functions of one stage: the stage cost (12a), the terminal cost
-(12b), the RK4 step of (3) for (11b), the joint angles ``D theta`` of (11c)). A back-end
+Every back-end solves a :class:`~snaketutor.ocp.StageOCP` (the paper's OCP (11)-(13) is one,
+:func:`snaketutor.ocp.shape.shape_ocp`; a back-end never imports the model). A back-end
 
-- is built once, as ``Backend(functions, settings, name=..., jit=...)``;
-- solves a :class:`SolveRequest` (the measured state (11e), the current estimate of (11b), a
-  start for the iterations and, for a warm start, the previous solve's multipliers) and
-  returns a :class:`Solution`;
+- is built once, as ``Backend(problem, options, name=..., jit=...)`` from the problem and its
+  numerical options (:class:`~snaketutor.solvers.SolverOptions`), by the registry;
+- solves a :class:`SolveRequest` (the measured state (11e), the parameter vector, e.g. the
+  current estimate of (11b), a start for the iterations and, for a warm start, the previous
+  solve's multipliers) and returns a :class:`Solution`;
 - says how the solve went in a :class:`SolveStatus`: success, the algorithm that produced the
   iterate, its own return code, a sentence in words, iterations, wall time, the attempt that a
   fallback replaced, and (when profiling) the time of each part of the solve.
 
-Nothing travels as a string another module must parse back.
+The registry (:class:`Registry`) declares what each back-end needs of a problem (capability
+flags), which constraint groups it handles, and which helper makes its first (cold) solve and
+takes over a solve it does not finish: that policy lives in one place, :class:`Staged`.
+Multipliers are read by constraint group (:meth:`Multipliers.lower`). Nothing travels as a
+string another module must parse back.
 
 References
 ----------
@@ -24,7 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import os
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -32,57 +36,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import compiler_available
-from .._validation import check_int, check_real
+from .timing import NULL_TIMER, PartTimer
 
-__all__ = ["SolverOptions", "SolveStatus", "SolveRequest", "Solution", "NLPMultipliers",
-           "LimitMultipliers", "Backend", "BackendSpec", "Registry", "TimingPart", "EVALUATION",
-           "SOLVER", "PYTHON"]
-
-
-@dataclass(frozen=True)
-class SolverOptions:
-    """Numerical settings of the back-ends (none of them is stated in the paper: all ours).
-
-    Every field is validated at construction; a wrong value raises an error naming the field.
-    Give them to :class:`~snaketutor.mpc.ShapeMPC` as keywords (``ShapeMPC(path, tol=1e-10)``)
-    or as ``solver_options=SolverOptions(...)``.
-    """
-
-    tol: float = 1e-8
-    """Convergence tolerance of every converged back-end: ipopt's and fatrop's ``tol``,
-    sqpmethod's ``tol_pr`` and ``tol_du``, the structured interior point's KKT error; and the
-    accuracy of the real-time iteration's QP."""
-    max_iter: int = 500
-    """Iteration limit of the general NLP solvers (ipopt, fatrop, sqpmethod), the cold solves
-    that the structured back-ends hand to ipopt included."""
-    ipm_max_iter: int = 30
-    """Iteration limit of the structured interior point (``"ipm"``); a solve that needs more is
-    handed to ipopt (counted in ``ShapeMPC.fallbacks``)."""
-    qp_max_iter: int = 50
-    """Iteration limit of the real-time iteration's QP solver (``"rti"``, ``"rti-hpipm"``)."""
-    ipopt_warm_mu: float = 1e-6
-    """Initial barrier parameter of ipopt's warm-started solves (``mu_init``)."""
-    fatrop_warm_mu: float = 1e-5
-    """Initial barrier parameter of fatrop's warm-started solves (``mu_init``)."""
-    jit_cache: str | None = None
-    """The folder of the compiled-object cache of JIT compilation; None: ``$SNAKETUTOR_JIT_CACHE``
-    or ``~/.cache/snaketutor/jit`` (``snaketutor._jit``)."""
-
-    def __post_init__(self):
-        for name in ("tol", "ipopt_warm_mu", "fatrop_warm_mu"):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), positive=True))
-        for name, minimum in (("max_iter", 1), ("ipm_max_iter", 0), ("qp_max_iter", 1)):
-            object.__setattr__(self, name, check_int(name, getattr(self, name), minimum=minimum))
-        if self.jit_cache is not None:
-            if not isinstance(self.jit_cache, (str, os.PathLike)):
-                raise TypeError(f"jit_cache must be None or a folder name, got "
-                                f"{type(self.jit_cache).__name__}")
-            object.__setattr__(self, "jit_cache", os.fspath(self.jit_cache))
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """The names of the options, in order."""
-        return tuple(f.name for f in dataclasses.fields(cls))
+__all__ = ["SolveStatus", "SolveRequest", "Solution", "Multipliers", "NLPMultipliers",
+           "LimitMultipliers", "Backend", "BackendSpec", "Registry", "Staged", "TimingPart",
+           "EVALUATION", "SOLVER", "PYTHON"]
 
 
 @dataclass(frozen=True)
@@ -131,22 +89,62 @@ class SolveStatus:
         return self.fallback_from is not None
 
 
+class Multipliers:
+    """A solve's multipliers, read by constraint group (subclasses hold the back-end's own
+    vectors, handed back unchanged to warm-start the next solve).
+
+    ``lower(name)`` and ``upper(name)``: the multipliers (>= 0) of group ``name``'s lower and
+    upper bounds, shape (stages, rows), through the ``layout`` of the back-end that made them
+    (a :class:`~snaketutor.ocp.Transcription` or a
+    :class:`~snaketutor.solvers.banded.BandedOCP`).
+    """
+
+    layout: object
+
+    def _pair(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def lower(self, name: str) -> np.ndarray:
+        """The lower bounds' multipliers (>= 0) of group ``name``, shape (stages, rows)."""
+        return self._pair(name)[0]
+
+    def upper(self, name: str) -> np.ndarray:
+        """The upper bounds' multipliers (>= 0) of group ``name``, shape (stages, rows)."""
+        return self._pair(name)[1]
+
+    def _need_layout(self):
+        if self.layout is None:
+            raise ValueError("these multipliers carry no layout: they cannot be read by group")
+
+
 @dataclass(frozen=True)
-class NLPMultipliers:
+class NLPMultipliers(Multipliers):
     """The multipliers of an nlpsol solve (ipopt, fatrop, sqpmethod): of the constraints ``g``
-    and of the simple bounds on the variables, in :class:`~snaketutor.solvers.nlpsol.StagedNLP`'s
-    layout."""
+    and of the simple bounds on the variables, in a :class:`~snaketutor.ocp.Transcription`'s
+    layout (CasADi's sign: > 0 where an upper bound is active)."""
 
     lam_g: np.ndarray
     lam_x: np.ndarray
+    layout: object = field(default=None, repr=False, compare=False)
+
+    def _pair(self, name):
+        self._need_layout()
+        lam = self.layout.group_multipliers(self.lam_g, self.lam_x, name)
+        return np.maximum(-lam, 0.0), np.maximum(lam, 0.0)
 
 
 @dataclass(frozen=True)
-class LimitMultipliers:
-    """The multipliers ``z >= 0`` of the structured interior point's limits ``G x + h >= 0``
-    (the lower limits first, then the upper ones; :class:`~snaketutor.solvers.banded.BandedOCP`)."""
+class LimitMultipliers(Multipliers):
+    """The multipliers ``z >= 0`` of the structured interior point's rows: its limits
+    ``G x + h >= 0`` (the lower limits first, then the upper ones), then the nonlinear rows
+    (:class:`~snaketutor.solvers.banded.BandedOCP`)."""
 
     z: np.ndarray
+    layout: object = field(default=None, repr=False, compare=False)
+
+    def _pair(self, name):
+        self._need_layout()
+        return self.layout.group_multipliers(self.z, name)
 
 
 @dataclass(frozen=True)
@@ -155,30 +153,28 @@ class SolveRequest:
 
     Attributes
     ----------
-    q : ndarray, shape (N+2,)
-        The measured configuration, (11e).
-    current : ndarray, shape (2,)
-        The current estimate V_c_hat of (11b) [m/s].
-    q_guess, u_guess : ndarray, shapes (M+1, N+2) and (M, N+2)
+    x0 : ndarray, shape (nx,)
+        The measured state, (11e).
+    p : ndarray, shape (np,)
+        The parameter vector (the problem's blocks in order: the current estimate V_c_hat of
+        (11b) [m/s], with obstacles the margin's tightening [m]):
+        :meth:`~snaketutor.ocp.StageOCP.parameter_vector`.
+    x_guess, u_guess : ndarray, shapes (M+1, nx) and (M, nu)
         The start of the iterations: the previous plan shifted by one sample (a warm solve) or
         :attr:`cold_guess`.
-    multipliers : NLPMultipliers or LimitMultipliers or None
+    multipliers : Multipliers or None
         The previous solve's multipliers, for a warm start; None asks for a cold solve.
     cold_guess : (ndarray, ndarray)
-        The guess of a cold solve (the robot keeping its shape and drifting with the current),
-        for a back-end that starts cold or falls back to a cold solver.
-    obstacle_tightening : float
-        [m] added to the obstacle margin in this solve (beyond the paper: the estimate's
-        uncertainty, :meth:`snaketutor.mpc.ShapeMPC.obstacle_tightening`); 0 without.
+        The guess of a cold solve, for a back-end that starts cold or falls back to a cold
+        solver.
     """
 
-    q: np.ndarray
-    current: np.ndarray
-    q_guess: np.ndarray
+    x0: np.ndarray
+    p: np.ndarray
+    x_guess: np.ndarray
     u_guess: np.ndarray
-    multipliers: NLPMultipliers | LimitMultipliers | None
+    multipliers: Multipliers | None
     cold_guess: tuple
-    obstacle_tightening: float = 0.0
 
     @property
     def warm(self) -> bool:
@@ -191,11 +187,11 @@ class Solution:
     """What a back-end returns: its (last) iterate, the cost there, how the solve went and the
     multipliers that warm-start the next solve."""
 
-    q: np.ndarray                 # (M+1, N+2)
-    u: np.ndarray                 # (M, N+2)
+    x: np.ndarray                 # (M+1, nx)
+    u: np.ndarray                 # (M, nu)
     cost: float
     status: SolveStatus
-    multipliers: NLPMultipliers | LimitMultipliers | None = None
+    multipliers: Multipliers | None = None
 
 
 #: A kind of work in a solve: evaluating the problem's CasADi functions.
@@ -216,20 +212,24 @@ class TimingPart:
 
 
 class Backend(ABC):
-    """A solver of the OCP (11)-(13). Subclasses implement :meth:`solve`.
+    """A solver of a :class:`~snaketutor.ocp.StageOCP`. Subclasses implement :meth:`solve`.
 
     You may read the following attributes:
 
     - ``name``: the registry name it was built under (:data:`snaketutor.solvers.BACKENDS`);
-    - ``settings``: the :class:`~snaketutor.mpc.MPCSettings` it solves for (its
-      ``solver_options`` are the back-end's :class:`SolverOptions`);
+    - ``problem``: the :class:`~snaketutor.ocp.StageOCP` it solves;
+    - ``options``: its :class:`~snaketutor.solvers.SolverOptions`;
     - :attr:`jit`: whether compiled code is in use;
     - ``fallbacks``: how many solves were handed to a fallback solver;
+    - :attr:`view`: the form of the problem it iterates on (a
+      :class:`~snaketutor.ocp.Transcription`, a :class:`~snaketutor.solvers.banded.BandedOCP`,
+      CasADi's Opti);
     - :attr:`timing_parts` and :attr:`timing_rest`: what the keys of ``status.timings``
       measure, and what the rest of a solve's time is.
 
     Profiling is one documented hook, :meth:`profiling`: inside it the statuses carry the
-    time of each part of the solve. Nothing outside a back-end touches its internals.
+    time of each part of the solve, measured by an injected timer (:attr:`timer`). Nothing
+    outside a back-end touches its internals.
     """
 
     #: What each key of ``SolveStatus.timings`` measures (set by each back-end).
@@ -237,13 +237,30 @@ class Backend(ABC):
     #: What the rest of the solve's time (``solve_time`` less the parts) is.
     timing_rest: TimingPart = TimingPart("the solver's own work", SOLVER)
 
-    def __init__(self, functions: Mapping, settings, *, name: str, jit: bool = False):
+    def __init__(self, problem, options, *, name: str, jit: bool = False):
         self.name = name
-        self.settings = settings
-        self.options: SolverOptions = settings.solver_options
+        self.problem = problem
+        self.options = options
         self._jit = bool(jit)
         self._profiling = False
+        self._part_timer = PartTimer()
         self.fallbacks = 0
+
+    @property
+    def view(self):
+        """The form of the problem this back-end iterates on (None where it is CasADi's own)."""
+        return None
+
+    @property
+    def timer(self):
+        """The timer of the solve under way: a :class:`~snaketutor.solvers.timing.PartTimer`
+        inside :meth:`profiling`, :data:`~snaketutor.solvers.timing.NULL_TIMER` outside."""
+        return self._part_timer if self._profiling else NULL_TIMER
+
+    def take_timings(self) -> dict:
+        """The parts' seconds measured by :attr:`timer` since the last call ({} outside
+        :meth:`profiling`)."""
+        return self._part_timer.take() if self._profiling else {}
 
     @property
     def jit(self) -> bool:
@@ -279,7 +296,7 @@ class BackendSpec:
     ----------
     name : str
     factory : callable
-        ``factory(functions, settings, name=, jit=, **preset)`` returns the :class:`Backend`.
+        ``factory(problem, options, name=, jit=, **preset)`` returns the :class:`Backend`.
     description : str
         One line for tables and error messages.
     jit_default : bool
@@ -291,10 +308,17 @@ class BackendSpec:
         False for the real-time iteration (one QP per sample, not the optimum of (11)).
     preset : mapping
         Fixed keyword arguments of the factory (e.g. the QP solver of ``"rti-hpipm"``).
-    obstacles : bool
-        Whether it solves the OCP with obstacle constraints (beyond the paper: the nonlinear
-        ``c(q_j, q_{j+1}) >= 0`` of the OCP function ``"obstacle_constraints"``, with the
-        margin's tightening a parameter of each solve).
+    options : tuple of Option
+        The numerical options it declares (:mod:`snaketutor.solvers.options`).
+    requires : frozenset of str
+        The problem's capability flags it needs (:class:`~snaketutor.ocp.Capabilities`).
+    nonlinear : bool
+        Whether it solves nonlinear constraint groups (beyond the paper: the obstacles).
+    cold_start : str or None
+        The helper (:meth:`Registry.register_helper`) that makes the first, cold solve of a
+        run (the back-ends that warm-start from a converged plan).
+    fallback : str or None
+        The helper that takes over a solve this back-end does not finish.
     """
 
     name: str
@@ -304,7 +328,16 @@ class BackendSpec:
     compiles: bool = True
     converged: bool = True
     preset: Mapping = field(default_factory=dict)
-    obstacles: bool = False
+    options: tuple = ()
+    requires: frozenset = frozenset()
+    nonlinear: bool = False
+    cold_start: str | None = None
+    fallback: str | None = None
+
+    @property
+    def obstacles(self) -> bool:
+        """Whether it solves the OCP with obstacle constraints (a nonlinear group)."""
+        return self.nonlinear
 
     def resolve_jit(self, jit: bool | None) -> bool:
         """Whether to compile: ``True``/``False`` as asked (never for a back-end that does not
@@ -317,26 +350,112 @@ class BackendSpec:
             return self.jit_default and compiler_available()
         return jit
 
+    def refusal(self, problem) -> str | None:
+        """Why this back-end cannot solve ``problem``, in words; None when it can."""
+        missing = [flag for flag in sorted(self.requires)
+                   if not getattr(problem.capabilities, flag)]
+        if missing:
+            return (f"solver {self.name!r} needs {' and '.join(missing)} "
+                    f"({'; '.join(_FLAG_WORDS[f] for f in missing)}), which {problem.name} "
+                    "does not have")
+        nonlinear = [g for g in problem.groups if not g.linear and g.kind != "input"]
+        if nonlinear and not self.nonlinear:
+            words = ", ".join(g.words or g.name for g in nonlinear)
+            return f"solver {self.name!r} does not handle {words}"
+        return None
+
+
+_FLAG_WORDS = {
+    "linear_exact_dynamics": "dynamics that are linear and exact over an interval",
+    "eliminable_inputs": "inputs that can be solved from the dynamics",
+    "least_squares": "a cost that is a sum of squares",
+}
+
+
+class Staged(Backend):
+    """A back-end with its declared cold start and fallback (the registry builds it): the one
+    place that policy lives.
+
+    A request without multipliers (the first of a run) goes to ``cold``; otherwise
+    ``primary`` solves it, and a solve it does not finish is handed to ``fallback`` (from the
+    same guess): ``fallbacks`` counts those, and the returned status's ``fallback_from`` holds
+    the primary's attempt. Everything else (``jit``, ``view``, ``timing_parts``,
+    :meth:`profiling`) is the primary's.
+    """
+
+    def __init__(self, primary: Backend, *, cold: Backend | None = None,
+                 fallback: Backend | None = None):
+        super().__init__(primary.problem, primary.options, name=primary.name, jit=primary.jit)
+        self.primary, self.cold, self.fallback = primary, cold, fallback
+        self.timing_parts, self.timing_rest = primary.timing_parts, primary.timing_rest
+
+    @property
+    def jit(self) -> bool:
+        return self.primary.jit
+
+    @property
+    def view(self):
+        return self.primary.view
+
+    @contextlib.contextmanager
+    def profiling(self):
+        with self.primary.profiling():
+            yield self
+
+    @property
+    def profiling_on(self) -> bool:
+        return self.primary.profiling_on
+
+    def solve(self, request: SolveRequest) -> Solution:
+        if not request.warm and self.cold is not None:
+            return self.cold.solve(request)
+        start = time.perf_counter()
+        sol = self.primary.solve(request)
+        if sol.status.success or self.fallback is None:
+            return sol
+        self.fallbacks += 1
+        attempt = sol.status
+        sol = self.fallback.solve(request)
+        sol.status = dataclasses.replace(sol.status, solve_time=time.perf_counter() - start,
+                                         fallback_from=attempt)
+        return sol
+
 
 class Registry(Mapping):
     """The back-ends by name: ``name -> BackendSpec``. One :meth:`register` line adds one.
 
     A read-only mapping (``name in BACKENDS``, ``sorted(BACKENDS)``,
     ``BACKENDS["ipm"].description``) with :meth:`build`, the one place a back-end is made.
+    Helpers (:meth:`register_helper`: a cold ipopt solve) are built only as another back-end's
+    cold start or fallback and are not names a user picks.
     """
 
     def __init__(self):
         self._specs: dict[str, BackendSpec] = {}
+        self._helpers: dict[str, BackendSpec] = {}
 
     def register(self, name: str, factory: Callable[..., Backend], description: str,
                  **kwargs) -> BackendSpec:
         """Add a back-end; ``kwargs`` are the other fields of :class:`BackendSpec`."""
         if not isinstance(name, str) or not name:
             raise TypeError(f"name must be a non-empty string, got {name!r}")
-        if name in self._specs:
+        if name in self._specs or name in self._helpers:
             raise ValueError(f"a back-end named {name!r} is registered already")
         spec = BackendSpec(name, factory, description, **kwargs)
+        for helper in (spec.cold_start, spec.fallback):
+            if helper is not None and helper not in self._helpers:
+                raise ValueError(f"back-end {name!r} names the helper {helper!r}, which is not "
+                                 f"registered (register_helper first)")
         self._specs[name] = spec
+        return spec
+
+    def register_helper(self, name: str, factory: Callable[..., Backend], description: str,
+                        **kwargs) -> BackendSpec:
+        """Add a helper: a back-end that only serves as another's cold start or fallback."""
+        if name in self._specs or name in self._helpers:
+            raise ValueError(f"a back-end named {name!r} is registered already")
+        spec = BackendSpec(name, factory, description, **kwargs)
+        self._helpers[name] = spec
         return spec
 
     def __getitem__(self, name: str) -> BackendSpec:
@@ -352,14 +471,50 @@ class Registry(Mapping):
     def __len__(self) -> int:
         return len(self._specs)
 
-    def check(self, name, what: str = "solver") -> BackendSpec:
-        """The spec of ``name``, or a ValueError naming ``what`` and the accepted names."""
+    def names(self, *, converged: bool | None = None, obstacles: bool | None = None,
+              compiles: bool | None = None) -> tuple[str, ...]:
+        """The back-ends' names in registration order, optionally only those that converge,
+        handle obstacles or compile (``True``) or those that do not (``False``)."""
+        out = []
+        for name, spec in self._specs.items():
+            if converged is not None and spec.converged != converged:
+                continue
+            if obstacles is not None and spec.obstacles != obstacles:
+                continue
+            if compiles is not None and spec.compiles != compiles:
+                continue
+            out.append(name)
+        return tuple(out)
+
+    def option_groups(self) -> list[tuple]:
+        """Every back-end's and helper's declared options, in registration order."""
+        return [spec.options for spec in (*self._specs.values(), *self._helpers.values())]
+
+    def check(self, name, what: str = "solver", problem=None) -> BackendSpec:
+        """The spec of ``name``, or a ValueError naming ``what`` and the accepted names; with
+        ``problem``, also a ValueError when the back-end cannot solve it (saying which can)."""
         if not isinstance(name, str) or name not in self._specs:
             raise ValueError(f"{what} must be one of {sorted(self._specs)}, got {name!r}")
-        return self._specs[name]
+        spec = self._specs[name]
+        if problem is not None:
+            why = spec.refusal(problem)
+            if why is not None:
+                able = sorted(k for k, v in self._specs.items() if v.refusal(problem) is None)
+                raise ValueError(f"{why}; for this problem use one of {able}")
+        return spec
 
-    def build(self, name: str, functions: Mapping, settings, jit: bool | None = None) -> Backend:
-        """Build the back-end ``name`` for the OCP ``functions`` and ``settings``."""
-        spec = self.check(name)
-        return spec.factory(functions, settings, name=name, jit=spec.resolve_jit(jit),
-                            **spec.preset)
+    def build(self, name: str, problem, options, jit: bool | None = None) -> Backend:
+        """Build the back-end ``name`` for ``problem`` (a StageOCP) with ``options`` (its
+        SolverOptions), wrapped with its declared cold start and fallback."""
+        spec = self.check(name, problem=problem)
+        backend = spec.factory(problem, options, name=name, jit=spec.resolve_jit(jit),
+                               **spec.preset)
+        if spec.cold_start is None and spec.fallback is None:
+            return backend
+        helpers = {}
+        for helper in {spec.cold_start, spec.fallback} - {None}:
+            h = self._helpers[helper]
+            helpers[helper] = h.factory(problem, options, name=helper,
+                                        jit=h.resolve_jit(False), **h.preset)
+        return Staged(backend, cold=helpers.get(spec.cold_start),
+                      fallback=helpers.get(spec.fallback))

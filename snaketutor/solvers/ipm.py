@@ -13,7 +13,7 @@ the barrier parameter (Nocedal and Wright 2006, Section 14.2 and Chapter 19), wi
 primal and dual step lengths and the fraction-to-the-boundary rule. It has no line search: it
 is meant for warm starts from the shifted previous plan, where Newton's method converges in a
 few steps. :class:`IpmBackend` (``"ipm"``, the default back-end) hands a solve it does not
-finish within ``SolverOptions.ipm_max_iter`` iterations to ipopt.
+finish within ``SolverOptions.ipm_max_iter`` iterations to ipopt (the registry's fallback).
 
 With obstacles (beyond the paper) the slacks of the nonlinear rows ``c(x) >= 0`` join those of
 the limits: the residuals and steps use their Jacobian ``J(x)`` in place of ``G``, and the
@@ -36,7 +36,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from .banded import BandedOCP
 from .base import (
@@ -45,15 +44,22 @@ from .base import (
     SOLVER,
     Backend,
     LimitMultipliers,
-    NLPMultipliers,
+    Multipliers,
     Solution,
     SolveRequest,
     SolveStatus,
     TimingPart,
 )
-from .nlpsol import ColdIpopt
+from .options import Option, int_at_least
+from .timing import NULL_TIMER, PartTimer
 
-__all__ = ["IPMResult", "solve_ipm", "IpmBackend", "BANDED_PARTS"]
+__all__ = ["IPMResult", "solve_ipm", "IpmBackend", "BANDED_PARTS", "IPM_OPTIONS",
+           "limit_multipliers"]
+
+IPM_OPTIONS = (Option("ipm_max_iter", 30, int_at_least(0),
+                      "iteration limit of the structured interior point (ipm); a solve that "
+                      "needs more is handed to ipopt (counted in ShapeMPC.fallbacks)", int),)
+"""The options of the ``"ipm"`` back-end."""
 
 
 @dataclass
@@ -69,10 +75,10 @@ class IPMResult:
     cost: float = float("nan")   # the cost (11a) at x (NLP iterations only; nan for a QP)
 
 
-def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter: int = 30,
+def solve_ipm(ocp: BandedOCP, x, q0, p, z=None, *, tol: float = 1e-8, max_iter: int = 30,
               model=None, slack_min: float = 1e-6, mu_floor: float = 1e-9,
               tau_max: float = 0.995, trace: list | None = None,
-              timings: dict | None = None, tightening: float = 0.0) -> IPMResult:
+              timings: dict | None = None, p_rows=(), timer=NULL_TIMER) -> IPMResult:
     """Primal-dual interior-point iterations with Mehrotra's predictor-corrector.
 
     Floating-point overflow in a diverging iterate ends the iterations with the status
@@ -88,10 +94,11 @@ def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter:
     ocp : BandedOCP
     x : ndarray
         Start (e.g. the shifted previous plan); it may violate the constraints.
-    q0, vc : ndarray
-        The measured configuration (11e) and the current estimate.
+    q0, p : ndarray
+        The measured state (11e) and the model's parameter (the current estimate).
     z : ndarray, optional
-        Multipliers of the lower then the upper limits (e.g. shifted); default ``1e-4 / s``.
+        Multipliers of the lower then the upper limits, then of the nonlinear rows (e.g.
+        shifted); default ``1e-4 / s``.
     tol : float
         Stop when the dual residual (relative to the largest gradient entry, if above 1), the
         primal residual and the mean complementarity are all below it.
@@ -112,39 +119,43 @@ def solve_ipm(ocp: BandedOCP, x, q0, vc, z=None, *, tol: float = 1e-8, max_iter:
     timings : dict, optional
         If given, the seconds of each part are added to its keys (:data:`BANDED_PARTS`):
         ``"casadi"``, ``"assembly"``, ``"dpbtrf"``, ``"dpbtrs"``.
-    tightening : float
-        [m] added to the obstacle margin in this solve (the estimate's uncertainty; beyond
-        the paper, with obstacles only).
+    p_rows : array_like
+        The values of the nonlinear rows' parameter blocks (``ocp.row_parameters``: with
+        obstacles, the margin's tightening [m]).
+    timer : snaketutor.solvers.timing.Timer
+        Wraps the iteration's kernels (:meth:`BandedOCP.kernels`); ``timings`` uses its own.
 
     Returns
     -------
     IPMResult
     """
+    part_timer = None
+    if timings is not None:
+        part_timer = PartTimer()
+        timer = part_timer
+    kernels = ocp.kernels(timer)
     with np.errstate(all="ignore"):
-        return _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_max,
-                        trace, timings, tightening)
+        try:
+            return _iterate(ocp, kernels, x, q0, p, z, tol, max_iter, model, slack_min,
+                            mu_floor, tau_max, trace, np.atleast_1d(np.asarray(p_rows,
+                                                                              dtype=float)))
+        finally:
+            if part_timer is not None:
+                for key, seconds in part_timer.take().items():
+                    timings[key] = timings.get(key, 0.0) + seconds
 
 
-def _add(timings, key: str, since: float) -> float:
-    """Add the seconds since ``since`` to ``timings[key]``; return the time now."""
-    now = time.perf_counter()
-    timings[key] = timings.get(key, 0.0) + now - since
-    return now
-
-
-def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_max, trace,
-             timings, tightening) -> IPMResult:
-    timed = timings is not None
-    clock = time.perf_counter
+def _iterate(ocp, k, x, q0, p, z, tol, max_iter, model, slack_min, mu_floor, tau_max, trace,
+             p_rows) -> IPMResult:
     G, Gt = ocp.G, ocp.Gt
     m_lin = ocp.n_limits
-    n_obs = ocp.m_obstacle * ocp.M                 # beyond the paper: obstacle rows c(x) >= 0
+    n_obs = ocp.m_nonlinear * ocp.M                # nonlinear rows c(x) >= 0 (obstacles)
     m2 = m_lin + n_obs
-    kd, nx = ocp.kd, ocp.nx
-    h = ocp.limit_offsets(q0, vc)
+    kd = ocp.kd
+    h = ocp.limit_offsets(q0, p)
     x = np.array(x, dtype=float)
     if n_obs:
-        c_obs = ocp.obstacle_terms(x, np.zeros(n_obs), q0, tightening, timings)[0]
+        c_obs = k.nonlinear_terms(x, np.zeros(n_obs), q0, p_rows)[0]
         s = np.maximum(np.r_[G @ x + h, c_obs], slack_min)
     else:
         s = np.maximum(G @ x + h, slack_min)
@@ -152,24 +163,21 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
     if mu_floor:
         z = np.maximum(z, mu_floor / s)
     status, err, reg, f = "iteration limit", np.inf, 0.0, float("nan")
+    J_obs = Hz_obs = None
     for it in range(max_iter + 1):
         if model is None:
-            if timed:
-                t0, before = clock(), timings.get("casadi", 0.0)
-            f, grad, band_h = ocp.evaluate(x, q0, vc, timings=timings)
-            if timed:     # the scatter into the band: evaluate's time less its CasADi call
-                _add(timings, "assembly", t0 + timings["casadi"] - before)
+            f, grad, band_h = k.evaluate(x, q0, p)
         else:
             g0, band_h, x_lin = model
             grad = g0 + ocp.band_matvec(band_h, x - x_lin)
-        if n_obs:     # the obstacle rows' values, Jacobian blocks and Hessian of z^T c
-            c_obs, J_obs, Hz_obs = ocp.obstacle_terms(x, z[m_lin:], q0, tightening, timings)
+        if n_obs:     # the nonlinear rows' values, Jacobian blocks and Hessian of z^T c
+            c_obs, J_obs, Hz_obs = k.nonlinear_terms(x, z[m_lin:], q0, p_rows)
 
             def Jv(v, J=J_obs):
-                return np.r_[G @ v, ocp.obstacle_matvec(J, v)]
+                return np.r_[G @ v, ocp.nonlinear_matvec(J, v)]
 
             def JTw(w, J=J_obs):
-                return Gt @ w[:m_lin] + ocp.obstacle_rmatvec(J, w[m_lin:])
+                return Gt @ w[:m_lin] + ocp.nonlinear_rmatvec(J, w[m_lin:])
 
             r_p = np.r_[G @ x + h, c_obs] - s                     # primal residual
         else:
@@ -193,13 +201,8 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         if it == max_iter:
             break
         sig = z / s
-        t0 = clock() if timed else 0.0
-        K = band_h + ocp.barrier_band(sig[:m_lin // 2] + sig[m_lin // 2:m_lin])
-        if n_obs:     # J^T Sigma J - sum z Hess c: blocks of two stages, inside the band
-            K += ocp.obstacle_band(J_obs, sig[m_lin:], Hz_obs)
-        K = K.reshape(kd + 1, nx, order="F")
-        if timed:
-            _add(timings, "assembly", t0)
+        K = k.newton_matrix(band_h, sig[:m_lin // 2] + sig[m_lin // 2:m_lin], J_obs,
+                            sig[m_lin:] if n_obs else None, Hz_obs)
         # inertia correction: a failed Cholesky means K is not positive definite
         # (sized to the matrix: with nearly active limits its diagonal spans many decades)
         if n_obs:     # sized to the Lagrangian's Hessian, not to the barrier's huge terms
@@ -212,10 +215,7 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
             if reg:
                 K = K0.copy()
                 K[0] += reg
-            t0 = clock() if timed else 0.0
-            chol, info = dpbtrf(K, lower=1)
-            if timed:
-                _add(timings, "dpbtrf", t0)
+            chol, info = k.factor(K)
             if info == 0:
                 break
             reg = 100.0 * reg_min if reg == 0.0 else 10.0 * reg
@@ -224,10 +224,7 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
             break
         base = -z - sig * r_p
         # predictor (affine direction, target complementarity 0)
-        t0 = clock() if timed else 0.0
-        dx, _ = dpbtrs(chol, JTw(base) - r_d, lower=1)
-        if timed:
-            _add(timings, "dpbtrs", t0)
+        dx = k.solve(chol, JTw(base) - r_d)
         ds = Jv(dx) + r_p
         dz = -(sz + z * ds) / s
         ap = _step(s, ds, 1.0)
@@ -236,10 +233,7 @@ def _iterate(ocp, x, q0, vc, z, tol, max_iter, model, slack_min, mu_floor, tau_m
         smu = max((mu_aff / mu) ** 3 * mu, 0.1 * tol)     # never aim below the tolerance
         # corrector: Mehrotra's target sigma mu - ds_aff dz_aff
         t = smu - ds * dz
-        t0 = clock() if timed else 0.0
-        dx, _ = dpbtrs(chol, JTw(t / s + base) - r_d, lower=1)
-        if timed:
-            _add(timings, "dpbtrs", t0)
+        dx = k.solve(chol, JTw(t / s + base) - r_d)
         ds = Jv(dx) + r_p
         dz = (t - sz - z * ds) / s
         tau = min(max(0.99, 1.0 - mu), tau_max)
@@ -272,74 +266,59 @@ BANDED_PARTS = {
 class IpmBackend(Backend):
     """The structure-exploiting interior-point method of this module, warm-started.
 
-    The first solve of a run is cold and done by ipopt (:class:`~.nlpsol.ColdIpopt`); its
-    multipliers, in this problem's rows, warm-start the next solve. Afterwards each solve
-    starts from the shifted plan and multipliers. A solve that does not converge within
-    ``SolverOptions.ipm_max_iter`` iterations is handed to ipopt (cold, from the same guess):
-    ``fallbacks`` counts them and the status's ``fallback_from`` holds the interior
-    point's attempt.
+    The first solve of a run is cold and done by ipopt (the registry's cold start, the helper
+    ``"ipopt-cold"``); its multipliers, read by group into this problem's rows, warm-start the
+    next solve. Afterwards each solve starts from the shifted plan and multipliers. A solve
+    that does not converge within ``SolverOptions.ipm_max_iter`` iterations is reported as
+    not converged, and the registry's fallback (ipopt, cold, from the same guess) takes it
+    over.
     """
 
     timing_parts = BANDED_PARTS
     timing_rest = TimingPart("rest of the iterations (numpy: residuals, step lengths, updates)",
                              PYTHON)
 
-    def __init__(self, functions, settings, *, name: str = "ipm", jit: bool = False):
-        super().__init__(functions, settings, name=name, jit=jit)
-        self.ocp = BandedOCP(functions, settings, jit=jit)
-        self.ocp.prepare("exact")                     # compiled now, not at the first solve
-        self.ocp.prepare_obstacles()                  # (beyond the paper; none: nothing)
-        self._ipopt = ColdIpopt(functions, settings)
+    def __init__(self, problem, options, *, name: str = "ipm", jit: bool = False):
+        super().__init__(problem, options, name=name, jit=jit)
+        self.ocp = BandedOCP(problem, jit=jit, jit_cache=options.jit_cache)
+        self.ocp.prepare("exact", "nonlinear")        # compiled now, not at the first solve
 
     @property
     def jit(self) -> bool:
         return self.ocp.compiled
 
+    @property
+    def view(self) -> BandedOCP:
+        return self.ocp
+
     def solve(self, request: SolveRequest) -> Solution:
-        if not request.warm:
-            return cold_start(self._ipopt, self.ocp, request)
         ocp, o = self.ocp, self.options
-        timings = {} if self.profiling_on else None
         start = time.perf_counter()
-        z0 = ocp.shift_duals(limit_multipliers(ocp, self._ipopt, request.multipliers).z)
-        res = solve_ipm(ocp, ocp.to_x(request.q_guess), request.q, request.current, z0,
-                        tol=o.tol, max_iter=o.ipm_max_iter, timings=timings,
-                        tightening=request.obstacle_tightening)
+        z0 = ocp.shift_duals(limit_multipliers(ocp, request.multipliers))
+        p = ocp.model_parameter(request.p)
+        res = solve_ipm(ocp, ocp.to_x(request.x_guess), request.x0, p, z0,
+                        tol=o.tol, max_iter=o.ipm_max_iter, timer=self.timer,
+                        p_rows=ocp.row_values(request.p))
+        elapsed = time.perf_counter() - start
         if res.converged:
-            qs, us = ocp.to_plan(res.x, request.q, request.current)
-            elapsed = time.perf_counter() - start
+            qs, us = ocp.to_plan(res.x, request.x0, p)
             status = SolveStatus(True, "ipm", res.status,
                                  "the structured interior point converged", res.iterations,
-                                 elapsed, timings=timings or {})
-            return Solution(qs, us, res.cost, status, LimitMultipliers(res.z))
-        self.fallbacks += 1
-        attempt = SolveStatus(False, "ipm", res.status,
-                              f"the structured interior point stopped ({res.status} after "
-                              f"{res.iterations} iterations)", res.iterations,
-                              time.perf_counter() - start)
-        sol = cold_start(self._ipopt, ocp, request)
-        sol.status = SolveStatus(sol.status.success, sol.status.solver, sol.status.code,
-                                 sol.status.message, sol.status.iterations,
-                                 time.perf_counter() - start, fallback_from=attempt,
-                                 timings=sol.status.timings)
-        return sol
+                                 elapsed, timings=self.take_timings())
+            return Solution(qs, us, res.cost, status, LimitMultipliers(res.z, layout=ocp))
+        status = SolveStatus(False, "ipm", res.status,
+                             f"the structured interior point stopped ({res.status} after "
+                             f"{res.iterations} iterations)", res.iterations, elapsed,
+                             timings=self.take_timings())
+        qs, us = ocp.to_plan(res.x, request.x0, p)
+        return Solution(qs, us, res.cost, status, LimitMultipliers(res.z, layout=ocp))
 
 
-def limit_multipliers(ocp: BandedOCP, ipopt: ColdIpopt, multipliers) -> LimitMultipliers:
-    """``multipliers`` in the structured interior point's rows (converted from an nlpsol
-    solve's where they come from one)."""
+def limit_multipliers(ocp: BandedOCP, multipliers) -> np.ndarray:
+    """``multipliers`` as ``z`` in the structured interior point's rows: as they are when they
+    come from it, read by group otherwise (an nlpsol solve's)."""
     if isinstance(multipliers, LimitMultipliers):
-        return multipliers
-    if isinstance(multipliers, NLPMultipliers):
-        return ocp.multipliers_from_nlp(ipopt.nlp, multipliers)
-    raise TypeError(f"multipliers must be LimitMultipliers or NLPMultipliers, got "
-                    f"{type(multipliers).__name__}")
-
-
-def cold_start(ipopt: ColdIpopt, ocp: BandedOCP, request: SolveRequest) -> Solution:
-    """A cold ipopt solve (the first of a run, or a fallback) whose multipliers are handed on
-    in the structured interior point's rows, to warm-start it."""
-    sol = ipopt.solve(request)
-    sol.multipliers = (ocp.multipliers_from_nlp(ipopt.nlp, sol.multipliers) if sol.status.success
-                       else None)
-    return sol
+        return np.asarray(multipliers.z, dtype=float)
+    if isinstance(multipliers, Multipliers):
+        return ocp.multipliers_from(multipliers)
+    raise TypeError(f"multipliers must be Multipliers, got {type(multipliers).__name__}")

@@ -1,7 +1,8 @@
-"""The OCP (11)-(13) as one NLP for CasADi's ``nlpsol``: ipopt, fatrop and SQP back-ends.
+"""A stage-wise OCP as one NLP for CasADi's ``nlpsol``: ipopt, fatrop and SQP back-ends.
 
-:class:`StagedNLP` writes the problem once on SX with the variables interleaved stage by stage,
-``w = (q_0, u_0, q_1, u_1, ..., q_M)``, the layout structure-exploiting solvers need.
+They solve the :class:`~snaketutor.ocp.Transcription` of the problem (the horizon written once,
+on SX, the variables interleaved stage by stage, ``w = (q_0, u_0, q_1, u_1, ..., q_M)``: the
+layout structure-exploiting solvers need), shared by every back-end built on the same problem.
 
 - :class:`IpoptBackend` (``"ipopt"``): ipopt, the input limits (11d) as simple bounds; the first
   solve cold, later ones warm-started primal and dual (the shifted solution and multipliers,
@@ -10,8 +11,9 @@
   (a Riccati recursion), the input limits as constraints of their stage; warm-started alike.
 - :class:`SQPBackend` (``"sqp"``): CasADi's ``sqpmethod`` with the exact Hessian and the
   active-set QP solver qrqp, warm-started from the shifted primal solution.
-- :class:`ColdIpopt`: one cold ipopt solve, what the structured back-ends start a run with and
-  fall back to.
+- :class:`ColdIpopt`: one cold ipopt solve, the registry's helper ``"ipopt-cold"`` that the
+  structured back-ends and SQP start a run with and (the structured interior point) fall
+  back to.
 
 References
 ----------
@@ -22,12 +24,12 @@ fatrop; Andersson et al. (2019) for CasADi.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from .._jit import generated_code_here, jit_options
+from ..ocp import Transcription
 from .base import (
     EVALUATION,
     SOLVER,
@@ -38,10 +40,20 @@ from .base import (
     SolveStatus,
     TimingPart,
 )
+from .options import Option, positive_real
 
-__all__ = ["StagedNLP", "ColdIpopt", "IpoptBackend", "FatropBackend", "SQPBackend",
-           "ipopt_message", "ipopt_options", "warm_ipopt_options", "call_nlpsol",
-           "nlpsol_timings", "NLPSOL_PARTS", "SUCCESS_STATUSES"]
+__all__ = ["ColdIpopt", "IpoptBackend", "FatropBackend", "SQPBackend", "ipopt_message",
+           "ipopt_options", "warm_ipopt_options", "call_nlpsol", "nlpsol_timings",
+           "ipopt_succeeded", "NLPSOL_PARTS", "SUCCESS_STATUSES", "IPOPT_OPTIONS",
+           "FATROP_OPTIONS"]
+
+IPOPT_OPTIONS = (Option("ipopt_warm_mu", 1e-6, positive_real,
+                        "initial barrier parameter of ipopt's warm-started solves (mu_init)"),)
+"""The options of the ``"ipopt"`` back-end."""
+
+FATROP_OPTIONS = (Option("fatrop_warm_mu", 1e-5, positive_real,
+                         "initial barrier parameter of fatrop's warm-started solves (mu_init)"),)
+"""The options of the ``"fatrop"`` back-end."""
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """ipopt's return codes of a converged solve."""
@@ -65,6 +77,11 @@ _IPOPT_WORDS = {
     "Error_In_Step_Computation": "ipopt could not compute a step (a singular KKT system)",
     "User_Requested_Stop": "the solve was interrupted",
 }
+
+
+def ipopt_succeeded(code: str) -> bool:
+    """Whether ipopt's return code ``code`` is a converged solve."""
+    return code in SUCCESS_STATUSES
 
 
 def ipopt_message(code: str, max_iter: int) -> str:
@@ -103,131 +120,10 @@ def warm_ipopt_options(options) -> dict:
                 warm_start_slack_bound_frac=1e-9, warm_start_mult_bound_push=1e-9)
 
 
-@dataclass
-class StagedNLP:
-    """The OCP (11) as one NLP with stage-interleaved variables, built once on SX.
-
-    ``w = (q_0, u_0, q_1, u_1, ..., q_{M-1}, u_{M-1}, q_M)``; the constraints are declared stage
-    by stage: the dynamics gap (11b) of stage j, then (stage 0) the initial state (11e) or
-    (stage j >= 1) the joint limits (11c) on q_j, then, with obstacles, the obstacle
-    constraints of the interval, ``c(q_j, q_j + delta (u_j + V_c,gen)) >= 0`` (beyond the
-    paper: a function of the stage's own q_j and u_j, as fatrop requires), then -- when
-    ``bounds_in_g`` -- the input limits (11d) on u_j; last the joint limits on q_M. Without
-    ``bounds_in_g`` the input limits are simple bounds on w. This is the layout
-    structure-exploiting solvers need (fatrop requires each stage's gap first). The
-    parameters are ``(q(t), V_c_hat)``, with obstacles also the margin's tightening [m].
-    """
-
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    equality: list
-    gap_idx: list
-    joint_idx: list
-    init_idx: np.ndarray
-    input_idx: list
-    n: int
-    M: int
-    obstacle_idx: list = None
-    """Rows of the obstacle constraints of the intervals j = 0..M-1 (beyond the paper; empty
-    without obstacles)."""
-
-    @classmethod
-    def build(cls, functions, settings, *, bounds_in_g: bool = False) -> StagedNLP:
-        f, s = functions, settings
-        n, M = s.n_links, s.steps
-        nq = n + 2
-        q_meas = ca.SX.sym("q_meas", nq)
-        vc = ca.SX.sym("vc", 2)
-        tightening = ca.SX.sym("tightening")
-        Q = [ca.SX.sym(f"q_{j}", nq) for j in range(M + 1)]
-        U = [ca.SX.sym(f"u_{j}", nq) for j in range(M)]
-        w, g, lbg, ubg, equality = [], [], [], [], []
-        gap_idx, joint_idx, input_idx, obstacle_idx = [], [], [], []
-        obstacles = f.get("obstacle_constraints")
-        pos, J = 0, 0
-        phi_max = s.joint_limit
-        u_max = s.input_limits
-
-        def add(expr, lo, hi, eq=False):
-            nonlocal pos
-            size = expr.shape[0]
-            g.append(expr)
-            lbg.extend(np.broadcast_to(lo, size))
-            ubg.extend(np.broadcast_to(hi, size))
-            equality.extend([eq] * size)
-            pos += size
-            return np.arange(pos - size, pos)
-
-        init_idx = None
-        for j in range(M):
-            w += [Q[j], U[j]]
-            q_next = f["dynamics"](Q[j], U[j], vc)
-            gap_idx.append(add(Q[j + 1] - q_next, 0.0, 0.0, True))                         # (11b)
-            if j == 0:
-                init_idx = add(Q[0] - q_meas, 0.0, 0.0, True)                              # (11e)
-            else:
-                joint_idx.append(add(f["joint_angles"](Q[j]), -phi_max, phi_max))         # (11c)
-            if obstacles is not None:                    # the interval from q_j to q_{j+1}
-                obstacle_idx.append(add(obstacles(Q[j], q_next, tightening), 0.0, np.inf))
-            if bounds_in_g:
-                input_idx.append(add(U[j], -u_max, u_max))                                # (11d)
-            J += s.dt * f["stage_cost"](Q[j], U[j], vc)                                   # (11a)
-        w.append(Q[M])
-        joint_idx.append(add(f["joint_angles"](Q[M]), -phi_max, phi_max))                # (11c)
-        J += f["terminal_cost"](Q[M])                                                     # (11a), E
-        free = np.full(nq, np.inf)
-        if bounds_in_g:
-            ubx = np.full((2 * M + 1) * nq, np.inf)
-        else:
-            ubx = np.concatenate([np.r_[free, u_max] for _ in range(M)] + [free])         # (11d)
-        p = ca.vertcat(q_meas, vc) if obstacles is None else ca.vertcat(q_meas, vc, tightening)
-        nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.vertcat(*g)}
-        return cls(nlp, -ubx, ubx, np.array(lbg), np.array(ubg), equality, gap_idx, joint_idx,
-                   init_idx, input_idx, n, M, obstacle_idx)
-
-    # interleaved <-> (q, u)
-    def pack(self, qs, us) -> np.ndarray:
-        nq, M = self.n + 2, self.M
-        w = np.empty((2 * M + 1) * nq)
-        blocks = w[: 2 * M * nq].reshape(M, 2, nq)
-        blocks[:, 0] = qs[:M]
-        blocks[:, 1] = us
-        w[2 * M * nq:] = qs[M]
-        return w
-
-    def unpack(self, w):
-        nq, M = self.n + 2, self.M
-        blocks = np.asarray(w, dtype=float).ravel()[: 2 * M * nq].reshape(M, 2, nq)
-        qs = np.vstack([blocks[:, 0], np.asarray(w, dtype=float).ravel()[2 * M * nq:][None, :]])
-        return qs, blocks[:, 1].copy()
-
-    def arguments(self, q, current, q_guess, u_guess, tightening: float = 0.0) -> dict:
-        """The arguments of an nlpsol call from the measured state, the current estimate, a
-        guess and (with obstacles) the margin's tightening [m]."""
-        p = np.r_[q, current] if not self.obstacle_idx else np.r_[q, current, tightening]
-        return dict(x0=self.pack(q_guess, u_guess), p=p, lbg=self.lbg,
-                    ubg=self.ubg, lbx=self.lbx, ubx=self.ubx)
-
-    def shift_dual(self, multipliers: NLPMultipliers) -> tuple[np.ndarray, np.ndarray]:
-        """Shift the multipliers by one stage, like the primal plan (the last stage repeated)."""
-        lam_g = np.array(multipliers.lam_g, dtype=float).ravel()
-        lam_x = np.array(multipliers.lam_x, dtype=float).ravel()
-        new_g = lam_g.copy()
-        for idx in (self.gap_idx, self.joint_idx, self.input_idx, self.obstacle_idx or []):
-            for j in range(len(idx) - 1):
-                new_g[idx[j]] = lam_g[idx[j + 1]]
-        nq, M = self.n + 2, self.M
-        new_x = lam_x.copy()
-        new_x[: 2 * M * nq].reshape(M, 2, nq)[:-1] = lam_x[: 2 * M * nq].reshape(M, 2, nq)[1:]
-        return new_g, new_x
-
-
-def call_nlpsol(solver, nlp: StagedNLP, args: dict, *, plugin: str, max_iter: int) -> Solution:
+def call_nlpsol(solver, nlp: Transcription, args: dict, *, plugin: str,
+                max_iter: int) -> Solution:
     """Call an nlpsol solver and turn its result and statistics into a
-    :class:`~snaketutor.solvers.base.Solution`."""
+    :class:`~snaketutor.solvers.base.Solution` (multipliers readable by group)."""
     start = time.perf_counter()
     sol = solver(**args)
     elapsed = time.perf_counter() - start
@@ -235,10 +131,10 @@ def call_nlpsol(solver, nlp: StagedNLP, args: dict, *, plugin: str, max_iter: in
     code = str(stats.get("return_status", "unknown"))
     qs, us = nlp.unpack(sol["x"])
     multipliers = NLPMultipliers(np.asarray(sol["lam_g"], dtype=float).ravel(),
-                                 np.asarray(sol["lam_x"], dtype=float).ravel())
+                                 np.asarray(sol["lam_x"], dtype=float).ravel(), layout=nlp)
     success = bool(stats.get("success", False))
     if plugin == "ipopt":
-        success = success and code in SUCCESS_STATUSES
+        success = success and ipopt_succeeded(code)
         message = ipopt_message(code, max_iter)
     else:
         message = f"{plugin} converged" if success else f"{plugin} stopped with status {code!r}"
@@ -247,33 +143,41 @@ def call_nlpsol(solver, nlp: StagedNLP, args: dict, *, plugin: str, max_iter: in
     return Solution(qs, us, float(sol["f"]), status, multipliers)
 
 
-class ColdIpopt:
-    """One cold ipopt solve of the OCP (ipopt's defaults, from the cold guess): the first solve
-    of a run for the back-ends that warm-start from a converged plan, and their fallback."""
+class ColdIpopt(Backend):
+    """One cold ipopt solve of the problem (ipopt's defaults, from the request's guess, no
+    multipliers): the registry's helper ``"ipopt-cold"``, the first solve of a run for the
+    back-ends that warm-start from a converged plan, and their fallback."""
 
-    def __init__(self, functions, settings, nlp: StagedNLP | None = None):
-        self.nlp = StagedNLP.build(functions, settings) if nlp is None else nlp
-        self.options = settings.solver_options
+    timing_parts = NLPSOL_PARTS
+
+    def __init__(self, problem, options, *, name: str = "ipopt-cold", jit: bool = False):
+        super().__init__(problem, options, name=name, jit=False)
+        self.nlp = problem.transcription()
+        self.timing_rest = TimingPart("ipopt's own work (KKT factorisations and solves, line "
+                                      "search, bookkeeping)", SOLVER)
         self.solver = ca.nlpsol("shape_mpc", "ipopt", self.nlp.nlp,
                                 {"print_time": False, "ipopt": ipopt_options(self.options)})
 
+    @property
+    def view(self) -> Transcription:
+        return self.nlp
+
     def solve(self, request: SolveRequest) -> Solution:
         """ipopt's cold solve (its default barrier, no multipliers) from ``request``'s guess."""
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
-                                  request.obstacle_tightening)
+        args = self.nlp.arguments(request.x0, request.p, request.x_guess, request.u_guess)
         return call_nlpsol(self.solver, self.nlp, args, plugin="ipopt",
                            max_iter=self.options.max_iter)
 
 
 class _WarmNlpsolBackend(Backend):
-    """A back-end of two nlpsol solvers on one :class:`StagedNLP`: a cold one for the first
-    solve of a run, a warm-started one (shifted primal-dual solution) afterwards."""
+    """A back-end of two nlpsol solvers on one transcription: a cold one for the first solve
+    of a run, a warm-started one (shifted primal-dual solution) afterwards."""
 
     timing_parts = NLPSOL_PARTS
     plugin = ""
 
-    def __init__(self, functions, settings, *, name, jit, nlp, cold_opts, warm_opts):
-        super().__init__(functions, settings, name=name, jit=jit)
+    def __init__(self, problem, options, *, name, jit, nlp, cold_opts, warm_opts):
+        super().__init__(problem, options, name=name, jit=jit)
         self.nlp = nlp
         self.timing_rest = TimingPart(f"{self.plugin}'s own work (KKT factorisations and "
                                       f"solves, line search, bookkeeping)", SOLVER)
@@ -283,13 +187,17 @@ class _WarmNlpsolBackend(Backend):
         with generated_code_here(warm_opts):
             self.warm = ca.nlpsol("shape_mpc", self.plugin, nlp.nlp, warm_opts)
 
+    @property
+    def view(self) -> Transcription:
+        return self.nlp
+
     def solve(self, request: SolveRequest) -> Solution:
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
-                                  request.obstacle_tightening)
+        args = self.nlp.arguments(request.x0, request.p, request.x_guess, request.u_guess)
         solver = self.cold
         if request.warm:
             solver = self.warm
-            args["lam_g0"], args["lam_x0"] = self.nlp.shift_dual(request.multipliers)
+            m = request.multipliers
+            args["lam_g0"], args["lam_x0"] = self.nlp.shift_dual(m.lam_g, m.lam_x)
         return call_nlpsol(solver, self.nlp, args, plugin=self.plugin,
                            max_iter=self.options.max_iter)
 
@@ -305,12 +213,10 @@ class IpoptBackend(_WarmNlpsolBackend):
 
     plugin = "ipopt"
 
-    def __init__(self, functions, settings, *, name: str = "ipopt", jit: bool = False):
-        o = settings.solver_options
-        opts = {"print_time": False, "ipopt": ipopt_options(o)}
-        super().__init__(functions, settings, name=name, jit=jit,
-                         nlp=StagedNLP.build(functions, settings), cold_opts=opts,
-                         warm_opts=dict(opts, ipopt=warm_ipopt_options(o)))
+    def __init__(self, problem, options, *, name: str = "ipopt", jit: bool = False):
+        opts = {"print_time": False, "ipopt": ipopt_options(options)}
+        super().__init__(problem, options, name=name, jit=jit, nlp=problem.transcription(),
+                         cold_opts=opts, warm_opts=dict(opts, ipopt=warm_ipopt_options(options)))
 
 
 class FatropBackend(_WarmNlpsolBackend):
@@ -318,7 +224,7 @@ class FatropBackend(_WarmNlpsolBackend):
 
     fatrop factorises the KKT system stage by stage (a Riccati recursion) instead of as one
     sparse matrix; it finds the stages itself (``structure_detection: auto``) from the
-    stage-interleaved layout of :class:`StagedNLP`, with the input limits declared as
+    stage-interleaved layout of the transcription, with the input limits declared as
     constraints of their stage (``bounds_in_g``). The first solve is cold; later ones start from
     the shifted primal-dual solution with a small barrier parameter
     (``SolverOptions.fatrop_warm_mu``) and bound push.
@@ -326,15 +232,15 @@ class FatropBackend(_WarmNlpsolBackend):
 
     plugin = "fatrop"
 
-    def __init__(self, functions, settings, *, name: str = "fatrop", jit: bool = False):
-        o = settings.solver_options
-        nlp = StagedNLP.build(functions, settings, bounds_in_g=True)
+    def __init__(self, problem, options, *, name: str = "fatrop", jit: bool = False):
+        o = options
+        nlp = problem.transcription(bounds_in_g=True)
         base = {"print_level": 0, "tol": o.tol, "max_iter": o.max_iter}
         opts = {"print_time": False, "structure_detection": "auto",
                 "equality": nlp.equality, "fatrop": base}
         warm = dict(opts, fatrop=dict(base, mu_init=o.fatrop_warm_mu, bound_push=1e-7,
                                       bound_frac=1e-7))
-        super().__init__(functions, settings, name=name, jit=jit, nlp=nlp, cold_opts=opts,
+        super().__init__(problem, options, name=name, jit=jit, nlp=nlp, cold_opts=opts,
                          warm_opts=warm)
 
 
@@ -342,21 +248,20 @@ class SQPBackend(Backend):
     """Sequential quadratic programming (CasADi's ``sqpmethod``) with the exact Hessian and the
     active-set QP solver qrqp, warm-started from the shifted primal solution.
 
-    The first solve of a run is cold and done by ipopt (an SQP from the cold guess needs many
-    iterations with a line search); every later solve is SQP. Primal warm start only: from the
-    shifted multipliers the first QPs (the exact Hessian is indefinite away from the optimum)
-    fail and the line search stalls.
+    The first solve of a run is cold and done by ipopt (the registry's cold start: an SQP from
+    the cold guess needs many iterations with a line search); every later solve is SQP.
+    Primal warm start only: from the shifted multipliers the first QPs (the exact Hessian is
+    indefinite away from the optimum) fail and the line search stalls.
     """
 
     timing_parts = NLPSOL_PARTS
     timing_rest = TimingPart("sqpmethod's own work (QP set-up, line search, bookkeeping)",
                              SOLVER)
 
-    def __init__(self, functions, settings, *, name: str = "sqp", jit: bool = False):
-        super().__init__(functions, settings, name=name, jit=jit)
+    def __init__(self, problem, options, *, name: str = "sqp", jit: bool = False):
+        super().__init__(problem, options, name=name, jit=jit)
         o = self.options
-        self._cold = ColdIpopt(functions, settings)
-        self.nlp = self._cold.nlp
+        self.nlp = problem.transcription()
         opts = {"print_time": False, "print_header": False, "print_iteration": False,
                 "print_status": False, "hessian_approximation": "exact",
                 "tol_pr": o.tol, "tol_du": o.tol, "max_iter": o.max_iter,
@@ -366,10 +271,11 @@ class SQPBackend(Backend):
         with generated_code_here(opts):
             self.sqp = ca.nlpsol("shape_mpc", "sqpmethod", self.nlp.nlp, opts)
 
+    @property
+    def view(self) -> Transcription:
+        return self.nlp
+
     def solve(self, request: SolveRequest) -> Solution:
-        if not request.warm:
-            return self._cold.solve(request)
-        args = self.nlp.arguments(request.q, request.current, request.q_guess, request.u_guess,
-                                  request.obstacle_tightening)
+        args = self.nlp.arguments(request.x0, request.p, request.x_guess, request.u_guess)
         return call_nlpsol(self.sqp, self.nlp, args, plugin="sqpmethod",
                            max_iter=self.options.max_iter)

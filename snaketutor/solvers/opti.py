@@ -16,12 +16,13 @@ import time
 import casadi as ca
 import numpy as np
 
+from ..ocp import walk_horizon
 from .base import Backend, Solution, SolveRequest, SolveStatus
 from .nlpsol import (
     NLPSOL_PARTS,
-    SUCCESS_STATUSES,
     ipopt_message,
     ipopt_options,
+    ipopt_succeeded,
     nlpsol_timings,
 )
 
@@ -29,13 +30,14 @@ __all__ = ["OptiBackend"]
 
 
 class OptiBackend(Backend):
-    """CasADi Opti + ipopt, declared stage by stage.
+    """CasADi Opti + ipopt, declared stage by stage through the problem's one walk over the
+    horizon (:func:`snaketutor.ocp.walk_horizon`).
 
     Parameters
     ----------
-    functions : dict of casadi.Function
-        The OCP's pieces built by ShapeMPC (stage cost, terminal cost, dynamics, joint angles).
-    settings : MPCSettings
+    problem : snaketutor.ocp.StageOCP
+        Linear groups only (Opti here takes no obstacle rows).
+    options : SolverOptions
     expand : bool
         Expand the MX graph to SX before ipopt sees it (faster function evaluations).
     warm_start : bool
@@ -47,43 +49,47 @@ class OptiBackend(Backend):
 
     timing_parts = NLPSOL_PARTS
 
-    def __init__(self, functions, settings, *, expand: bool, warm_start: bool, name: str,
+    def __init__(self, problem, options, *, expand: bool, warm_start: bool, name: str,
                  jit: bool = False):
-        super().__init__(functions, settings, name=name, jit=False)
+        super().__init__(problem, options, name=name, jit=False)
         self.expand, self.warm_start = expand, warm_start
-        f, s = functions, settings
-        n, M = s.n_links, s.steps
         opti = ca.Opti()
-        q0 = opti.parameter(n + 2)
-        vc = opti.parameter(2)
-        Qv = [opti.variable(n + 2) for _ in range(M + 1)]
-        Uv = [opti.variable(n + 2) for _ in range(M)]
-        u_max = ca.DM(s.input_limits)
-        phi_max = s.joint_limit
+        x0 = opti.parameter(problem.nx)
+        blocks = {prm.name: opti.parameter(prm.size) for prm in problem.parameters}
+        Xv = [opti.variable(problem.nx) for _ in range(problem.M + 1)]
+        Uv = [opti.variable(problem.nu) for _ in range(problem.M)]
+        terms = []
+
+        def rows(name, j, expr, lo, hi, eq, sides):
+            if eq:
+                opti.subject_to(sides[0] == sides[1])                     # (11b), (11e)
+            else:                                                          # (11c), (11d)
+                opti.subject_to(opti.bounded(_bound(lo), expr, _bound(hi)))
+
+        walk_horizon(problem, Xv, Uv, x0, blocks, rows=rows, cost=terms.append)
         cost = 0
-        for j in range(M):
-            opti.subject_to(Qv[j + 1] == f["dynamics"](Qv[j], Uv[j], vc))     # (11b)
-            if j == 0:
-                opti.subject_to(Qv[0] == q0)                                  # (11e)
-            else:
-                opti.subject_to(opti.bounded(-phi_max, f["joint_angles"](Qv[j]), phi_max))  # (11c)
-            opti.subject_to(opti.bounded(-u_max, Uv[j], u_max))              # (11d)
-            cost += s.dt * f["stage_cost"](Qv[j], Uv[j], vc)                  # (11a), stage
-        opti.subject_to(opti.bounded(-phi_max, f["joint_angles"](Qv[M]), phi_max))   # (11c), j = M
-        cost += f["terminal_cost"](Qv[M])                                     # (11a), E
+        for term in terms:
+            cost += term
         opti.minimize(cost)
         opti.solver("ipopt", {"expand": expand, "print_time": False, "error_on_fail": False},
                     ipopt_options(self.options))
-        self.opti, self._q0, self._vc, self._Qv, self._Uv = opti, q0, vc, Qv, Uv
+        self.opti, self._x0, self._Xv, self._Uv = opti, x0, Xv, Uv
+        self._blocks = [blocks[prm.name] for prm in problem.parameters]
+        self._slices = [problem.parameter_slice(prm.name) for prm in problem.parameters]
+
+    @property
+    def view(self):
+        return self.opti
 
     def solve(self, request: SolveRequest) -> Solution:
         opti = self.opti
-        opti.set_value(self._q0, request.q)
-        opti.set_value(self._vc, request.current)
-        q_guess, u_guess = request.q_guess, request.u_guess
+        opti.set_value(self._x0, request.x0)
+        for block, where in zip(self._blocks, self._slices, strict=True):
+            opti.set_value(block, request.p[where])
+        x_guess, u_guess = request.x_guess, request.u_guess
         if not self.warm_start:
-            q_guess, u_guess = request.cold_guess
-        for var, value in zip(self._Qv, q_guess, strict=True):
+            x_guess, u_guess = request.cold_guess
+        for var, value in zip(self._Xv, x_guess, strict=True):
             opti.set_initial(var, value)
         for var, value in zip(self._Uv, u_guess, strict=True):
             opti.set_initial(var, value)
@@ -97,10 +103,15 @@ class OptiBackend(Backend):
         elapsed = time.perf_counter() - start
         stats = opti.stats()
         code = str(stats.get("return_status", "unknown"))
-        qs = np.array([np.asarray(sol.value(v), dtype=float).ravel() for v in self._Qv])
+        qs = np.array([np.asarray(sol.value(v), dtype=float).ravel() for v in self._Xv])
         us = np.array([np.asarray(sol.value(v), dtype=float).ravel() for v in self._Uv])
-        success = bool(stats.get("success", False)) and code in SUCCESS_STATUSES
+        success = bool(stats.get("success", False)) and ipopt_succeeded(code)
         status = SolveStatus(success, "ipopt", code, ipopt_message(code, self.options.max_iter),
                              int(stats.get("iter_count", -1)), elapsed,
                              timings=nlpsol_timings(stats))
         return Solution(qs, us, float(sol.value(opti.f)), status)
+
+
+def _bound(value):
+    """A bound as Opti takes it: a float as it is, an array as a CasADi DM."""
+    return value if np.ndim(value) == 0 else ca.DM(np.asarray(value, dtype=float))

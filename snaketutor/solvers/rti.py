@@ -17,7 +17,6 @@ and Diehl (2020) for HPIPM.
 
 from __future__ import annotations
 
-import math
 import time
 
 import casadi as ca
@@ -36,15 +35,20 @@ from .base import (
     SolveStatus,
     TimingPart,
 )
-from .ipm import BANDED_PARTS, cold_start, limit_multipliers, solve_ipm
-from .nlpsol import ColdIpopt
+from .ipm import BANDED_PARTS, limit_multipliers, solve_ipm
+from .options import Option, int_at_least
 
-__all__ = ["RTIBackend", "QP_SOLVERS"]
+__all__ = ["RTIBackend", "QP_SOLVERS", "RTI_OPTIONS"]
 
 QP_SOLVERS = ("ipm", "hpipm", "qrqp")
 """The QP solvers of the real-time iteration: the banded interior point of
 :mod:`snaketutor.solvers.ipm`, HPIPM, and qrqp (an active-set method: the QP's exact solution,
 slow; for checks)."""
+
+RTI_OPTIONS = (Option("qp_max_iter", 50, int_at_least(1),
+                      "iteration limit of the real-time iteration's QP solver (rti, rti-hpipm)",
+                      int),)
+"""The options of the real-time iteration's back-ends."""
 
 
 class RTIBackend(Backend):
@@ -56,16 +60,15 @@ class RTIBackend(Backend):
     accuracy is ``SolverOptions.tol`` and its iteration limit ``SolverOptions.qp_max_iter``.
     """
 
-    def __init__(self, functions, settings, *, name: str = "rti", jit: bool = False,
+    def __init__(self, problem, options, *, name: str = "rti", jit: bool = False,
                  qp: str = "ipm"):
-        super().__init__(functions, settings, name=name, jit=jit)
+        super().__init__(problem, options, name=name, jit=jit)
         if qp not in QP_SOLVERS:
             raise ValueError(f"qp must be one of {QP_SOLVERS}, got {qp!r}")
-        s, o = settings, self.options
+        o = options
         self.qp_solver = qp
-        self._ipopt = ColdIpopt(functions, settings)
         if qp == "ipm":
-            self.ocp = BandedOCP(functions, settings, jit=jit)
+            self.ocp = BandedOCP(problem, jit=jit, jit_cache=o.jit_cache)
             self.ocp.prepare("gn", "cost")
             self.timing_parts = dict(BANDED_PARTS, casadi=TimingPart(
                 "CasADi evaluations (the Gauss-Newton model)", EVALUATION))
@@ -77,16 +80,10 @@ class RTIBackend(Backend):
                                 EVALUATION),
             "qp": TimingPart(f"QP solve ({qp.upper()})", SOLVER)}
         self.timing_rest = TimingPart("rest (numpy: shifting, packing, cost)", PYTHON)
-        nlp = self.nlp = self._ipopt.nlp
-        n, M = s.n_links, s.steps
-        nq = n + 2
+        nlp = self.nlp = problem.transcription()
+        nx, nu, M = problem.nx, problem.nu, problem.M
         w, p = nlp.nlp["x"], nlp.nlp["p"]
-        vc = p[nq:]
-        res = [functions["stage_residual"](w[2 * j * nq:2 * j * nq + nq],
-                                           w[2 * j * nq + nq:2 * (j + 1) * nq], vc)
-               for j in range(M)]
-        r = ca.vertcat(*[math.sqrt(s.dt) * rj for rj in res],
-                       functions["terminal_residual"](w[2 * M * nq:]))
+        r = nlp.residual()
         Jr = ca.jacobian(r, w)
         H = 2 * ca.mtimes(Jr.T, Jr)
         grad = 2 * ca.mtimes(Jr.T, r)
@@ -96,10 +93,10 @@ class RTIBackend(Backend):
         with generated_code_here(jit_opts):
             self.qp_data = ca.Function("rti_qp_data", [w, p], [H, grad, A, g, ca.sumsqr(r)],
                                        jit_opts)
-        ng = [nq] + [n - 1] * (M - 1) + [n - 1]      # stage 0: (11e); stages 1..M: (11c)
+        ng = nlp.stage_rows()                    # stage 0: (11e); stages 1..M: (11c)
         if qp == "hpipm":
             self.qp = ca.conic("rti_qp", "hpipm", {"h": H.sparsity(), "a": A.sparsity()},
-                               {"N": M, "nx": [nq] * (M + 1), "nu": [nq] * M + [0], "ng": ng,
+                               {"N": M, "nx": [nx] * (M + 1), "nu": [nu] * M + [0], "ng": ng,
                                 "error_on_fail": False,
                                 "hpipm": {"mode": "speed", "iter_max": o.qp_max_iter,
                                           "res_g_max": o.tol, "res_b_max": o.tol,
@@ -114,15 +111,17 @@ class RTIBackend(Backend):
     def jit(self) -> bool:
         return self.ocp.compiled if self.qp_solver == "ipm" else self._jit
 
+    @property
+    def view(self):
+        return self.ocp if self.qp_solver == "ipm" else self.nlp
+
     def solve(self, request: SolveRequest) -> Solution:
         if self.qp_solver == "ipm":
             return self._solve_banded(request)
-        if not request.warm:
-            return self._ipopt.solve(request)
         nlp = self.nlp
-        q, current = request.q, request.current
-        w0 = nlp.pack(request.q_guess, request.u_guess)
-        p = np.r_[q, current]
+        x0 = request.x0
+        w0 = nlp.pack(request.x_guess, request.u_guess)
+        p = np.r_[x0, request.p]
         start = time.perf_counter()
         H, grad, A, g, _ = self.qp_data(w0, p)
         t_model = time.perf_counter()
@@ -145,26 +144,24 @@ class RTIBackend(Backend):
 
     def _solve_banded(self, request: SolveRequest) -> Solution:
         ocp = self.ocp
-        if not request.warm:
-            return cold_start(self._ipopt, ocp, request)
-        q, current = request.q, request.current
-        timings = {} if self.profiling_on else None
+        q = request.x0
+        p = ocp.model_parameter(request.p)
+        timer = self.timer
+        kernels = ocp.kernels(timer)
         start = time.perf_counter()
-        x_lin = ocp.to_x(request.q_guess)
-        _, g0, band = ocp.evaluate(x_lin, q, current, gauss_newton=True, timings=timings)
-        if timings is not None:     # the scatter: evaluate's time less its CasADi call
-            timings["assembly"] = time.perf_counter() - start - timings["casadi"]
-        z0 = ocp.shift_duals(limit_multipliers(ocp, self._ipopt, request.multipliers).z)
-        res = solve_ipm(ocp, x_lin, q, current, z0, tol=self.options.tol,
+        x_lin = ocp.to_x(request.x_guess)
+        _, g0, band = kernels.evaluate(x_lin, q, p, True)
+        z0 = ocp.shift_duals(limit_multipliers(ocp, request.multipliers))
+        res = solve_ipm(ocp, x_lin, q, p, z0, tol=self.options.tol,
                         max_iter=self.options.qp_max_iter, model=(g0, band, x_lin),
-                        timings=timings)
-        qs, us = ocp.to_plan(res.x, q, current)
+                        timer=timer)
+        qs, us = ocp.to_plan(res.x, q, p)
         elapsed = time.perf_counter() - start
-        cost = ocp.cost(res.x, q, current)
+        cost = ocp.cost(res.x, q, p)
         status = SolveStatus(res.converged, "qp-ipm", res.status,
                              self._message(res.converged, res.status), res.iterations, elapsed,
-                             timings=timings or {})
-        return Solution(qs, us, cost, status, LimitMultipliers(res.z))
+                             timings=self.take_timings())
+        return Solution(qs, us, cost, status, LimitMultipliers(res.z, layout=ocp))
 
     def _message(self, success: bool, code: str) -> str:
         if success:
