@@ -10,7 +10,7 @@ do-mpc is a BENCHMARK dependency only (``benchmarks/requirements.txt``); neither
 the book imports it.
 
 The problem is EXACTLY the one :class:`~snaketutor.mpc.ShapeMPC` solves (its stage-interleaved
-``StagedNLP`` in :mod:`snaketutor.solvers.nlpsol`). The model and the costs are not written again
+``Transcription`` in :mod:`snaketutor.ocp`). The model and the costs are not written again
 here: they are ShapeMPC's own CasADi functions (``ShapeMPC(...).functions``: the stage cost (12a),
 the terminal cost (12b), the one-step RK4 dynamics (11b) and the joint angles ``D theta``), called
 on do-mpc's symbols. How each part of (11) is put into do-mpc:
@@ -81,7 +81,7 @@ from snaketutor.model import kinematic_model, rk4_step
 from snaketutor.mpc import MPCSettings, ShapeMPC
 from snaketutor.paths import Path, Sinusoid, check_path
 from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
-from snaketutor.solvers.nlpsol import SUCCESS_STATUSES
+from snaketutor.solvers import ipopt_succeeded
 
 __all__ = ["DoMPCShape", "check_agreement"]
 
@@ -233,7 +233,7 @@ class DoMPCShape:
         self.last_step_time = time.perf_counter() - start
         stats = self._solver.stats()
         self.last_status = stats.get("return_status", "unknown")
-        success = bool(stats.get("success", False)) and self.last_status in SUCCESS_STATUSES
+        success = bool(stats.get("success", False)) and ipopt_succeeded(self.last_status)
         return (np.asarray(u0, dtype=float).ravel(), self.mpc.S.last_time,
                 int(stats.get("iter_count", -1)), success)
 

@@ -22,8 +22,9 @@ from snaketutor.mpc import MPCSolveError, ShapeMPC
 from snaketutor.paths import Circle, Sinusoid
 from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
 from snaketutor.solvers import BACKENDS
-from snaketutor.solvers.banded import check_linear_dynamics
-from snaketutor.solvers.ipm import solve_ipm
+from snaketutor.ocp import Capabilities, StageOCP
+from snaketutor.solvers.banded import BandedOCP
+from snaketutor.solvers.ipm import limit_multipliers, solve_ipm
 from snaketutor.solvers.rti import RTIBackend
 
 CURRENT = np.array(PAPER_CURRENT)
@@ -89,7 +90,7 @@ def test_rti_qp_equals_an_active_set_solution_of_the_same_qp():
     hp, _ = _second_rti_plan(ShapeMPC(Sinusoid(), solver="rti-hpipm"))
     np.testing.assert_allclose(hp.u, ref.u, atol=1e-4)
     with pytest.raises(ValueError, match="qp must be"):
-        RTIBackend(exact.functions, exact.settings, name="rti", qp="osqp")
+        RTIBackend(exact.ocp, exact.settings.solver_options, name="rti", qp="osqp")
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +98,7 @@ def ocp_and_point():
     mpc = ShapeMPC(Sinusoid(), solver="ipm", horizon=1.0, tol=1e-11)
     q0 = np.r_[0.3, 0.2, np.deg2rad([10, 0, -15, -5, 10, 20])]
     plan = mpc.solve(q0, current=CURRENT)
-    return mpc, mpc.backend.ocp, plan, q0
+    return mpc, mpc.backend.view, plan, q0
 
 
 def _dense_eliminated_cost(mpc, q0):
@@ -174,7 +175,8 @@ def test_residuals_square_to_the_costs(ocp_and_point):
 def test_linear_constraints_reproduce_joint_angles_and_inputs(ocp_and_point):
     mpc, ocp, plan, q0 = ocp_and_point
     c = ocp.C @ ocp.to_x(plan.q) + ocp.offsets(q0, CURRENT)
-    nj = ocp.n_joint
+    nj = ocp.layout["joint_limits"].size
+    assert ocp.layout["rate_limits"].start == nj          # the joints' rows, then the inputs
     np.testing.assert_allclose(c[:nj], plan.joint_angles[1:].ravel(), atol=1e-12)
     np.testing.assert_allclose(c[nj:], plan.u.ravel(), atol=1e-10)
     qs, us = ocp.to_plan(ocp.to_x(plan.q), q0, CURRENT)
@@ -188,7 +190,7 @@ def test_linear_constraints_reproduce_joint_angles_and_inputs(ocp_and_point):
 
 def test_ipm_from_the_optimum_stays_and_from_a_perturbed_start_returns(ocp_and_point):
     mpc, ocp, plan, q0 = ocp_and_point
-    z = plan.multipliers.z
+    z = limit_multipliers(ocp, plan.multipliers)     # the cold solve's (ipopt's), read by group
     res = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, z, tol=1e-10)
     assert res.converged and res.iterations <= 3
     np.testing.assert_allclose(res.x, ocp.to_x(plan.q), atol=1e-6)
@@ -205,7 +207,7 @@ def test_shift_duals_moves_one_stage(ocp_and_point):
     m = ocp.lo.size
     z = np.arange(2 * m, dtype=float)
     zs = ocp.shift_duals(z)
-    n1, nq, nj = ocp.n - 1, ocp.nq, ocp.n_joint
+    n1, nq, nj = ocp.layout["joint_limits"].rows, ocp.nq, ocp.layout["joint_limits"].size
     for half in (0, m):
         np.testing.assert_array_equal(zs[half:half + nj - n1], z[half + n1:half + nj])
         np.testing.assert_array_equal(zs[half + nj - n1:half + nj], z[half + nj - n1:half + nj])
@@ -230,10 +232,26 @@ def test_ipm_falls_back_to_ipopt_and_says_so():
 
 
 def test_structured_solver_refuses_a_nonlinear_step():
+    """A problem whose inputs cannot be eliminated is refused by the banded view, and a false
+    claim that they can is caught by the problem's own check."""
+    from snaketutor.ocp import Parameter
     x, u, v = ca.SX.sym("q", 4), ca.SX.sym("u", 4), ca.SX.sym("v", 2)
     nonlinear = ca.Function("f", [x, u, v], [x + 0.1 * ca.sin(u)])
-    with pytest.raises(ValueError, match="exact linear step"):
-        check_linear_dynamics(nonlinear, 4, 0.1)
+    cost = ca.Function("L", [x, u, v], [ca.sumsqr(u)])
+    end = ca.Function("E", [x], [ca.sumsqr(x)])
+    plain = dict(name="a nonlinear OCP", nx=4, nu=4, M=3, dt=0.1,
+                 parameters=(Parameter("current", 2, "[m/s]"),), dynamics=nonlinear,
+                 stage_cost=cost, terminal_cost=end)
+    with pytest.raises(ValueError, match="eliminable from the dynamics"):
+        BandedOCP(StageOCP(**plain))
+    x1 = ca.SX.sym("q_next", 4)
+    wrong = ca.Function("u_of_q", [x, x1, v], [(x1 - x) / 0.1])    # not the inverse of f
+    claim = StageOCP(**plain, eliminate=wrong,
+                     capabilities=Capabilities(eliminable_inputs=True))
+    with pytest.raises(ValueError, match="not eliminable as claimed"):
+        claim.check()
+    with pytest.raises(ValueError, match="needs eliminable_inputs"):
+        BACKENDS.check("ipm", problem=StageOCP(**plain))
 
 
 def test_ipm_on_another_path_and_robot_size():

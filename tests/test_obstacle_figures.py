@@ -123,15 +123,15 @@ def test_player_draws_the_discs(pair):
 
 def test_banded_obstacle_rows_match_casadi_and_fill_the_band():
     mpc = ShapeMPC(Sinusoid(), obstacles=PAPER_FIELD, horizon=0.5, solver="ipopt")
-    ocp = BandedOCP(mpc.functions, mpc.settings)
-    M, nq, mo = ocp.M, ocp.nq, ocp.m_obstacle
+    ocp = BandedOCP(mpc.ocp)
+    M, nq, mo = ocp.M, ocp.nq, ocp.m_nonlinear
     assert mo == len(PAPER_FIELD) * 3 * 6              # per disc: sample, tail, head rows
     rng = np.random.default_rng(0)
     x = np.tile(np.r_[1.2, 0.6, rng.uniform(-0.3, 0.3, 6)], M) + 0.05 * rng.standard_normal(
         M * nq)
     q0 = x[:nq] - 0.05
     z = rng.uniform(0.0, 1.0, M * mo)
-    c, J, Hlow = ocp.obstacle_terms(x, z, q0, 0.01)
+    c, J, Hlow = ocp.nonlinear_terms(x, z, q0, [0.01])
     f = mpc.functions["obstacle_constraints"]
     qa, qb = ca.SX.sym("qa", nq), ca.SX.sym("qb", nq)
     ab = ca.vertcat(qa, qb)
@@ -157,11 +157,11 @@ def test_banded_obstacle_rows_match_casadi_and_fill_the_band():
         Jfull[rows, cols] = J[j][:, keep]
     assert np.abs(dense[:nq, 2 * nq:]).max() == 0.0     # two stages apart: nothing
     v = rng.standard_normal(M * nq)
-    band = ocp.obstacle_band(J, sigma, Hlow)
+    band = ocp.nonlinear_band(J, sigma, Hlow)
     assert np.allclose(ocp.band_matvec(band, v), dense @ v, atol=1e-10)
-    assert np.allclose(ocp.obstacle_matvec(J, v), Jfull @ v, atol=1e-13)
+    assert np.allclose(ocp.nonlinear_matvec(J, v), Jfull @ v, atol=1e-13)
     w = rng.standard_normal(M * mo)
-    assert np.allclose(ocp.obstacle_rmatvec(J, w), Jfull.T @ w, atol=1e-13)
+    assert np.allclose(ocp.nonlinear_rmatvec(J, w), Jfull.T @ w, atol=1e-13)
 
 
 def test_compare_backends_on_the_same_states():

@@ -231,7 +231,7 @@ def test_error_spread_and_its_refusals(bench_row):
 
 def test_banded_ocp_is_the_backends_own_or_a_new_one():
     mpc = ShapeMPC(PATH, horizon=0.3)
-    assert banded_ocp(mpc) is mpc.backend.ocp
+    assert banded_ocp(mpc) is mpc.backend.view
     other = banded_ocp(ShapeMPC(PATH, horizon=0.3, solver="ipopt", n_links=4))
     assert isinstance(other, BandedOCP)
     assert (other.kd, other.nx) == (2 * (4 + 2) - 1, 3 * (4 + 2))

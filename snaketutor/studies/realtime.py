@@ -476,10 +476,10 @@ def banded_ocp(mpc: ShapeMPC) -> BandedOCP:
     """
     if not isinstance(mpc, ShapeMPC):
         raise TypeError(f"mpc must be a ShapeMPC, got {type(mpc).__name__}")
-    ocp = getattr(mpc.backend, "ocp", None)
-    if isinstance(ocp, BandedOCP):
-        return ocp
-    return BandedOCP(mpc.functions, mpc.settings, jit=False)
+    view = mpc.backend.view                  # the form the back-end iterates on
+    if isinstance(view, BandedOCP):
+        return view
+    return BandedOCP(mpc.ocp, jit=False)
 
 
 def build_time(solver: str = "ipm", *, jit=None, cold_cache: bool = False,
