@@ -11,6 +11,8 @@
     python3 tasks.py export          execute every chapter, write it as a notebook into notebooks/
     python3 tasks.py bench           run the solver benchmark, benchmarks/bench_solvers.py
     python3 tasks.py mutate          mutation testing (mutmut) of the paper-concept modules
+    python3 tasks.py portability     the numerical tests again as other processors and BLAS
+                                     set-ups would run them (tools/portability.py)
 
 Each first creates an isolated virtual environment in .venv from requirements.txt (pinned
 exactly) and installs the package into it with ``pip install -e .``; this happens once, and
@@ -26,10 +28,6 @@ benchmark (``python3 tasks.py bench --steps 50``). What runs inside .venv lives 
 ``book`` when it is newer than every source (book/, snaketutor/, _config.yml, _toc.yml,
 requirements.txt), and build the book first otherwise; the student edition is made from those
 executed notebooks without running the chapters again.
-
-``bench`` also installs the benchmark's own requirements (benchmarks/requirements.txt: do-mpc,
-which neither the package nor the book needs) into .venv, constrained by requirements.txt so
-that no pinned version changes; once, and again when either file changes.
 
 ``mutate`` installs mutmut (tools/requirements-mutate.txt, pinned; a developer's tool, not in
 CI: it takes tens of minutes a module) into .venv the same way, then mutates each named module
@@ -61,7 +59,6 @@ VENV = ROOT / ".venv"
 BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 PY = BIN / ("python.exe" if os.name == "nt" else "python")
 STAMP = VENV / ".installed"
-BENCH_STAMP = VENV / ".installed-bench"
 MUTATE_STAMP = VENV / ".installed-mutate"
 MUTATE_REQUIREMENTS = "tools/requirements-mutate.txt"
 
@@ -171,14 +168,15 @@ def pdf(args: list[str]) -> None:
     _run(PY, "tools/print_pdf.py", "--html", html, "--out", out, "--edition", edition, *args)
 
 
+def portability(args: list[str]) -> None:
+    """The tests under other SIMD paths, BLAS kernels and thread counts (tools/portability.py:
+    ``--profile NAME`` to pick profiles; other arguments go to pytest)."""
+    ensure_env()
+    _run(PY, "tools/portability.py", *args)
+
+
 def bench(args: list[str]) -> None:
     ensure_env()
-    fingerprint = _fingerprint(("requirements.txt", "benchmarks/requirements.txt"))
-    if not (BENCH_STAMP.exists() and BENCH_STAMP.read_text() == fingerprint):
-        print("Installing the benchmark's requirements into .venv (once) ...", flush=True)
-        _run(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-             "-r", "benchmarks/requirements.txt", "-c", "requirements.txt")
-        BENCH_STAMP.write_text(fingerprint)
     _run(PY, "benchmarks/bench_solvers.py", *args)
 
 
@@ -186,8 +184,10 @@ def bench(args: list[str]) -> None:
 # Mutation testing
 # --------------------------------------------------------------------------------------------
 
-# The paper-concept modules, each with the test files that exercise it (its doctests are added).
-# mutmut runs, for every mutant, only those of these tests that call the mutated function.
+# The paper-concept modules, each with the test files that exercise it (its doctests are added);
+# a module of a subpackage is named by its path, "solvers/ipm". An entry may also be a pytest
+# node id (a file's fast tests only). mutmut runs, for every mutant, only those of these tests
+# that call the mutated function.
 MUTATION_TESTS = {
     "kinematics": ["tests/test_kinematics.py", "tests/test_kinematics_figures.py",
                    "tests/test_symbolic.py"],
@@ -197,13 +197,44 @@ MUTATION_TESTS = {
     "guidance": ["tests/test_guidance.py"],
     "model": ["tests/test_model.py"],
     "shape_metrics": ["tests/test_shape_metrics.py"],
-    # slow to test (every test builds and solves MPC problems): only when named
+    "obstacles": ["tests/test_obstacles.py"],
+    # slow to test (their tests run closed loops or build and solve MPC problems): only when
+    # named
     "mpc": ["tests/test_mpc.py"],
     "simulation": ["tests/test_simulation.py"],
     "loop": ["tests/test_loop.py"],
+    "currents": ["tests/test_estimation.py"],
+    "estimators": ["tests/test_loop.py", "tests/test_estimation.py"],
+    "kalman": ["tests/test_estimation.py"],
+    # the plants: test_loop (the kinematic plant) and test_dynamics' tests of the dynamic
+    # plant (not its closed loops and studies)
+    "plants": ["tests/test_loop.py", *(f"tests/test_dynamics.py::test_{name}" for name in (
+        "the_dynamic_plant_is_its_controller_and_robot_tick_by_tick",
+        "the_dynamic_plants_default_controller_and_its_refusals",
+        "a_diverging_low_level_loop_is_reported_not_carried_on",
+        "bad_plant_settings_are_named", "the_dynamic_plant_refuses_what_it_does_not_model",
+        "a_stiff_low_level_loop_makes_the_plant_kinematic"))],
+    # the dynamics: test_dynamics without its closed loops, study and explorer (plants',
+    # simulation's and the widgets' business, minutes a mutant)
+    "dynamics": ["tests/test_dynamics.py", "-k", "not (dynamic_loop_follows or "
+                 "dynamic_result_saves or gap_study or dynamic_explorer)"],
+    # the structured interior point: test_backends' fast tests of it (its closed loops and
+    # random scenarios take minutes a mutant)
+    "solvers/ipm": [f"tests/test_backends.py::test_{name}" for name in (
+        "ipm_reports_every_iteration_and_the_time_of_each_part",
+        "ipm_stops_at_its_iteration_limit_and_on_non_finite_iterates",
+        "ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it",
+        "ipm_keeps_the_obstacle_margin_from_a_perturbed_start",
+        "a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt",
+        "ipms_fallback_names_the_attempt_and_jit_is_reported",
+        "ipm_from_the_optimum_stays_and_from_a_perturbed_start_returns",
+        "ipm_falls_back_to_ipopt_and_says_so",
+        "a_failure_of_ipm_and_its_fallback_is_explained_in_words",
+        "ipm_on_another_path_and_robot_size",
+        "backend_list_names_the_default_first")],
 }
 MUTATE_DEFAULT = ("kinematics", "symbolic", "paths", "expressions", "guidance", "model",
-                  "shape_metrics")
+                  "shape_metrics", "obstacles")
 MUTANTS = ROOT / "mutants"
 
 
@@ -234,25 +265,36 @@ def _mutate(args: list[str]) -> None:
                         help="forget earlier results and test every mutant again")
     parser.add_argument("--survivors", action="store_true",
                         help="print the diff of every surviving mutant")
+    parser.add_argument("--sample", type=int, default=None, metavar="N",
+                        help="test only N of each module's mutants, drawn at random (seeded "
+                             "by --seed); the table counts those N")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="the seed of --sample's draw (default 0)")
     opts = parser.parse_args(args)
-    unknown = [m for m in opts.modules if m not in MUTATION_TESTS]
+    modules = [m.replace(".", "/") for m in opts.modules]     # solvers.ipm = solvers/ipm
+    unknown = [m for m in modules if m not in MUTATION_TESTS]
     if unknown:
         sys.exit(f"mutate: no module {', '.join(unknown)}; known: {', '.join(MUTATION_TESTS)}")
     if opts.max_children < 1:
         sys.exit("mutate: --max-children must be at least 1")
+    if opts.sample is not None and opts.sample < 1:
+        sys.exit("mutate: --sample must be at least 1")
     rows = []
-    for module in opts.modules or MUTATE_DEFAULT:
+    for module in modules or MUTATE_DEFAULT:
         started = time.monotonic()
         work = _prepare_mutation_run(module, fresh=opts.fresh)
-        print(f"\n== mutmut: snaketutor/{module}.py against "
+        names = [] if opts.sample is None else _sample_mutants(work, module, opts.sample,
+                                                               opts.seed)
+        what = f"a sample of {len(names)} mutants (seed {opts.seed}) of " if names else ""
+        print(f"\n== mutmut: {what}snaketutor/{module}.py against "
               f"{' '.join(MUTATION_TESTS[module])} (+ its doctests) ==", flush=True)
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the mutants must win
         mutmut = Path(sys.executable).parent / "mutmut"
-        subprocess.run([str(mutmut), "run", "--max-children", str(opts.max_children)],
+        subprocess.run([str(mutmut), "run", "--max-children", str(opts.max_children), *names],
                        cwd=work, env=env, check=False)
-        counts, survivors = _mutation_counts(work, module)
+        counts, survivors = _mutation_counts(work, module, only=names or None)
         counts["minutes"] = (time.monotonic() - started) / 60
-        rows.append((module, counts))
+        rows.append((module + (f" ({len(names)})" if names else ""), counts))
         if opts.survivors:
             for name in survivors:
                 subprocess.run([str(mutmut), "show", name], cwd=work, env=env, check=False)
@@ -263,6 +305,28 @@ def _mutate(args: list[str]) -> None:
     _print_mutation_table(rows)
 
 
+def _sample_mutants(work: Path, module: str, n: int, seed: int) -> list[str]:
+    """``n`` of the module's mutant names (all of them when it has fewer), drawn at random
+    with ``seed`` from the mutants mutmut makes of the source as it is now."""
+    import random
+
+    from mutmut.configuration import reset_config
+    from mutmut.mutation.file_mutation import mutate_file_contents
+    from mutmut.utils.format_utils import get_mutant_name
+
+    target = Path("snaketutor") / f"{module}.py"
+    here = Path.cwd()
+    os.chdir(work)                  # mutmut reads its configuration from the working folder
+    try:
+        reset_config()
+        mutated = mutate_file_contents(str(target), (ROOT / target).read_text())
+    finally:
+        os.chdir(here)
+        reset_config()
+    names = sorted(get_mutant_name(target, name) for name in mutated.mutant_names)
+    return sorted(random.Random(seed).sample(names, min(n, len(names))))
+
+
 def _prepare_mutation_run(module: str, *, fresh: bool) -> Path:
     """mutants/<module>/: the source and tests (links) and a pyproject.toml with [tool.mutmut].
 
@@ -271,7 +335,7 @@ def _prepare_mutation_run(module: str, *, fresh: bool) -> Path:
     is tested again (tests may have been added since)."""
     import json
 
-    work = MUTANTS / module
+    work = MUTANTS / module.replace("/", ".")
     if fresh:
         shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
@@ -320,14 +384,17 @@ def _doctest_ids(target: str) -> list[str]:
     return [line.strip() for line in out.splitlines() if line.startswith(target + "::")]
 
 
-def _mutation_counts(work: Path, module: str):
-    """({status: count}, [surviving mutant names]) from mutmut's record of one module."""
+def _mutation_counts(work: Path, module: str, only=None):
+    """({status: count}, [surviving mutant names]) from mutmut's record of one module (of the
+    mutants ``only`` when given)."""
     import json
 
     from mutmut.stats import status_by_exit_code
 
     meta = work / "mutants" / "snaketutor" / f"{module}.py.meta"
     codes = json.loads(meta.read_text())["exit_code_by_key"] if meta.exists() else {}
+    if only is not None:
+        codes = {name: codes.get(name) for name in only}
     counts = {"mutants": len(codes), "killed": 0, "survived": 0, "timeout": 0, "other": 0}
     survivors = []
     for name, code in sorted(codes.items()):
@@ -346,11 +413,11 @@ def _mutation_counts(work: Path, module: str):
 
 
 def _print_mutation_table(rows) -> None:
-    print("\nmodule         mutants  killed  survived  timeout  other  score   minutes")
+    print("\nmodule               mutants  killed  survived  timeout  other  score   minutes")
     for module, c in rows:
         checked = c["killed"] + c["survived"] + c["timeout"] + c["other"]
         score = 100 * (c["killed"] + c["timeout"]) / checked if checked else float("nan")
-        print(f"{module:<14} {c['mutants']:>7}  {c['killed']:>6}  {c['survived']:>8}  "
+        print(f"{module:<20} {c['mutants']:>7}  {c['killed']:>6}  {c['survived']:>8}  "
               f"{c['timeout']:>7}  {c['other']:>5}  {score:5.1f} %  {c['minutes']:7.1f}")
     print("score = (killed + timeout) / mutants; other = no test reached it, or not checked")
 
@@ -448,7 +515,8 @@ def clean(args: list[str]) -> None:
 
 
 COMMANDS = {"book": book, "test": test, "lab": lab, "export": export, "pdf": pdf,
-            "bench": bench, "mutate": mutate, "clean": clean, "_mutate": _mutate}
+            "bench": bench, "mutate": mutate, "portability": portability, "clean": clean,
+            "_mutate": _mutate}
 
 
 def main(argv: list[str]) -> None:

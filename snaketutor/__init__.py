@@ -3,6 +3,8 @@ Adjustment for AIAUVs".
 
 Modules, in the order data flows through them (nothing lower imports anything higher):
 
+- :mod:`snaketutor.limits`         -- bounds on the work one call may ask for (links, horizon
+  steps, samples, obstacles, ...), overridable per call, per block or per process
 - :mod:`snaketutor.symbolic`       -- sympy derivations of K, the forward kinematics (4)-(5),
   the Lyapunov argument (10) and the links' equations of motion
 - :mod:`snaketutor.kinematics`     -- (1), (4), (5) for numpy arrays and CasADi symbols
@@ -15,7 +17,7 @@ Modules, in the order data flows through them (nothing lower imports anything hi
   (Kelasidi et al.) in the coordinates (2), and the computed-torque low-level controller
 - :mod:`snaketutor.shape_metrics`  -- link errors e_p and Remark 1's alternatives
 - :mod:`snaketutor.obstacles`      -- obstacles (discs) and the exact clearance of the links
-  from them (beyond the paper: its Fig. 1)
+  from them, at the samples and along the motion between them (beyond the paper: its Fig. 1)
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
@@ -39,7 +41,9 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - ``python -m snaketutor``         -- the command line (:mod:`snaketutor.cli`)
 
 Private: ``snaketutor._validation`` (the shared argument checks), ``snaketutor._jit`` and
-``snaketutor._jitcc`` (JIT compilation with gcc and its on-disk object cache).
+``snaketutor._jitcc`` (JIT compilation with gcc and its on-disk object cache),
+``snaketutor._files`` (files written whole or not at all, files read only when they are
+regular files) and ``snaketutor._npz`` (the result file's container, its checksums and caps).
 """
 
 from importlib import import_module

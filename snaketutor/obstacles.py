@@ -47,6 +47,8 @@ from __future__ import annotations
 
 import json
 import numbers
+import os
+import stat
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path as FilePath
@@ -54,11 +56,19 @@ from pathlib import Path as FilePath
 import casadi as ca
 import numpy as np
 
-from ._validation import as_finite_array, check_int, check_real, is_symbolic
+from ._validation import (
+    as_finite_array,
+    check_int,
+    check_limit,
+    check_real,
+    check_text,
+    is_symbolic,
+)
 from .kinematics import k_matrix, link_ends, n_links_of
+from .limits import active_limits, using
 
 __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS",
-           "MOTION_TOLERANCE", "check_obstacles",
+           "TRAVEL_SMOOTHING", "MOTION_TOLERANCE", "check_obstacles",
            "segment_distance_squared", "link_clearances", "clearance", "clearance_constraints",
            "link_end_weights", "rotation_bound", "motion_constraints",
            "interval_clearance_bound", "interval_clearances", "motion_clearance",
@@ -79,6 +89,11 @@ OBSTACLE_SUBDIVISIONS = 1
 """s, the pieces into which :func:`motion_constraints` cuts each interval of the MPC's
 horizon by default (ours: chosen by measurement, see the chapter *Threading a cluttered
 corridor*)."""
+
+TRAVEL_SMOOTHING = 1e-5
+"""epsilon [m^2] of the smooth maximum of a link's two end travels in
+:func:`motion_constraints`, ``(L_t^2 + L_h^2) / 2 + sqrt(((L_t^2 - L_h^2) / 2)^2 + eps^2)``,
+which exceeds ``max(L_t^2, L_h^2)`` by at most eps (ours: a distance of about 0.01 mm)."""
 
 MOTION_TOLERANCE = 1e-9
 """[m] how far :func:`motion_clearance` may be below the true smallest clearance along a
@@ -112,7 +127,7 @@ class Disc:
     radius: float
 
     def __post_init__(self):
-        if isinstance(self.center, (str, bytes)) or np.ndim(self.center) != 1:
+        if isinstance(self.center, (str, bytes)):
             raise TypeError(f"center must be a pair (x, y) of finite numbers [m], got "
                             f"{self.center!r}")
         c = as_finite_array("center", self.center)
@@ -134,7 +149,9 @@ class Disc:
 def check_obstacles(name: str, obstacles) -> tuple[Disc, ...]:
     """``obstacles`` as a tuple of :class:`Disc`; a dict ``{"center": .., "radius": ..}`` is
     accepted for a disc. A single Disc, a string or anything that is not a sequence of
-    obstacles raises an error naming ``name`` and the offending entry."""
+    obstacles raises an error naming ``name`` and the offending entry; so does a field of more
+    than ``max_obstacles`` discs (:class:`snaketutor.limits.Limits`)."""
+    check_text("name", name)
     if obstacles is None:
         return ()
     if isinstance(obstacles, (Disc, dict)):
@@ -144,7 +161,11 @@ def check_obstacles(name: str, obstacles) -> tuple[Disc, ...]:
         raise TypeError(f"{name} must be a list of obstacles (Disc), got "
                         f"{type(obstacles).__name__}")
     out = []
+    bound = active_limits().max_obstacles
     for i, ob in enumerate(obstacles):
+        if i >= bound:
+            size = len(obstacles) if hasattr(obstacles, "__len__") else f"more than {bound}"
+            check_limit("max_obstacles", name, bound + 1, what=f"{size} obstacles, at least")
         if isinstance(ob, Disc):
             out.append(ob)
         elif isinstance(ob, dict):
@@ -188,6 +209,10 @@ def segment_distance_squared(ax, ay, bx, by, cx, cy, length_squared):
     >>> float(segment_distance_squared(0.0, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0))
     1.0
     """
+    if not is_symbolic(ax, ay, bx, by, cx, cy):
+        ax, ay, bx, by, cx, cy = (as_finite_array(name, v) for name, v in (
+            ("ax", ax), ("ay", ay), ("bx", bx), ("by", by), ("cx", cx), ("cy", cy)))
+    length_squared = check_real("length_squared", length_squared, positive=True)
     dx, dy = bx - ax, by - ay
     wx, wy = cx - ax, cy - ay
     if is_symbolic(ax, ay, bx, by):
@@ -371,11 +396,29 @@ def rotation_bound(qa, qb, half_length, n_links: int | None = None):
         n_links_of(qb, n, "qb")
         dth = qb[2:] - qa[2:]
         return ca.mtimes(ca.DM(link_end_weights(n, l)), dth * dth) / 8.0
+    qa, qb, n = _motion_ends(qa, qb, n_links)
+    dth = qb[..., 2:] - qa[..., 2:]
+    return (dth * dth) @ link_end_weights(n, l).T / 8.0
+
+
+def _smooth_max(x, y, sqrt):
+    """``(x + y) / 2 + sqrt(((x - y) / 2)^2 + eps^2)``: at least ``max(x, y)``, at most
+    ``eps`` (:data:`TRAVEL_SMOOTHING`) above it, smooth everywhere."""
+    return 0.5 * (x + y) + sqrt(0.25 * (x - y) ** 2 + TRAVEL_SMOOTHING ** 2)
+
+
+def _motion_ends(qa, qb, n_links):
+    """``qa`` and ``qb`` as float arrays of one broadcast shape (..., N+2), and N; errors name
+    the argument."""
     qa = as_finite_array("qa", qa)
     n = n_links_of(qa, n_links, "qa")
     qb = as_finite_array("qb", qb, last_dim=n + 2)
-    dth = qb[..., 2:] - qa[..., 2:]
-    return (dth * dth) @ link_end_weights(n, l).T / 8.0
+    try:
+        qa, qb = np.broadcast_arrays(qa, qb)
+    except ValueError:
+        raise ValueError(f"qa and qb must have shapes that broadcast together, got "
+                         f"{qa.shape} and {qb.shape}") from None
+    return qa, qb, n
 
 
 def _end_travel_squared(qa, qb, l, n_links):
@@ -395,14 +438,17 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     The motion is cut into ``subdivisions`` equal pieces, whose ends ``q_0 = qa, ...,
     q_s = qb`` are configurations of the motion itself. With ``rho = r + margin``,
     ``a = d(q_i)^2 - rho^2`` and ``b = d(q_{i+1})^2 - rho^2`` (``d`` the distance from the
-    disc's centre to the link's segment), ``L_e`` the travel of the link's end ``e`` over the
-    piece and ``delta`` of :func:`rotation_bound` over it, the rows of disc k, piece i and
-    link are
+    disc's centre to the link's segment), ``L_t, L_h`` the travels of the link's tail-side and
+    head-side ends over the piece and ``delta`` of :func:`rotation_bound` over it, the rows of
+    disc k, piece i and link are
 
     - ``b >= 0``: the piece's end clears the disc by the margin (:func:`clearance_constraints`
       at ``q_{i+1}``);
-    - ``a + b - L_e^2 - 4 delta (2 rho + delta) >= 0`` for the tail-side and the head-side end
-      ``e`` (``L^2``, the larger of the two, is what the proof needs: both rows say it).
+    - ``a + b - L^2 - 4 delta (2 rho + delta) >= 0`` with ``L^2`` the smooth maximum
+      ``(L_t^2 + L_h^2) / 2 + sqrt(((L_t^2 - L_h^2) / 2)^2 + eps^2)`` of the two travels
+      (``eps`` = :data:`TRAVEL_SMOOTHING`): at least the larger travel, which is what the
+      proof needs, and one smooth row where two rows ``L_t^2`` and ``L_h^2`` would coincide
+      for a link that does not turn.
 
     With ``a >= 0`` at the start (the previous interval's row) every point of the link stays
     at least ``rho`` from the centre for all t in [0, 1]; from a start inside the margin
@@ -424,8 +470,8 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
 
     Returns
     -------
-    ndarray, shape (..., n_obstacles, s, 3, N) [m^2]: per disc and piece the rows (end sample,
-    tail-side end, head-side end), links tail to head; or a CasADi column in that order.
+    ndarray, shape (..., n_obstacles, s, 2, N) [m^2]: per disc and piece the rows (end sample,
+    motion), links tail to head; or a CasADi column in that order.
 
     Examples
     --------
@@ -434,8 +480,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
     >>> qa, qb = np.zeros(4), np.array([0.2, 0.0, 0.0, 0.0])
     >>> c = motion_constraints(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5, margin=0.1)
     >>> c.shape, c.round(4)[0, 0]
-    ((1, 1, 3, 2), array([[0.64, 0.68],
-           [1.24, 1.28],
+    ((1, 1, 2, 2), array([[0.64, 0.68],
            [1.24, 1.28]]))
     """
     obs = check_obstacles("obstacles", obstacles)
@@ -447,10 +492,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
         if is_symbolic(m):
             raise TypeError("margin may be a CasADi expression only with CasADi "
                             "configurations")
-        qa = as_finite_array("qa", qa)
-        n_links = n_links_of(qa, n_links, "qa")
-        qb = as_finite_array("qb", qb, last_dim=n_links + 2)
-        qa, qb = np.broadcast_arrays(qa, qb)
+        qa, qb, n_links = _motion_ends(qa, qb, n_links)
     else:
         n_links = n_links_of(qa, n_links, "qa")
         n_links_of(qb, n_links, "qb")
@@ -470,8 +512,7 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
                 a = d2[i][k * n:(k + 1) * n] - rho ** 2
                 b = d2[i + 1][k * n:(k + 1) * n] - rho ** 2
                 turn = 4.0 * delta[i] * (2.0 * rho + delta[i])
-                tail, head = travel[i]
-                rows += [b, a + b - tail - turn, a + b - head - turn]
+                rows += [b, a + b - _smooth_max(*travel[i], ca.sqrt) - turn]
         return ca.vertcat(*rows)
     rho = np.array([o.radius for o in obs])[:, None] + m                # (n_obs, 1)
     out = []
@@ -479,23 +520,44 @@ def motion_constraints(qa, qb, obstacles, half_length, margin: float = 0.0,
         a, b = d2[i] - rho ** 2, d2[i + 1] - rho ** 2
         dl = delta[i][..., None, :]
         turn = 4.0 * dl * (2.0 * rho + dl)
-        tail, head = (t[..., None, :] for t in travel[i])
-        out.append(np.stack([b, a + b - tail - turn, a + b - head - turn], axis=-2))
+        L2 = _smooth_max(*travel[i], np.sqrt)[..., None, :]
+        out.append(np.stack([b, a + b - L2 - turn], axis=-2))
     return np.stack(out, axis=-3)
+
+
+def _quadratic_min(c0, c1, c2, lo, hi):
+    """The smallest value of ``c0 + c1 t + c2 t^2`` over ``lo <= t <= hi`` (``inf`` where the
+    interval is empty), elementwise."""
+    def at(t):
+        return c0 + t * (c1 + t * c2)
+    out = np.minimum(at(lo), at(hi))
+    vertex = -c1 / (2.0 * np.where(c2 > 0, c2, 1.0))
+    inside = (c2 > 0) & (vertex > lo) & (vertex < hi)
+    out = np.where(inside, np.minimum(out, at(np.clip(vertex, lo, hi))), out)
+    return np.where(lo <= hi, out, np.inf)
 
 
 def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None = None):
     """A lower bound of each link's clearance from each disc along the straight motion from
-    ``qa`` to ``qb`` (t in [0, 1]).
+    ``qa`` to ``qb`` (t in [0, 1]), exact for a motion without turning.
 
-    A point of a link moves within ``delta`` (:func:`rotation_bound`) of the chord between its
-    two positions, and on a chord ``|w(t) - o|^2 = (1 - t) |w(0) - o|^2 + t |w(1) - o|^2 -
-    t (1 - t) |w(1) - w(0)|^2``. With ``d_a, d_b`` the link's distances from the centre at the
-    two ends and ``L`` the larger travel of its two ends, every point is therefore at least
-    ``sqrt(min_t h(t)) - delta`` from the centre, ``h(t) = (1 - t) d_a^2 + t d_b^2 -
-    t (1 - t) L^2`` (a quadratic, minimised in closed form). The bound minus the radius is
-    returned; it approaches the true clearance as the motion is cut into shorter pieces (the
-    gap shrinks with the square of their length).
+    A point of the link moves within ``delta`` (:func:`rotation_bound`) of the chord between
+    its two positions ``w_a, w_b``, and on a chord ``|w(t) - o|^2 = (1 - t) |w_a - o|^2 +
+    t |w_b - o|^2 - t (1 - t) |w_b - w_a|^2``. The point's travel is at most ``L``, the larger
+    of the link's two ends', so every point is at least ``sqrt(h) - delta`` from the centre,
+
+    .. math::
+
+        h = \\min_{t,\\,\\lambda \\in [0, 1]} \\Big((1 - t)\\,|w_a(\\lambda) - o|^2
+            + t\\,|w_b(\\lambda) - o|^2 - t (1 - t) L^2\\Big),
+
+    with ``lambda`` the point's place along the link. For each t the bracket is a quadratic in
+    lambda, smallest at an end of the link or at the foot of the perpendicular on its line;
+    each of the three is a quadratic in t, minimised in closed form (the foot only where it
+    lies on the link). Without turning ``L`` is every point's travel and ``delta = 0``: the
+    bound is the clearance itself. The bound minus the radius is returned; with turning it
+    approaches the true clearance as the motion is cut into shorter pieces (the gap shrinks
+    with the square of their length).
 
     Returns
     -------
@@ -503,31 +565,53 @@ def interval_clearance_bound(qa, qb, obstacles, half_length, n_links: int | None
 
     Examples
     --------
-    The robot slides 0.2 m along itself, 1 m below a disc's centre: its true clearance is
-    0.5 m throughout (the links cover the foot of the perpendicular), and the bound, which
-    follows every point on its own chord, is a little below:
+    The robot slides 0.2 m along itself, 1 m below a disc's centre: the links cover the foot
+    of the perpendicular throughout, and the bound is the true clearance, 0.5 m:
 
     >>> qa, qb = np.array([-0.1, 0.0, 0.0, 0.0]), np.array([0.1, 0.0, 0.0, 0.0])
-    >>> interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5).round(4)
-    array([[0.4972, 0.4972]])
+    >>> interval_clearance_bound(qa, qb, [Disc((0.0, 1.0), 0.5)], 0.5).round(6)
+    array([[0.5, 0.5]])
     """
     obs = check_obstacles("obstacles", obstacles)
     l = check_real("half_length", half_length, positive=True)
     if is_symbolic(qa, qb):
         raise TypeError("interval_clearance_bound is numpy only; the MPC's smooth rows are "
                         "motion_constraints")
-    qa = as_finite_array("qa", qa)
-    n = n_links_of(qa, n_links, "qa")
-    qb = as_finite_array("qb", qb, last_dim=n + 2)
-    qa, qb = np.broadcast_arrays(qa, qb)
-    d2a = _squared_distances(qa, obs, l, n)
-    d2b = _squared_distances(qb, obs, l, n)
+    qa, qb, n = _motion_ends(qa, qb, n_links)
+    batch = qa.shape[:-1] + (len(obs), n)
+    if not obs:
+        return np.zeros(batch)
+    (axa, aya), (bxa, bya) = (tuple(v[..., None, :] for v in end) for end in link_ends(qa, l))
+    (axb, ayb), (bxb, byb) = (tuple(v[..., None, :] for v in end) for end in link_ends(qb, l))
     tail, head = _end_travel_squared(qa, qb, l, n)
-    L2 = np.maximum(tail, head)[..., None, :]
-    # h(t) = d2a + t (d2b - d2a - L2) + t^2 L2, smallest on [0, 1]
-    moving = L2 > 0.0
-    t = np.clip((L2 + d2a - d2b) / (2.0 * np.where(moving, L2, 1.0)), 0.0, 1.0)
-    h = np.where(moving, d2a + t * (d2b - d2a - L2) + t * t * L2, np.minimum(d2a, d2b))
+    L2 = np.broadcast_to(np.maximum(tail, head)[..., None, :], batch)
+    c = np.array([o.center for o in obs])
+    cx, cy = c[:, 0, None], c[:, 1, None]
+    # |w(lambda) - o|^2 = alpha + 2 beta lambda + 4 l^2 lambda^2 at either end of the motion
+    alpha_a = (axa - cx) ** 2 + (aya - cy) ** 2
+    alpha_b = (axb - cx) ** 2 + (ayb - cy) ** 2
+    beta_a = (axa - cx) * (bxa - axa) + (aya - cy) * (bya - aya)
+    beta_b = (axb - cx) * (bxb - axb) + (ayb - cy) * (byb - ayb)
+    gamma = 4.0 * l * l
+    dalpha, dbeta = alpha_b - alpha_a, beta_b - beta_a
+    zero, one = np.zeros(batch), np.ones(batch)
+    # lambda = 0 and lambda = 1 (the link's ends): quadratics in t
+    at_tail = _quadratic_min(alpha_a, dalpha - L2, L2, zero, one)
+    at_head = _quadratic_min(alpha_a + 2 * beta_a + gamma, dalpha + 2 * dbeta - L2, L2,
+                             zero, one)
+    # the foot of the perpendicular, lambda = -beta / gamma, where it is on the link:
+    # -gamma <= beta_a + t dbeta <= 0
+    moving = dbeta != 0
+    step = np.where(moving, dbeta, 1.0)
+    t1, t2 = (-gamma - beta_a) / step, -beta_a / step
+    on_link = (beta_a >= -gamma) & (beta_a <= 0)
+    lo = np.where(moving, np.minimum(t1, t2), np.where(on_link, 0.0, 1.0))
+    hi = np.where(moving, np.maximum(t1, t2), np.where(on_link, 1.0, 0.0))
+    lo, hi = np.maximum(lo, 0.0), np.minimum(hi, 1.0)
+    at_foot = _quadratic_min(alpha_a - beta_a ** 2 / gamma,
+                             dalpha - 2 * beta_a * dbeta / gamma - L2,
+                             L2 - dbeta ** 2 / gamma, lo, hi)
+    h = np.minimum(np.minimum(at_tail, at_head), at_foot)
     delta = rotation_bound(qa, qb, l, n)[..., None, :]
     radius = np.array([o.radius for o in obs])[:, None]
     return np.sqrt(np.maximum(h, 0.0)) - delta - radius
@@ -663,6 +747,7 @@ def clearance(q, obstacles, half_length, n_links: int | None = None):
 def check_start_clear(name: str, q, obstacles, half_length) -> None:
     """Raise a ValueError naming ``name``, the link and the obstacle when the configuration
     ``q`` overlaps an obstacle (a run cannot start inside one)."""
+    check_text("name", name)
     obs = check_obstacles("obstacles", obstacles)
     if not obs:
         return
@@ -675,11 +760,17 @@ def check_start_clear(name: str, q, obstacles, half_length) -> None:
 
 
 def obstacles_from_json(text: str, source: str = "obstacles") -> tuple[Disc, ...]:
-    """Discs from JSON text: a list of ``{"center": [x, y], "radius": r}``."""
+    """Discs from JSON text: a list of ``{"center": [x, y], "radius": r}`` (at most
+    ``max_obstacle_file_bytes`` characters and ``max_obstacles`` discs)."""
+    check_text("text", text, empty=True)
+    check_text("source", source)
+    check_limit("max_obstacle_file_bytes", source, len(text), what="text size [characters]")
     try:
         data = json.loads(text)
     except ValueError as exc:
         raise ValueError(f"{source}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"{source}: not an obstacle list (JSON nested too deeply)") from None
     if not isinstance(data, list):
         raise ValueError(f"{source}: must be a JSON list of discs "
                          f'[{{"center": [x, y], "radius": r}}, ...], got a '
@@ -698,15 +789,39 @@ def obstacles_from_json(text: str, source: str = "obstacles") -> tuple[Disc, ...
         raise ValueError(str(exc)) from None
 
 
-def load_obstacles(filename) -> tuple[Disc, ...]:
+def load_obstacles(filename, *, limits=None) -> tuple[Disc, ...]:
     """Discs from a JSON file (a list of ``{"center": [x, y], "radius": r}``).
+
+    The file must be a regular file of at most ``max_obstacle_file_bytes`` (checked before it
+    is read) holding at most ``max_obstacles`` discs (:class:`snaketutor.limits.Limits`;
+    ``limits`` overrides the active ones for this call).
 
     Raises
     ------
     FileNotFoundError
         When there is no such file.
     ValueError
-        When the file is not such a list; the message names the file and the entry.
+        When the file is not such a list, not a regular file, or too large; the message names
+        the file and the entry.
     """
+    if not isinstance(filename, (str, os.PathLike)):
+        raise TypeError(f"filename must be a file name (str or path), got "
+                        f"{type(filename).__name__}")
+    if isinstance(filename, str):
+        check_text("filename", filename)
     path = FilePath(filename)
-    return obstacles_from_json(path.read_text(), str(path))
+    with using(limits):
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{path}: not a regular file (an obstacle file is a JSON list "
+                             f"of discs)")
+        check_limit("max_obstacle_file_bytes", str(path), info.st_size, what="file size [bytes]")
+        with open(path, "rb") as fh:                 # never more than the limit, even if it grew
+            data = fh.read(active_limits().max_obstacle_file_bytes + 1)
+        check_limit("max_obstacle_file_bytes", str(path), len(data), what="file size [bytes]")
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") \
+                from None
+        return obstacles_from_json(text, str(path))

@@ -42,7 +42,9 @@ from ._validation import (
     SYMBOLIC_TYPES,
     as_finite_array,
     check_broadcast,
+    check_int,
     check_real,
+    check_resolution,
 )
 from .expressions import ALLOWED_FUNCTIONS, parse_expression, x, y
 
@@ -200,7 +202,9 @@ class Path:
                             f"got {type(expr).__name__}")
         _check_potential(expr)
         self.expr = expr
-        self.name = str(name) if name is not None else f"Φ = {sp.sstr(expr)}"
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"name must be None or text, got {type(name).__name__}")
+        self.name = name if name is not None else f"Φ = {sp.sstr(expr)}"
         try:
             gx, gy = sp.diff(expr, x), sp.diff(expr, y)
             hxx, hxy, hyy = sp.diff(gx, x), sp.diff(gx, y), sp.diff(gy, y)
@@ -358,6 +362,9 @@ class Path:
 def check_path(path) -> Path:
     """Return ``path`` if it is a :class:`Path`; otherwise raise a ``TypeError`` that says what
     is accepted. The one check every public function taking a path uses."""
+    if isinstance(path, type) and issubclass(path, Path):
+        raise TypeError(f"path must be a snaketutor.paths.Path, got the class {path.__name__} "
+                        f"itself: pass an instance, e.g. {path.__name__}()")
     if not isinstance(path, Path):
         raise TypeError(
             "path must be a snaketutor.paths.Path (Line, Sinusoid, Circle or "
@@ -624,7 +631,10 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
 
     check_path(path)
     try:
-        x0, x1, y0, y1 = (check_real("window", float(v)) for v in window)
+        if isinstance(window, (str, bytes)) or not hasattr(window, "__len__") or \
+                len(window) != 4:
+            raise ValueError(f"got {str(window)[:60]!r}")
+        x0, x1, y0, y1 = (check_real("window", v) for v in window)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"window must be (x_min, x_max, y_min, y_max) of finite numbers: "
                          f"{exc}") from None
@@ -633,6 +643,8 @@ def distance_to_path(path: Path, x, y, *, window, resolution: int = 400,
     if (isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral)
             or resolution < 10):
         raise ValueError(f"resolution must be an integer >= 10, got {resolution!r}")
+    resolution = check_resolution("resolution", int(resolution), minimum=10)
+    newton_steps = check_int("newton_steps", newton_steps, minimum=0, maximum=1000)
     px = _as_numeric("x", x)
     py = _as_numeric("y", y)
     px, py = np.broadcast_arrays(np.asarray(px, float), np.asarray(py, float))

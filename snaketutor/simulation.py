@@ -14,8 +14,10 @@ Section 4 and Table 1 of the paper.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -23,16 +25,26 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from ._files import parse_json
+from ._npz import MAX_JSON_DEPTH, read_npz, text_of, write_npz
 from ._validation import (
+    as_finite_array,
     check_configuration,
+    check_instance,
     check_int,
+    check_limit,
+    check_progress,
     check_real,
+    check_text,
+    check_times,
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
 from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
+from .kalman import KalmanCurrent
 from .kinematics import relative_angles
+from .limits import using
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
 from .obstacles import check_obstacles, check_start_clear, clearance, interval_clearances
@@ -42,7 +54,8 @@ from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initi
 __all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics",
            "obstacle_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
-           "input_after_failure"]
+           "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning",
+           "check_result"]
 
 ESTIMATES = tuple(ESTIMATORS)
 """How the MPC's current estimate V_c_hat is formed (Section 4): the names of
@@ -50,6 +63,15 @@ ESTIMATES = tuple(ESTIMATORS)
 
 ACTIVE_TOLERANCE = math.radians(0.1)
 """[rad] a relative-angle constraint counts as active within 0.1 deg of phi_max (our reading)."""
+
+FAILURE_WARNING_FRACTION = 0.25
+"""A run in which more than this fraction of the solves failed ends with a
+:class:`FailedSolvesWarning` (the command line then exits with code 1): its metrics describe
+the fallback inputs more than the controller."""
+
+
+class FailedSolvesWarning(RuntimeWarning):
+    """More than :data:`FAILURE_WARNING_FRACTION` of a run's solves failed."""
 
 
 def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limit,
@@ -82,10 +104,19 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
         ``max_joint_violation`` [rad], ``max_input_violation``: largest excess over the limits
         (0 when satisfied).
     """
-    e = np.abs(np.asarray(link_errors, dtype=float))
-    phi = np.abs(np.asarray(joint_angles, dtype=float))
-    u = np.asarray(u, dtype=float)
-    times = np.asarray(solve_times, dtype=float)
+    e = as_finite_array("link_errors", link_errors)
+    if e.ndim != 2 or e.shape[0] < 1 or e.shape[1] < 2:
+        raise ValueError(f"link_errors must have shape (K+1, N), N >= 2, got {e.shape}")
+    k1, n = e.shape
+    e = np.abs(e)
+    phi = np.abs(_shaped("joint_angles", joint_angles, (k1, n - 1), "link_errors"))
+    u = _shaped("u", u, (k1 - 1, n + 2), "link_errors")
+    times = check_times("solve_times", solve_times, k1 - 1)
+    joint_limit = check_real("joint_limit", joint_limit, positive=True)
+    limits = _shaped("input_limits", input_limits, (n + 2,), "link_errors")
+    if np.any(limits <= 0):
+        raise ValueError(f"input_limits must be > 0, got {limits.tolist()}")
+    active_tolerance = check_real("active_tolerance", active_tolerance, nonnegative=True)
     active = np.any(phi >= joint_limit - active_tolerance, axis=1)
     return {
         "avg_link_error": float(e.mean()),
@@ -95,9 +126,18 @@ def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limi
                               else float("nan")),
         "active_constraints": int(active.sum()),
         "max_joint_violation": float(np.clip(phi - joint_limit, 0, None).max(initial=0.0)),
-        "max_input_violation": float(np.clip(np.abs(u) - np.asarray(input_limits)[None, :], 0,
+        "max_input_violation": float(np.clip(np.abs(u) - limits[None, :], 0,
                                              None).max(initial=0.0)),
     }
+
+
+def _shaped(name: str, value, shape: tuple, source: str = "") -> np.ndarray:
+    """``value`` as a finite float array of exactly ``shape`` (read from ``source``)."""
+    arr = as_finite_array(name, value)
+    if arr.shape != shape:
+        origin = f" (from the shape of {source})" if source else ""
+        raise ValueError(f"{name} must have shape {shape}{origin}, got {arr.shape}")
+    return arr
 
 
 @dataclass
@@ -125,7 +165,8 @@ class SimulationResult:
     failures : list of (int, str)
         (sample, explanation) of every failed solve.
     metrics : dict
-        :func:`closed_loop_metrics` of the run.
+        :func:`closed_loop_metrics` of the run (and, in an obstacle field,
+        :func:`obstacle_metrics`: the clearance along the motion and at the samples).
     info : dict
         The settings of the run (JSON-serialisable).
     forces : ndarray, shape (K, n_c, N+2), or None
@@ -203,78 +244,118 @@ class SimulationResult:
 
     #: The version of the file layout :meth:`save` writes (files without one are version 0,
     #: the same layout as 1; version 2 added the measurements, the position estimates, the
-    #: true currents and the covariances).
-    FORMAT = 2
+    #: true currents and the covariances; version 3 the SHA-256 checksums of the members).
+    FORMAT = 3
 
-    def save(self, filename) -> FilePath:
-        """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn."""
+    #: [bytes] The most a result's arrays and meta may hold, inflated, unless ``max_bytes``
+    #: says otherwise: 128 MiB, some 280 000 samples of the paper's robot with the kinematic
+    #: plant (about 470 bytes a sample), 100 000 with the dynamic one (1.3 kB).
+    MAX_BYTES = 1 << 27
+
+    def save(self, filename, *, max_bytes: int = MAX_BYTES) -> FilePath:
+        """Save to ``.npz`` (arrays, and the rest as JSON) so plots can be redrawn.
+
+        The file is written whole or not at all: to a temporary file in the same folder,
+        synced, then renamed onto ``filename``; an error, a full disk or Ctrl-C on the way
+        leaves ``filename`` as it was. Its members carry SHA-256 checksums (format 3), which
+        :meth:`load` verifies.
+
+        Parameters
+        ----------
+        filename : str or os.PathLike
+            Ending in ``.npz``; its folder must exist.
+        max_bytes : int
+            The most the file's members may hold (default :attr:`MAX_BYTES`): a larger
+            result is refused, since :meth:`load` would refuse it too unless given the same.
+
+        Returns
+        -------
+        pathlib.Path
+            ``filename``.
+        """
         filename = FilePath(filename)
         if filename.suffix != ".npz":
             raise ValueError(f"filename must end in .npz, got {str(filename)!r}")
+        max_bytes = check_int("max_bytes", max_bytes, minimum=1)
         meta = {"format": self.FORMAT, "failures": self.failures, "metrics": self.metrics,
                 "info": self.info}
-        optional = {k: getattr(self, k) for k in self._OPTIONAL if getattr(self, k) is not None}
-        np.savez_compressed(filename,
-                            **{k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)},
-                            **optional, meta=np.array(json.dumps(_json_safe(meta))))
+        arrays = {k: getattr(self, k) for k in (*self._ARRAYS, *self._ARRAYS_2)}
+        arrays.update({k: getattr(self, k) for k in self._OPTIONAL
+                       if getattr(self, k) is not None})
+        arrays["meta"] = np.array(json.dumps(_json_safe(meta), allow_nan=False))
+        write_npz(filename, arrays, max_bytes=max_bytes)
         return filename
 
     @classmethod
-    def load(cls, filename) -> SimulationResult:
+    def load(cls, filename, *, max_bytes: int = MAX_BYTES) -> SimulationResult:
         """Load a result written by :meth:`save`, checking every field.
+
+        The file is treated as possibly damaged or hostile: it must be a regular file (a FIFO,
+        a device or a folder is refused before it is opened), a zip archive holding only the
+        members a result has, each at most as large as it declares and all together at most
+        ``max_bytes`` when inflated (checked before anything is inflated); every member's
+        CRC-32 and, from format 3 on, its SHA-256 checksum must match; every ``.npy`` header
+        must describe plain numbers of exactly the member's length (before any array is
+        made), the meta must be JSON nested at most 32 deep, and every field must have its
+        type, shape and values.
+
+        Parameters
+        ----------
+        filename : str or os.PathLike
+        max_bytes : int
+            The most the members may hold, inflated (default :attr:`MAX_BYTES`).
 
         Raises
         ------
         FileNotFoundError
             When there is no such file.
         ValueError
-            When the file is not a saved result, is of another format version, or a field has
-            the wrong type, shape or values; the message names the field.
+            For anything else: not a regular file, not an intact archive, a checksum that does
+            not match, another format version, or a field of the wrong type, shape or values;
+            the message names the file and what is wrong.
 
         Notes
         -----
-        Formats 0 and 1 have no measurements, position estimates, true currents or
-        covariances: they are filled as :class:`SimulationResult` documents (the exact
-        centre of mass, ``info["current"]``, nan). A run in an obstacle field saved before the
-        clearance between samples was measured (its ``min_clearance`` was the samples' and
+        Formats 0 to 2 (written before the checksums) are read without one: the zip's CRC-32
+        of each member is still checked. Formats 0 and 1 have no measurements, position
+        estimates, true currents or covariances: they are filled as
+        :class:`SimulationResult` documents (the exact centre of mass, ``info["current"]``,
+        nan). A metric without a value (the average solve time of a run in which every solve
+        failed) is written as null and read as nan. A run in an obstacle field saved before
+        the clearance between samples was measured (its ``min_clearance`` was the samples' and
         it has no ``min_sample_clearance``) gets the metrics of :func:`obstacle_metrics`.
         """
+        if not isinstance(filename, (str, os.PathLike)):
+            raise TypeError(f"filename must be a path, got {type(filename).__name__}")
+        max_bytes = check_int("max_bytes", max_bytes, minimum=1)
+        names = (*cls._ARRAYS, *cls._ARRAYS_2, *cls._OPTIONAL, "meta")
         try:
-            data = np.load(filename, allow_pickle=False)
-        except FileNotFoundError:
-            raise
-        except (OSError, EOFError, ValueError) as exc:
-            raise ValueError(f"{filename}: not a readable .npz file "
-                             f"({str(exc).splitlines()[0][:80]})") from None
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise ValueError(f"{filename}: not a readable .npz file (a single array)")
-        with data:
-            missing = [k for k in (*cls._ARRAYS, "meta") if k not in data.files]
-            if missing:
-                raise ValueError(f"{filename}: not a saved SimulationResult (no "
-                                 f"{', '.join(missing)})")
-            arrays = {k: data[k] for k in cls._ARRAYS}
-            extra = {k: data[k] for k in cls._ARRAYS_2 if k in data.files}
-            optional = {k: data[k] for k in cls._OPTIONAL if k in data.files}
-            meta_text = str(data["meta"])
-        try:
-            meta = json.loads(meta_text)
-        except ValueError:
-            raise ValueError(f"{filename}: its meta field is not JSON") from None
-        if not isinstance(meta, dict):
-            raise ValueError(f"{filename}: its meta field must be a JSON object")
+            data, verified = read_npz(filename, names=names, max_bytes=max_bytes)
+            meta = _read_meta(data)
+        except ValueError as exc:
+            raise ValueError(f"{filename}: {exc}") from None
+        missing = [k for k in (*cls._ARRAYS, "meta") if k not in data]
+        if missing:
+            raise ValueError(f"{filename}: not a saved SimulationResult (no "
+                             f"{', '.join(missing)})")
         version = meta.get("format", 0)
-        if version not in (0, 1, cls.FORMAT):
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise ValueError(f"{filename}: its format must be an integer, got {version!r}")
+        if version not in range(cls.FORMAT + 1):
             raise ValueError(f"{filename}: written in format {version!r}, which this version of "
-                             f"snaketutor does not read (it reads formats 0, 1 and "
-                             f"{cls.FORMAT}: save it again with a matching version)")
-        if version == cls.FORMAT:
+                             f"snaketutor does not read (it reads formats 0 to {cls.FORMAT}: "
+                             "save it again with a matching version)")
+        if version >= 3 and not verified:
+            raise ValueError(f"{filename}: a format-{version} result must carry the checksums "
+                             "of its members, and this one has none")
+        arrays = {k: data[k] for k in cls._ARRAYS}
+        extra = {k: data[k] for k in cls._ARRAYS_2 if k in data} if version >= 2 else {}
+        if version >= 2:
             missing = [k for k in cls._ARRAYS_2 if k not in extra]
             if missing:
-                raise ValueError(f"{filename}: a format-{cls.FORMAT} result needs the fields "
+                raise ValueError(f"{filename}: a format-{version} result needs the fields "
                                  f"{', '.join(missing)}")
-        else:
-            extra = {}
+        optional = {k: data[k] for k in cls._OPTIONAL if k in data}
         fields = _checked_fields(str(filename), arrays, meta)
         fields.update(_checked_fields_2(str(filename), extra, fields))
         fields.update(_checked_optional(str(filename), optional, fields["q"].shape))
@@ -291,6 +372,44 @@ class SimulationResult:
         return json.dumps(_json_safe(out), allow_nan=False)
 
 
+def _read_meta(data: dict) -> dict:
+    """The meta of a result file: a JSON object, its nesting bounded (ValueError if not)."""
+    if "meta" not in data:
+        return {}
+    meta = parse_json(text_of(data["meta"], "meta field"), max_depth=MAX_JSON_DEPTH)
+    if not isinstance(meta, dict):
+        raise ValueError(f"its meta field must be a JSON object, got {type(meta).__name__}")
+    return meta
+
+
+def _whole_numbers(source: str, name: str, arr: np.ndarray) -> np.ndarray:
+    """``arr`` as int, refusing values that are not whole numbers of a plausible size."""
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+            bad = arr[~np.isfinite(arr) | (arr != np.round(arr))][0]
+            raise ValueError(f"{source}: field {name!r} must hold whole numbers, got "
+                             f"{float(bad)!r}")
+    if arr.size and np.max(np.abs(arr.astype(float))) > 2.0 ** 53:
+        raise ValueError(f"{source}: field {name!r} holds numbers beyond 2**53")
+    return arr.astype(int)
+
+
+def _checked_metrics(source: str, metrics) -> dict:
+    """The metrics of a loaded result: names to numbers, null (no value) read as nan."""
+    if not isinstance(metrics, dict):
+        raise ValueError(f"{source}: field 'metrics' must be a JSON object, got "
+                         f"{type(metrics).__name__}")
+    out = {}
+    for key, value in metrics.items():
+        if value is None:
+            value = float("nan")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{source}: field 'metrics' must map names to numbers (or null "
+                             f"for no value), got {key!r}: {str(value)[:60]}")
+        out[key] = value
+    return out
+
+
 def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
     """The fields of a loaded result, each checked: types, shapes that agree, finite values."""
     def bad(field, why):
@@ -300,7 +419,8 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
     for name, arr in arrays.items():
         if arr.dtype.kind not in "fiu":
             raise bad(name, f"must be numbers, got dtype {arr.dtype}")
-        out[name] = arr.astype(int) if name == "iterations" else arr.astype(float)
+        out[name] = (_whole_numbers(source, name, arr) if name == "iterations"
+                     else arr.astype(float))
     t, q = out["t"], out["q"]
     if t.ndim != 1 or t.size < 1:
         raise bad("t", f"must be a 1-D array of sample times, got shape {t.shape}")
@@ -330,11 +450,10 @@ def _checked_fields(source: str, arrays: dict, meta: dict) -> dict:
             for f in failures):
         raise bad("failures", f"must be a list of [sample, explanation] pairs with samples "
                               f"0..{n_s - 1}, got {str(failures)[:80]}")
-    for name in ("metrics", "info"):
-        if not isinstance(meta.get(name), dict):
-            raise bad(name, f"must be a JSON object, got {type(meta.get(name)).__name__}")
-    return dict(out, failures=[tuple(f) for f in failures], metrics=meta["metrics"],
-                info=meta["info"])
+    if not isinstance(meta.get("info"), dict):
+        raise bad("info", f"must be a JSON object, got {type(meta.get('info')).__name__}")
+    return dict(out, failures=[tuple(f) for f in failures],
+                metrics=_checked_metrics(source, meta.get("metrics")), info=meta["info"])
 
 
 def _checked_fields_2(source: str, arrays: dict, fields: dict) -> dict:
@@ -404,9 +523,20 @@ def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
     ``saturated_fraction`` (of the ticks' components at their limit) and, when ``limits``
     (the controller's, shape (N+2,)) is given, ``force_limit``, ``torque_limit``.
     """
-    F = np.asarray(forces, dtype=float)
-    worst = np.asarray(max_tracking_errors, dtype=float)
-    e = np.asarray(tracking_errors, dtype=float)
+    F = as_finite_array("forces", forces)
+    if F.ndim != 3 or min(F.shape) < 1 or F.shape[2] < 4:
+        raise ValueError(f"forces must have shape (K, n_c, N+2) with K, n_c >= 1, got "
+                         f"{F.shape}")
+    K, m = F.shape[0], F.shape[2]
+    worst = _shaped("max_tracking_errors", max_tracking_errors, (K, m), "forces")
+    e = _shaped("tracking_errors", tracking_errors, (K, m), "forces")
+    saturated = _shaped("saturated", saturated, (K,), "forces")
+    if np.any((saturated < 0) | (saturated > 1)):
+        raise ValueError("saturated must hold fractions in [0, 1]")
+    if limits is not None:
+        limits = _shaped("limits", limits, (m,), "forces")
+        if np.any(limits <= 0):
+            raise ValueError(f"limits must be > 0, got {limits.tolist()}")
     return {
         "max_tracking_position": float(worst[:, :2].max()),
         "max_tracking_angle": float(worst[:, 2:].max()),
@@ -443,9 +573,10 @@ def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float 
             robot = SnakeDynamics(s.n_links, s.half_length)
             return DynamicPlant(robot, s.dt, true_current), "dynamic"
         raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
-    if not isinstance(plant, Plant):
-        raise ValueError(f"plant must be one of {PLANTS} or a Plant object (dt, reset, state, "
-                         f"measure, step), got {type(plant).__name__}")
+    accepts = f"one of {PLANTS} or a Plant object (dt, reset, state, measure, step)"
+    if not inspect.isclass(plant) and not isinstance(plant, Plant):
+        raise ValueError(f"plant must be {accepts}, got {type(plant).__name__}")
+    check_instance("plant", plant, Plant, accepts)
     if measurement_noise > 0:
         raise ValueError("measurement_noise applies to the plants made by name; a Plant "
                          "object measures as it does itself: give measurement_noise = 0")
@@ -534,7 +665,8 @@ def _json_safe(value):
 
 def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
              estimate="known", seed: int = 0, progress=None, obstacles=None, *,
-             measurement_noise: float = 0.0, plant="kinematic") -> SimulationResult:
+             measurement_noise: float = 0.0, plant="kinematic",
+             limits=None) -> SimulationResult:
     """Run the MPC in closed loop with the kinematic plant, as in Section 4 (or with the
     robot's dynamics under a low-level controller, ``plant="dynamic"``).
 
@@ -586,11 +718,33 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
         :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
         plant with a ``current`` must have ``current`` as its true current. A plant with a
         ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
-        errors recorded.
+        errors recorded. The Kalman filter (``estimate="kalman"`` or a
+        :class:`~snaketutor.kalman.KalmanCurrent`) needs the kinematic plant: its model is (3),
+        and with any other plant it is refused (see Raises).
+    limits : snaketutor.limits.Limits, optional
+        The bounds on the work of this call (default the active ones,
+        :func:`snaketutor.limits.active_limits`): ``duration / delta`` samples at most
+        ``max_samples``.
 
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    TypeError, ValueError
+        For an argument that is not accepted (checked before the first sample; the message
+        names it), for more samples than the limit ``max_samples``, and for the Kalman filter
+        with a plant that is not a :class:`~snaketutor.plants.KinematicPlant`: the filter's
+        model (3) takes the commanded velocity ``u_p`` as the centre of mass's rate, while the
+        dynamic plant's low-level controller realises the plan's reference, so the current is
+        not observable as the filter models it (measured on the paper's setting: 148 of 150
+        solves failed, the joints reached 134-156 deg).
+
+    Warns
+    -----
+    FailedSolvesWarning
+        When more than :data:`FAILURE_WARNING_FRACTION` of the solves failed.
 
     Notes
     -----
@@ -600,27 +754,46 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     first successful plan there is no plan to fall back on: the input is zero (the robot drifts
     with the current).
     """
-    if not isinstance(mpc, ShapeMPC):
-        raise TypeError(f"mpc must be a ShapeMPC, got {type(mpc).__name__}")
+    with using(limits):
+        return _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+                         measurement_noise, plant)
+
+
+def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
+              measurement_noise, plant) -> SimulationResult:
+    check_instance("mpc", mpc, ShapeMPC, "a ShapeMPC")
     s = mpc.settings
     n = s.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
     duration = check_real("duration", duration, positive=True)
-    K = whole_multiple("duration", duration, s.dt)
+    K = check_limit("max_samples", "duration", whole_multiple("duration", duration, s.dt),
+                    what="duration / dt samples")
     true_current = check_current_profile("current", current)
     seed = check_int("seed", seed, minimum=0)
     noise = check_real("measurement_noise", measurement_noise, nonnegative=True)
+    check_progress(progress)
     field_ = mpc.obstacles if obstacles is None else check_obstacles("obstacles", obstacles)
     check_start_clear("q0", q, field_, s.half_length)
     if isinstance(estimate, str):
         estimator = make_estimator(estimate, true_current, seed, measurement_noise=noise)
         estimate_name = estimate
-    elif isinstance(estimate, Estimator):
-        estimator = estimate
-        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
     else:
-        raise ValueError(f"estimate must be one of {ESTIMATES} or an Estimator, got "
-                         f"{estimate!r}")
+        accepts = f"one of {ESTIMATES} or an Estimator object (reset, estimate, applied)"
+        if not inspect.isclass(estimate) and not isinstance(estimate, Estimator):
+            raise ValueError(f"estimate must be {accepts}, got {estimate!r}"[:300])
+        estimator = check_instance("estimate", estimate, Estimator, accepts)
+        estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
+    kinematic = (isinstance(plant, str) and plant == "kinematic") or \
+        isinstance(plant, KinematicPlant)
+    if isinstance(estimator, KalmanCurrent) and not kinematic:
+        shown = plant if isinstance(plant, str) else type(plant).__name__
+        raise ValueError(
+            f"estimate={estimate_name!r} (the Kalman filter) works with the kinematic plant "
+            f"only, not with plant={shown!r}: the filter's model (3) takes the commanded "
+            "velocity u_p as the rate of the centre of mass, while the dynamic plant's "
+            "low-level controller realises the plan's reference, so the current is not "
+            "observable as the filter models it (on the paper's setting 148 of 150 solves "
+            "failed). Use plant='kinematic', or estimate='known', 'stochastic' or 'unknown'.")
     plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
                                     seed=seed)
     loop = ClosedLoop(mpc, plant, estimator, q)
@@ -628,7 +801,7 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
     def warn(sample):
         if sample.failure is not None:
             warnings.warn(f"t = {sample.t:.2f} s: {sample.failure}; applying the previous "
-                          f"plan's next input", RuntimeWarning, stacklevel=4)
+                          f"plan's next input", RuntimeWarning, stacklevel=5)
 
     steps = []
     observers = [warn]
@@ -657,6 +830,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
     metrics["wall_time"] = wall
     metrics["failures"] = len(failures)
+    if len(failures) > FAILURE_WARNING_FRACTION * K:
+        warnings.warn(f"{len(failures)} of the {K} solves failed (more than "
+                      f"{FAILURE_WARNING_FRACTION:.0%}): the run's metrics describe the "
+                      f"fallback inputs more than the controller; the first failure, at "
+                      f"t = {failures[0][0] * s.dt:.2f} s: "
+                      f"{failures[0][1].splitlines()[0]}", FailedSolvesWarning, stacklevel=3)
     if field_:                                       # beyond the paper: Fig. 1's clearance
         ticks = [st.q for st in steps] if steps else None
         metrics.update(obstacle_metrics(qs, field_, s.half_length, ticks=ticks))
@@ -701,3 +880,15 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
                             position_estimates=positions, true_currents=currents,
                             covariances=covariances, forces=forces,
                             tracking_errors=tracking)
+
+
+def check_result(name: str, result, *, dynamic: bool = False) -> SimulationResult:
+    """``result`` when it is a :class:`SimulationResult` (with ``dynamic``: of a dynamic
+    plant, with its forces and tracking errors); otherwise an error naming ``name``."""
+    check_text("name", name)
+    check_instance(name, result, SimulationResult, "a SimulationResult (what simulate "
+                   "returns)")
+    if dynamic and (result.forces is None or result.tracking_errors is None):
+        raise ValueError(f"{name} must be a run of the dynamic plant (simulate(..., "
+                         f"plant='dynamic'): with forces and tracking errors)")
+    return result

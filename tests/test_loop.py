@@ -8,6 +8,8 @@ the order of the steps, the fallback input after a failure, lock-step, refusals.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -244,3 +246,221 @@ def test_simulate_accepts_an_estimator_object():
     assert a.info["estimate"] == "UnknownCurrent" and b.info["estimate"] == "unknown"
     with pytest.raises(ValueError, match="estimate must be one of"):
         simulate(mpc, duration=0.5, estimate=42)
+
+
+class CovarianceEstimator(RecordingEstimator):
+    """A recording estimator that also reports a covariance (as a filter does), and the state
+    it was reset to."""
+
+    covariance = [[1, 0], [0, 2]]                  # integers: the loop records floats
+
+    def reset(self, q0):
+        super().reset(q0)
+        self.reset_to = None if q0 is None else np.array(q0)
+
+
+def test_a_sample_records_the_estimate_the_covariance_and_consistent_times():
+    est = CovarianceEstimator()
+    loop = ClosedLoop(HoldStill(fail_at={1}), Drifter(), est, np.arange(8.0))
+    np.testing.assert_array_equal(est.reset_to, np.arange(8.0))     # the plant's start
+    for _ in range(2):                                  # a successful step, then a failed one
+        before = time.perf_counter()
+        s = loop.step()
+        elapsed = time.perf_counter() - before
+        np.testing.assert_array_equal(s.current_estimate, [0.3, -0.1])
+        assert 0.0 <= s.call_time <= s.wall_time <= elapsed
+        assert s.covariance.dtype == float
+        np.testing.assert_array_equal(s.covariance, [[1.0, 0.0], [0.0, 2.0]])
+    assert s.failure is not None
+    assert ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(),
+                      np.zeros(8)).step().covariance is None
+
+
+def test_the_protocol_refusal_names_every_member_and_the_type():
+    with pytest.raises(TypeError, match=r"^estimator must implement the Estimator protocol of "
+                                        r"snaketutor\.loop \(reset, estimate, applied\), got "
+                                        r"Drifter without estimate, applied$"):
+        ClosedLoop(HoldStill(), Drifter(), Drifter(), np.zeros(8))
+
+
+def test_run_and_lockstep_refuse_a_progress_that_is_not_callable_before_any_step():
+    loop = ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
+    message = r"^progress must be None or a callable progress\(done, total\), got 42 \(int\)$"
+    with pytest.raises(TypeError, match=message):
+        loop.run(2, progress=42)
+    with pytest.raises(TypeError, match=message):
+        run_lockstep([loop], 2, progress=42)
+    assert loop.k == 0
+
+
+def test_lockstep_returns_each_loops_samples_and_reports_progress_per_round():
+    loops = [ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
+             for _ in range(2)]
+    seen, progress = [[], []], []
+    out = run_lockstep(loops, 3, observers=[lambda i, s: seen[i].append(s)],
+                       progress=lambda done, total: progress.append((done, total)))
+    assert progress == [(1, 3), (2, 3), (3, 3)]
+    assert out == seen and all(isinstance(s, Sample) for s in out[0] + out[1])
+    assert [s.k for s in out[1]] == [0, 1, 2] and [loop.k for loop in loops] == [3, 3]
+    assert len(run_lockstep(loops, 1)[0]) == 1                     # one round is allowed
+    for steps, error, match in [(0, ValueError, "^steps must be an integer >= 1, got 0$"),
+                                (2.0, TypeError, "^steps must be an integer, got 2.0")]:
+        with pytest.raises(error, match=match):
+            run_lockstep(loops, steps)
+    with pytest.raises(TypeError, match="^loops must be a non-empty list of ClosedLoop "
+                                        "objects$"):
+        run_lockstep([loops[0], "loop"], 2)
+
+
+class NoisyRecorder:
+    """An estimator registered by name whose constructor takes the sensor's sigma."""
+
+    def __init__(self, current, seed=0, measurement_noise=0.0):
+        self.args = (current, seed, measurement_noise)
+
+    def reset(self, q0):
+        pass
+
+    def estimate(self, t, measurement):
+        return measurement, np.zeros(2)
+
+    def applied(self, u):
+        pass
+
+
+class SeededRecorder(NoisyRecorder):
+    def __init__(self, current, seed=0):
+        self.args = (current, seed)
+
+
+def test_make_estimator_hands_on_the_current_the_seed_and_the_sensors_sigma(monkeypatch):
+    monkeypatch.setitem(ESTIMATORS, "noisy", NoisyRecorder)       # the registry's own use
+    monkeypatch.setitem(ESTIMATORS, "seeded", SeededRecorder)
+    assert make_estimator("noisy", CURRENT, seed=5, measurement_noise=0.02).args == (
+        CURRENT, 5, 0.02)
+    assert make_estimator("seeded", CURRENT, seed=7).args == (CURRENT, 7)
+    assert make_estimator("seeded", CURRENT).args == (CURRENT, 0)   # the default seed
+    y = np.zeros(8)
+    default = make_estimator("stochastic", CURRENT)
+    np.testing.assert_array_equal(default.estimate(0.0, y)[1],
+                                  np.random.default_rng(0).normal(CURRENT, STOCHASTIC_STD))
+    for bad, error, match in [(-0.01, ValueError, "^measurement_noise must be >= 0"),
+                              ("0.1", TypeError, "^measurement_noise must be a real number")]:
+        with pytest.raises(error, match=match):
+            make_estimator("known", CURRENT, measurement_noise=bad)
+    with pytest.raises(ValueError, match="^seed must be an integer >= 0, got -1$"):
+        make_estimator("kalman", CURRENT, seed=-1)
+
+
+def test_the_stochastic_estimate_is_seeded_by_default_and_follows_a_profile():
+    from snaketutor.currents import StepCurrent
+
+    y = np.zeros(8)
+    est = StochasticCurrent(CURRENT)                        # seed 0 by default
+    np.testing.assert_array_equal(est.estimate(0.0, y)[1],
+                                  np.random.default_rng(0).normal(CURRENT, STOCHASTIC_STD))
+    step = StochasticCurrent(StepCurrent(1.0, (0.25, -0.2)), std=0.0)
+    np.testing.assert_array_equal(step.estimate(0.5, y)[1], CURRENT)
+    np.testing.assert_array_equal(step.estimate(1.5, y)[1], [0.25, -0.2])
+    for kwargs, error, match in [
+            (dict(seed=-1), ValueError, "^seed must be an integer >= 0, got -1$"),
+            (dict(seed=1.5), TypeError, "^seed must be an integer, got 1.5"),
+            (dict(std=-0.1), ValueError, "^std must be >= 0, got -0.1$"),
+            (dict(std="0.04"), TypeError, "^std must be a real number")]:
+        with pytest.raises(error, match=match):
+            StochasticCurrent(CURRENT, **kwargs)
+
+
+@pytest.mark.parametrize("cls", [KnownCurrent, StochasticCurrent, UnknownCurrent])
+def test_every_estimator_names_a_bad_current(cls):
+    with pytest.raises(ValueError, match=r"^current must be \(V_cx, V_cy\) in m/s, got shape "
+                                         r"\(3,\)$"):
+        cls((1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match=r"^current\(t\) must return a finite pair"):
+        cls(lambda t: (np.nan, 0.0))
+
+
+# ---- the kinematic plant, member by member
+
+def test_the_kinematic_plant_reads_as_built_and_starts_at_rest_at_zero():
+    plant = KinematicPlant(4, 0.25, (0.1, -0.3))
+    assert (plant.n_links, plant.dt, plant.measurement_noise, plant.seed) == (4, 0.25, 0.0, 0)
+    np.testing.assert_array_equal(plant.current, [0.1, -0.3])
+    assert plant.t == 0.0 and np.array_equal(plant.state, np.zeros(6))   # before any reset
+    np.testing.assert_array_equal(plant.measure(), np.zeros(6))           # exact by default
+    q0 = np.arange(6.0)
+    plant.reset(q0)
+    q0[0] = 99.0                                   # the plant keeps its own copy
+    np.testing.assert_array_equal(plant.state, np.arange(6.0))
+    for k in range(1, 4):
+        plant.step(np.zeros(6))
+        assert plant.t == k * 0.25
+    plant.reset(np.zeros(6))
+    assert plant.t == 0.0
+    truth = plant.true_current()
+    truth[0] = 5.0                                 # a copy, not the plant's current
+    np.testing.assert_array_equal(plant.true_current(3.0), [0.1, -0.3])
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    (dict(n_links=1), ValueError, "n_links must be an integer >= 2, got 1$"),
+    (dict(n_links=6.0), TypeError, "n_links must be an integer"),
+    (dict(dt=0.0), ValueError, "dt must be > 0, got 0.0$"),
+    (dict(dt=-0.1), ValueError, "dt must be > 0"),
+    (dict(current=(1.0, 2.0, 3.0)), ValueError, r"current must be \(V_cx, V_cy\)"),
+    (dict(current=lambda t: (1.0,)), ValueError, r"current\(t\) must return a pair"),
+    (dict(measurement_noise=-0.01), ValueError, "measurement_noise must be >= 0"),
+    (dict(measurement_noise="1cm"), TypeError, "measurement_noise must be a real number"),
+    (dict(seed=-1), ValueError, "seed must be an integer >= 0, got -1$"),
+    (dict(seed=0.5), TypeError, "seed must be an integer"),
+])
+def test_the_kinematic_plant_refuses_bad_settings_by_name(kwargs, error, match):
+    with pytest.raises(error, match="^" + match):
+        KinematicPlant(**{"n_links": 6, "dt": 0.1, "current": CURRENT, **kwargs})
+
+
+def test_the_plants_noise_is_its_own_seeded_stream_on_p_only():
+    from snaketutor.plants import NOISE_STREAM
+
+    q0 = np.r_[0.3, -0.4, 0.1 * np.arange(6)]
+    plant = KinematicPlant(6, 0.1, CURRENT, measurement_noise=0.02, seed=7)
+    before = plant.measure()                       # seeded from the start, reset or not
+    plant.reset(q0)
+    rng = np.random.default_rng((7, NOISE_STREAM))
+    for _ in range(3):
+        y = plant.measure()
+        np.testing.assert_array_equal(y[:2], q0[:2] + rng.normal(0.0, 0.02, 2))
+        np.testing.assert_array_equal(y[2:], q0[2:])
+    np.testing.assert_array_equal(before[:2], np.random.default_rng((7, NOISE_STREAM)).normal(
+        0.0, 0.02, 2))
+    assert plant.measure() is not plant.state
+
+
+def test_a_time_varying_current_is_integrated_exactly_for_cubics():
+    """q(t + delta) = q + delta u + int V_c dt, the integral by two Gauss nodes: exact for
+    a current cubic in t, and the current is evaluated at the plant's own time."""
+    a, b, c, d = np.array([0.1, -0.2]), np.array([0.3, 0.05]), np.array([-0.4, 0.2]), \
+        np.array([0.25, -0.1])
+
+    def cubic(t):
+        return a + b * t + c * t ** 2 + d * t ** 3
+
+    def integral(t0, t1):
+        return sum(k * (t1 ** (n + 1) - t0 ** (n + 1)) / (n + 1)
+                   for n, k in enumerate((a, b, c, d)))
+
+    plant = KinematicPlant(2, 0.5, cubic)
+    q = np.array([1.0, 2.0, 0.3, -0.1])
+    plant.reset(q)
+    u = np.array([0.2, -0.1, 0.05, 0.4])
+    for k in range(3):
+        t0 = 0.5 * k
+        q = q + 0.5 * u + np.r_[integral(t0, t0 + 0.5), 0.0, 0.0]
+        np.testing.assert_allclose(plant.step(u), q, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(plant.true_current(), cubic(t0 + 0.5), rtol=1e-15)
+    np.testing.assert_allclose(plant.true_current(0.2), cubic(0.2), rtol=1e-15)
+    for bad, match in [(np.zeros(3), r"^u must have length n_links \+ 2 = 4, got shape "
+                                     r"\(3,\)$"),
+                       ([np.nan] * 4, "^u must contain only finite")]:
+        with pytest.raises(ValueError, match=match):
+            plant.step(bad)

@@ -22,6 +22,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from .._validation import as_finite_array
+from ._arguments import checked
 from .static_explorer import (
     _TICK_PX,
     Control,
@@ -45,6 +47,7 @@ def _check(result):
     return result
 
 
+@checked()
 def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     """The displacement that the inputs do not explain, ``d_n = z_n - z_0 - delta sum u_p``,
     per component (dots: measured; lines: the integral of the true current), and the filter's
@@ -91,6 +94,7 @@ def drift_figure(result, *, figsize=(7.0, 3.4), fontsize: float = 10):
     return fig
 
 
+@checked()
 def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
                             figsize=(7.0, 4.6), fontsize: float = 10, after=None):
     """Each run's current estimate, component by component, against the true current (black).
@@ -132,6 +136,16 @@ def current_estimate_figure(results: Sequence, labels: Sequence[str], *,
     return fig
 
 
+def _per_sample(name: str, value, t, tail: tuple = (2,)) -> np.ndarray:
+    """``value`` as a finite array of shape ``(len(t),) + tail``: one row per time of ``t``."""
+    arr = as_finite_array(name, value)
+    if arr.shape != (len(t),) + tail:
+        raise ValueError(f"{name} must have shape {(len(t),) + tail} (one row per time of t), "
+                         f"got {arr.shape}")
+    return arr
+
+
+@checked()
 def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
                          stds: Mapping[str, np.ndarray] | None = None, component: int = 0,
                          figsize=(7.0, 3.4), fontsize: float = 10):
@@ -144,9 +158,13 @@ def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
     matplotlib.figure.Figure
     """
     t = np.asarray(t, dtype=float)
-    truth = np.asarray(truth, dtype=float)
+    truth = _per_sample("truth", truth, t)
     if component not in (0, 1):
         raise ValueError(f"component must be 0 (x) or 1 (y), got {component!r}")
+    estimates = {lab: _per_sample(f"estimates[{lab!r}]", est, t)
+                 for lab, est in estimates.items()}
+    if stds is not None:
+        stds = {lab: _per_sample(f"stds[{lab!r}]", s, t) for lab, s in stds.items()}
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
     ax.plot(t, truth[:, component], color="k", lw=2.2, label="true")
     for j, (lab, est) in enumerate(estimates.items()):
@@ -164,6 +182,7 @@ def step_response_figure(t, estimates: Mapping[str, np.ndarray], truth, *,
     return fig
 
 
+@checked()
 def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(7.0, 3.2),
                 fontsize: float = 10, dim: int = 4):
     """The NEES averaged over runs at each sample (one line per case), the state's dimension
@@ -174,6 +193,8 @@ def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(
     matplotlib.figure.Figure
     """
     t = np.asarray(t, dtype=float)
+    nees_by_label = {lab: _per_sample(f"nees_by_label[{lab!r}]", eps, t, ())
+                     for lab, eps in nees_by_label.items()}
     lo, hi = (float(v) for v in bounds)
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
     ax.axhspan(lo, hi, color="0.85", label="95 % band")
@@ -190,6 +211,7 @@ def nees_figure(t, nees_by_label: Mapping[str, np.ndarray], bounds, *, figsize=(
     return fig
 
 
+@checked()
 def monte_carlo_figure(errors: Mapping[str, np.ndarray], *, figsize=(7.0, 3.0),
                        fontsize: float = 10):
     """The average link error of every seed (dots) and their mean (bar), per estimate.
@@ -216,6 +238,7 @@ def monte_carlo_figure(errors: Mapping[str, np.ndarray], *, figsize=(7.0, 3.0),
     return fig
 
 
+@checked()
 def current_estimate_svg(result, *, ylim=(-0.45, 0.45), width_px: int = 680,
                          height_px: int = 230) -> str:
     """A recorded run's current estimate (colour) against the true current (black), both
@@ -247,6 +270,7 @@ def current_estimate_svg(result, *, ylim=(-0.45, 0.45), width_px: int = 680,
     return "".join(out)
 
 
+@checked(profiles="texts")
 def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[float],
                                process_stds: Sequence[float], profiles: Sequence[str], *,
                                profile_labels: Mapping[str, str] | None = None,
@@ -269,6 +293,10 @@ def estimation_static_explorer(runs: Mapping[tuple, object], noises: Sequence[fl
     str
         HTML (:func:`snaketutor.figures.static_explorer`).
     """
+    for name, values in (("noises", noises), ("process_stds", process_stds),
+                         ("profiles", profiles)):
+        if len(set(values)) != len(values):
+            raise ValueError(f"{name} must be distinct values, got {list(values)}")
     labels = dict(profile_labels or {})
     controls = [
         Control("noise", "position noise σ", tuple(float(v) for v in noises),

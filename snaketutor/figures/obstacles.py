@@ -24,10 +24,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle as CirclePatch
 
-from .._validation import check_int
+from .._validation import check_int, check_sequence
 from ..kinematics import head_position, link_ends
 from ..obstacles import check_obstacles, link_clearances
 from ..paths import Sinusoid
+from ..simulation import check_result
+from ._arguments import KINDS, checked
 from .closed_loop import _check_result
 from .robot import draw_robot, robot_axes
 from .static_explorer import Control, StaticView, static_explorer
@@ -38,6 +40,7 @@ __all__ = ["draw_discs", "corridor_snapshots", "clearance_over_time", "multiplie
 _DISC, _MARGIN = "0.55", "0.8"
 
 
+@checked()
 def draw_discs(ax, obstacles, *, margin: float | None = None, color=_DISC, label="obstacle"):
     """Fill every disc; with ``margin``, its margin as a dashed ring. Returns ``ax``."""
     for i, o in enumerate(check_obstacles("obstacles", obstacles)):
@@ -55,6 +58,10 @@ def _draw_path(ax, path, x0, x1):
         ax.plot(xs, path.amplitude * np.sin(path.frequency * xs), "k--", lw=1.0, label="path")
 
 
+_times = KINDS["times"]
+
+
+@checked(results="result_map", times="own")
 def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, window=None,
                        margin: float | None = None, figsize=(7.0, 6.6), path=None):
     """One panel per run (``results``: name -> SimulationResult): the path, the discs and the
@@ -66,6 +73,16 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     matplotlib Figure
     """
     obstacles = check_obstacles("obstacles", obstacles)
+    if not obstacles:
+        raise ValueError("obstacles must hold at least one obstacle (a Disc) to draw")
+    if isinstance(times, dict):
+        missing = [name for name in results if name not in times]
+        if missing:
+            raise ValueError(f"times must give the times of every run, missing {missing}")
+        for name, ts in times.items():
+            _times(f"times[{name!r}]", ts)
+    else:
+        _times("times", times)
     path = Sinusoid() if path is None else path
     window = (0.3, 3.0, -0.2, 1.5) if window is None else window
     fig, axes = plt.subplots(len(results), 1, figsize=figsize, layout="constrained",
@@ -96,12 +113,14 @@ def corridor_snapshots(results: dict, obstacles, times=(6.0, 7.0, 8.0), *, windo
     return fig
 
 
+@checked(results="result_map", per_interval="count", mark_samples="flag")
 def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
-                        per_interval: int = 10):
+                        per_interval: int = 10, mark_samples: bool = False):
     """Each run's exact clearance (the smallest over links and discs) against time, along the
     motion: at the samples and at ``per_interval - 1`` times between each two, where the
-    configuration moves on the straight line of the kinematic plant (3). Below zero a link
-    overlaps a disc. Returns ``ax``."""
+    configuration moves on the straight line of the kinematic plant (3); with
+    ``mark_samples`` the samples are dots. Below zero a link overlaps a disc. Returns
+    ``ax``."""
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
     per_interval = check_int("per_interval", per_interval, minimum=1)
@@ -114,7 +133,9 @@ def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
         q = np.vstack([(r.q[:-1, None] + s[None] * np.diff(r.q, axis=0)[:, None])
                        .reshape(-1, r.q.shape[1]), r.q[-1:]])
         c = link_clearances(q, field, r.info["settings"]["half_length"]).min(axis=(-2, -1))
-        ax.plot(t, c, lw=1.8, label=name)
+        line, = ax.plot(t, c, lw=1.8, label=name)
+        if mark_samples:
+            ax.plot(r.t, c[::per_interval], "o", ms=3.5, color=line.get_color())
     ax.axhspan(-10, 0, color="tab:red", alpha=0.08, lw=0)
     ax.axhline(0.0, color="tab:red", lw=1.0)
     if margin:
@@ -128,6 +149,7 @@ def clearance_over_time(results: dict, *, ax=None, margin: float | None = None,
     return ax
 
 
+@checked()
 def multiplier_map(t, multipliers, *, ax=None, obstacle_names=None):
     """The obstacle constraints' multipliers of the first planned step, per link (rows) over
     time (columns): where the body pushes against a disc.
@@ -164,6 +186,7 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+@checked(cases="own")
 def obstacle_static_explorer(cases, *, uid: str | None = None) -> str:
     """Static companion of :func:`snaketutor.widgets.obstacle_explorer`: precomputed runs
     chosen by sliders, without a kernel.
@@ -179,9 +202,16 @@ def obstacle_static_explorer(cases, *, uid: str | None = None) -> str:
     str
         HTML (:func:`snaketutor.figures.static_explorer.static_explorer`).
     """
-    cases = list(cases)
-    if not cases:
-        raise ValueError("cases must hold at least one (case, constrained, free) triple")
+    cases = check_sequence("cases", cases)
+    for i, c in enumerate(cases):
+        if not (isinstance(c, tuple) and len(c) == 3 and isinstance(c[0], dict)):
+            raise TypeError(f"cases[{i}] must be a triple (case dict, constrained run, free "
+                            f"run)")
+        for j, r in enumerate(c[1:]):
+            check_result(f"cases[{i}][{j + 1}]", r)
+            if "min_clearance" not in r.metrics:
+                raise ValueError(f"cases[{i}][{j + 1}] must be a run measured against the "
+                                 f"obstacles (its metrics have no min_clearance)")
     names = ("x", "gap", "radius", "margin")
     labels = {"x": ("disc position x", " m"), "gap": ("gap to the path", " m"),
               "radius": ("disc radius", " m"), "margin": ("margin", " m")}

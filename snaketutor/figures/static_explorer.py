@@ -44,12 +44,19 @@ from importlib.resources import files
 import contourpy  # matplotlib's own dependency
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import (
+    check_chain,
+    check_int,
+    check_real,
+    check_sequence,
+    check_text,
+)
 from ..guidance import guidance_vector, integral_curve
 from ..kinematics import head_position, link_ends, link_positions, relative_angles
 from ..mpc import MPCSettings
 from ..paths import Circle, Line, Path, Sinusoid, check_path
 from ..scenario import SNAPSHOT_TIMES
+from ._arguments import checked
 from .closed_loop import _check_result, _error_unit, _result_path, label_rows, snapshot_indices
 from .fields import guidance_window
 from .robot import wave_configuration
@@ -115,17 +122,24 @@ class Control:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.isidentifier():
             raise ValueError(f"Control name must be an identifier, got {self.name!r}")
-        values = tuple(self.values)
+        check_text("label", self.label)
+        check_text("unit", self.unit, empty=True)
+        values = tuple(check_sequence("values", self.values))
         if not values:
             raise ValueError(f"Control {self.name!r} needs at least one value")
         object.__setattr__(self, "values", values)
+        repeated = [v for i, v in enumerate(values) if self.index(v) != i]
+        if repeated:
+            raise ValueError(f"values of the control {self.name!r} must be distinct, got "
+                             f"{repeated[0]!r} twice")
         numeric = all(isinstance(v, (int, float, np.integer, np.floating))
                       and not isinstance(v, bool) for v in values)
         if self.value_labels is None:
             labels = tuple(f"{v:g}{self.unit}" if numeric else f"{v}{self.unit}"
                            for v in values)
         else:
-            labels = tuple(str(v) for v in self.value_labels)
+            labels = tuple(check_sequence("value_labels", self.value_labels,
+                                          lambda n, v: check_text(n, v, empty=True)))
             if len(labels) != len(values):
                 raise ValueError(f"Control {self.name!r}: {len(values)} values but "
                                  f"{len(labels)} value_labels")
@@ -146,8 +160,8 @@ class Control:
                               and math.isclose(float(v), float(value), rel_tol=1e-9,
                                                abs_tol=1e-12)):
                 return i
-        raise ValueError(f"{value!r} is not a value of the control {self.name!r} "
-                         f"({list(self.values)})")
+        raise ValueError(f"{value!r} is not a value of the control {self.name!r} (values: "
+                         f"{list(self.values)})")
 
 
 def _is_number(v) -> bool:
@@ -175,20 +189,26 @@ class StaticView:
     note: str = ""
 
     def __post_init__(self):
-        images = (self.images,) if isinstance(self.images, (str, bytes)) else tuple(self.images)
-        alts = (self.alts,) if isinstance(self.alts, str) else tuple(self.alts)
+        images = (self.images,) if isinstance(self.images, (str, bytes)) else \
+            tuple(check_sequence("images", self.images))
+        alts = (self.alts,) if isinstance(self.alts, str) else \
+            tuple(check_sequence("alts", self.alts))
         if not images or len(images) != len(alts):
             raise ValueError(f"a StaticView needs one alt text per image, got {len(images)} "
                              f"image(s) and {len(alts)} alt text(s)")
         for im in images:
             if not isinstance(im, (str, bytes)):
-                raise TypeError(f"an image must be SVG markup (str) or PNG data (bytes), got "
-                                f"{type(im).__name__}")
+                raise TypeError(f"images: an image must be SVG markup (str) or PNG data "
+                                f"(bytes), got {type(im).__name__}")
+            if isinstance(im, str) and not im.lstrip().startswith("<svg") or \
+                    isinstance(im, bytes) and not im.startswith(b"\x89PNG"):
+                raise ValueError(f"images: an image must be SVG markup (starting with <svg) or "
+                                 f"PNG data, got {im[:30]!r}")
         if not all(isinstance(a, str) and a.strip() for a in alts):
             raise ValueError("every image needs a non-empty alt text")
         object.__setattr__(self, "images", images)
         object.__setattr__(self, "alts", alts)
-        object.__setattr__(self, "note", str(self.note))
+        object.__setattr__(self, "note", check_text("note", self.note, empty=True))
 
 
 @functools.cache
@@ -227,6 +247,7 @@ def _split_common(texts: list[str]) -> tuple[str, list[str], str]:
     return pre, mids, post
 
 
+@checked(cases="own")
 def static_explorer(cases, controls: Sequence[Control], render: Callable[..., StaticView], *,
                     title: str | None = None, uid: str | None = None,
                     max_width_px: int = 760) -> str:
@@ -588,6 +609,7 @@ _MARK_LINK = (f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{_RED}' stroke-width=
               f"stroke-linecap='round'/><circle r='3' fill='{_BLUE}'/>")
 
 
+@checked()
 def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     """The robot in configuration ``q`` as a small SVG: links red, link centres blue, the centre
     of mass a cross and the head link's centre a star (as
@@ -649,6 +671,7 @@ def _path_markup(panel: _Panel, path: Path, window, *, width: float = 2.2) -> st
                    for ln in _zero_set_lines(path, window))
 
 
+@checked()
 def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: int = 390,
                        arrows: int = 11) -> str:
     """An integral curve of (9) in the plane as a small SVG: the path (black), the directions
@@ -735,6 +758,7 @@ def guidance_plane_svg(path: Path, k: float, h: int, xi, *, window, width_px: in
 _ERROR_DECADES = (-12.0, 2.0)
 
 
+@checked()
 def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
                        height_px: int = 320) -> str:
     """``|Φ(ξ(t))|`` of an integral curve on a log scale (red) and the formula
@@ -757,6 +781,9 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
     check_path(path)
     t = np.asarray(t, dtype=float)
     xi = np.asarray(xi, dtype=float).reshape(-1, 2)
+    if len(t) != len(xi):
+        raise ValueError(f"t and xi must have one time per point, got {len(t)} times and "
+                         f"{len(xi)} points")
     with np.errstate(all="ignore"):
         phi, gx, gy = (np.asarray(a, dtype=float) for a in path.phi_and_grad(xi[:, 0], xi[:, 1]))
     g2 = gx**2 + gy**2
@@ -788,6 +815,7 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
     return "".join(out)
 
 
+@checked()
 def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
                           width_px: int = 680) -> str:
     """A recorded closed loop as a small SVG: the path, the head's trajectory (dotted) and the
@@ -873,6 +901,7 @@ def _viridis(n: int) -> list[str]:
     return [to_hex(c) for c in colormaps["viridis"](np.linspace(0.0, 0.9, n))]
 
 
+@checked()
 def closed_loop_errors_svg(result, *, ylim=None, width_px: int = 680,
                            height_px: int = 210) -> str:
     """Each link's error ``e_p,i = Φ(X_i, Y_i)`` (8a) over a recorded run, as a small SVG
@@ -929,6 +958,8 @@ def _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
                               math.radians(phase_step_deg), math.radians(heading_deg))
 
 
+@checked(n_links="own", l="positives", amplitude_deg="reals", phase_deg="reals",
+         phase_step_deg="reals", heading_deg="reals")
 def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                                amplitude_deg=(0.0, 10.0, 20.0, 30.0, 40.0),
                                phase_deg=(-90.0, 0.0, 90.0, 180.0),
@@ -968,7 +999,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                        default=preferred if preferred in values else None)
 
     controls = [
-        control("n_links", "links N", [check_int("n_links", n, minimum=2) for n in n_links], 6,
+        control("n_links", "links N", [check_chain("n_links", n) for n in n_links], 6,
                 "", int),
         control("l", "half-length l", [check_real("l", v, positive=True) for v in l], 0.2,
                 " m"),
@@ -1083,6 +1114,7 @@ def _guidance_curves(path, cases, duration, dt):
     return curves
 
 
+@checked(k="positives", h="directions")
 def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.0, 2.7, 6.0),
                              h=(-1, 1), starts: Sequence | None = None, *,
                              duration: float = 6.0, dt: float = 0.01,
@@ -1186,6 +1218,7 @@ def _run_value(result, name):
     return tuple(value) if isinstance(value, list) else value
 
 
+@checked(controls="texts")
 def closed_loop_static_explorer(results: Iterable, controls: Sequence[str] = ("horizon", "w_N",
                                                                              "estimate"), *,
                                 uid: str | None = None) -> str:

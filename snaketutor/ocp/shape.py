@@ -31,7 +31,12 @@ import numpy as np
 from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, relative_angles
 from ..model import kinematic_model, rk4_step
-from ..obstacles import OBSTACLE_MARGIN, OBSTACLE_SUBDIVISIONS, motion_constraints
+from ..obstacles import (
+    OBSTACLE_MARGIN,
+    OBSTACLE_SUBDIVISIONS,
+    clearance_constraints,
+    motion_constraints,
+)
 from ..shape_metrics import link_errors
 from .problem import Capabilities, ConstraintGroup, Parameter, StageOCP
 
@@ -73,7 +78,8 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
     obstacles : sequence of snaketutor.obstacles.Disc
         Discs every link must clear by ``obstacle_margin`` [m] (checked by the caller).
     obstacle_subdivisions : int
-        The pieces of each interval in the rows along the motion.
+        The pieces of each interval in the rows along the motion (0: rows at the samples
+        only, without the guarantee between them).
 
     Returns
     -------
@@ -124,8 +130,12 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
                               words="the joint-angle limits")]
     if obstacles:                        # beyond the paper: c(q_j, q_{j+1}, tightening) >= 0
         qb, tight = ca.SX.sym("q_next", n + 2), ca.SX.sym("tightening")
-        c = motion_constraints(q, qb, obstacles, l, obstacle_margin + tight,
-                               subdivisions=obstacle_subdivisions)
+        margin = obstacle_margin + tight
+        if obstacle_subdivisions:
+            c = motion_constraints(q, qb, obstacles, l, margin,
+                                   subdivisions=obstacle_subdivisions)
+        else:                                        # the samples only
+            c = clearance_constraints(qb, obstacles, l, margin)
         f["obstacle_constraints"] = ca.Function(
             "c_obs", [q, qb, tight], [c], ["q", "q_next", "tightening"], ["c"])
         parameters.append(Parameter("tightening", 1, "[m] added to the obstacle margin in "

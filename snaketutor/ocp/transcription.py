@@ -33,7 +33,8 @@ __all__ = ["walk_horizon", "GroupRows", "Transcription"]
 
 
 def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost: Callable,
-                 bound: Callable | None = None, stage: Callable | None = None) -> None:
+                 bound: Callable | None = None, stage: Callable | None = None,
+                 stagewise: bool = False) -> None:
     """Lay out the horizon of ``ocp`` once, in the one order every transcription uses.
 
     Parameters
@@ -55,6 +56,11 @@ def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost:
         without it they go to ``rows`` as rows ``u_j`` (as fatrop and Opti need them).
     stage : callable, optional
         ``stage(j)`` is called before stage j's rows (j = 0..M; M for the last state).
+    stagewise : bool
+        An interval group's rows read ``x_{j+1}`` as ``F(x_j, u_j, p)``, a function of the
+        stage's own variables (fatrop needs every row of a stage so); otherwise they read the
+        state variable ``x_{j+1}`` (the same rows where the dynamics hold, and simpler
+        derivatives).
     """
     p = blocks[ocp.parameters[0].name]
     F, L, E = ocp.dynamics, ocp.stage_cost, ocp.terminal_cost
@@ -74,8 +80,8 @@ def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost:
             if g.kind == "state":
                 rows(g.name, j, g.function(X[j], *extra), g.lower, g.upper, False, None)
             elif g.kind == "interval":
-                rows(g.name, j, g.function(X[j], x_next, *extra), g.lower, g.upper, False,
-                     None)
+                end = x_next if stagewise else X[j + 1]
+                rows(g.name, j, g.function(X[j], end, *extra), g.lower, g.upper, False, None)
             elif bound is not None:
                 bound(g.name, j, g.lower, g.upper)
             else:
@@ -174,9 +180,11 @@ class Transcription:
                 w.append(U[j])
 
         walk_horizon(ocp, X, U, x0, blocks, rows=rows, cost=add_cost, stage=stage,
-                     bound=None if bounds_in_g else bound)
+                     bound=None if bounds_in_g else bound, stagewise=bounds_in_g)
         p = ca.vertcat(x0, *[blocks[prm.name] for prm in ocp.parameters])
-        self.nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.vertcat(*g)}
+        # common subexpressions merged: an interval's rows and the next one's may share terms
+        # (the obstacle rows: the distances at the sample between them)
+        self.nlp = {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.cse(ca.vertcat(*g))}
         self.lbx, self.ubx = lbx, ubx
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.equality = equality

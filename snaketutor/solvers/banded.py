@@ -462,12 +462,13 @@ class BandedOCP:
         """The cost (11a) of the plan ``x`` from ``q0``."""
         return float(self._call("cost", x, q0, p)[0])
 
-    def nonlinear_terms(self, x, z, q0, p_rows=()):
+    def nonlinear_terms(self, x, z, q0, p_rows=None):
         """The nonlinear rows at ``x`` (from the measured ``q0``; ``p_rows`` the values of
         :attr:`row_parameters`) with their multipliers ``z`` (shape (M m,)): ``c`` (M m,), the
         Jacobian blocks (M, m, 2 nq) with respect to ``(q_j, q_{j+1})`` and the lower
         triangles of ``sum_k z_k Hess c_k`` per interval (M, 2nq (2nq + 1) / 2)."""
-        return self._nonlinear_terms(x, z, q0, p_rows)
+        return self._nonlinear_terms(x, z, q0, self.row_defaults() if p_rows is None
+                                     else np.atleast_1d(np.asarray(p_rows, dtype=float)))
 
     def nonlinear_band(self, J, sigma, Hz) -> np.ndarray:
         """``J^T diag(sigma) J - sum_k z_k Hess c_k`` of the nonlinear rows as a lower band
@@ -498,6 +499,12 @@ class BandedOCP:
             return np.zeros(0)
         return np.concatenate([np.asarray(p, dtype=float)[self.ocp.parameter_slice(b)]
                                for b in self.row_parameters])
+
+    def row_defaults(self) -> np.ndarray:
+        """The defaults of :attr:`row_parameters` (e.g. no tightening)."""
+        parts = [np.asarray(self.ocp.parameter(b).default, dtype=float)
+                 for b in self.row_parameters]
+        return np.concatenate(parts) if parts else np.zeros(0)
 
     def model_parameter(self, p) -> np.ndarray:
         """The model's block (the first) of the parameter vector ``p``."""

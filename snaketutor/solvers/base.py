@@ -36,11 +36,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import compiler_available
+from .._validation import check_text
+from ..ocp import StageOCP
 from .timing import NULL_TIMER, PartTimer
 
 __all__ = ["SolveStatus", "SolveRequest", "Solution", "Multipliers", "NLPMultipliers",
            "LimitMultipliers", "Backend", "BackendSpec", "Registry", "Staged", "TimingPart",
-           "EVALUATION", "SOLVER", "PYTHON"]
+           "EVALUATION", "SOLVER", "PYTHON", "check_problem"]
+
+
+def check_problem(problem, options) -> None:
+    """What every back-end is built from, checked before anything is built: ``problem``, a
+    :class:`~snaketutor.ocp.StageOCP` (``ShapeMPC(...).ocp``), and ``options``, its
+    :class:`~snaketutor.solvers.SolverOptions` (``ShapeMPC(...).settings.solver_options``)."""
+    if not isinstance(problem, StageOCP):
+        raise TypeError(f"problem must be a StageOCP (snaketutor.ocp; ShapeMPC(...).ocp), got "
+                        f"{type(problem).__name__}")
+    if isinstance(options, type) or not callable(getattr(type(options), "field_names", None)) \
+            or not hasattr(options, "tol"):
+        raise TypeError(f"options must be a SolverOptions (snaketutor.solvers), got "
+                        f"{type(options).__name__}")
 
 
 @dataclass(frozen=True)
@@ -238,7 +253,8 @@ class Backend(ABC):
     timing_rest: TimingPart = TimingPart("the solver's own work", SOLVER)
 
     def __init__(self, problem, options, *, name: str, jit: bool = False):
-        self.name = name
+        check_problem(problem, options)
+        self.name = check_text("name", name)
         self.problem = problem
         self.options = options
         self._jit = bool(jit)
@@ -493,6 +509,7 @@ class Registry(Mapping):
     def check(self, name, what: str = "solver", problem=None) -> BackendSpec:
         """The spec of ``name``, or a ValueError naming ``what`` and the accepted names; with
         ``problem``, also a ValueError when the back-end cannot solve it (saying which can)."""
+        check_text("what", what)
         if not isinstance(name, str) or name not in self._specs:
             raise ValueError(f"{what} must be one of {sorted(self._specs)}, got {name!r}")
         spec = self._specs[name]

@@ -50,13 +50,13 @@ from .base import (
     SolveStatus,
     TimingPart,
 )
-from .options import Option, int_at_least
+from .options import Option, iterations
 from .timing import NULL_TIMER, PartTimer
 
 __all__ = ["IPMResult", "solve_ipm", "IpmBackend", "BANDED_PARTS", "IPM_OPTIONS",
            "limit_multipliers"]
 
-IPM_OPTIONS = (Option("ipm_max_iter", 30, int_at_least(0),
+IPM_OPTIONS = (Option("ipm_max_iter", 30, iterations(0),
                       "iteration limit of the structured interior point (ipm); a solve that "
                       "needs more is handed to ipopt (counted in ShapeMPC.fallbacks)", int),)
 """The options of the ``"ipm"`` back-end."""
@@ -78,7 +78,7 @@ class IPMResult:
 def solve_ipm(ocp: BandedOCP, x, q0, p, z=None, *, tol: float = 1e-8, max_iter: int = 30,
               model=None, slack_min: float = 1e-6, mu_floor: float = 1e-9,
               tau_max: float = 0.995, trace: list | None = None,
-              timings: dict | None = None, p_rows=(), timer=NULL_TIMER) -> IPMResult:
+              timings: dict | None = None, p_rows=None, timer=NULL_TIMER) -> IPMResult:
     """Primal-dual interior-point iterations with Mehrotra's predictor-corrector.
 
     Floating-point overflow in a diverging iterate ends the iterations with the status
@@ -119,9 +119,9 @@ def solve_ipm(ocp: BandedOCP, x, q0, p, z=None, *, tol: float = 1e-8, max_iter: 
     timings : dict, optional
         If given, the seconds of each part are added to its keys (:data:`BANDED_PARTS`):
         ``"casadi"``, ``"assembly"``, ``"dpbtrf"``, ``"dpbtrs"``.
-    p_rows : array_like
+    p_rows : array_like, optional
         The values of the nonlinear rows' parameter blocks (``ocp.row_parameters``: with
-        obstacles, the margin's tightening [m]).
+        obstacles, the margin's tightening [m]); default the blocks' defaults.
     timer : snaketutor.solvers.timing.Timer
         Wraps the iteration's kernels (:meth:`BandedOCP.kernels`); ``timings`` uses its own.
 
@@ -134,11 +134,12 @@ def solve_ipm(ocp: BandedOCP, x, q0, p, z=None, *, tol: float = 1e-8, max_iter: 
         part_timer = PartTimer()
         timer = part_timer
     kernels = ocp.kernels(timer)
+    p_rows = (ocp.row_defaults() if p_rows is None
+              else np.atleast_1d(np.asarray(p_rows, dtype=float)))
     with np.errstate(all="ignore"):
         try:
             return _iterate(ocp, kernels, x, q0, p, z, tol, max_iter, model, slack_min,
-                            mu_floor, tau_max, trace, np.atleast_1d(np.asarray(p_rows,
-                                                                              dtype=float)))
+                            mu_floor, tau_max, trace, p_rows)
         finally:
             if part_timer is not None:
                 for key, seconds in part_timer.take().items():

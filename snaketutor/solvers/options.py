@@ -16,10 +16,10 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from .._validation import check_int, check_real
+from .._validation import check_int, check_limit, check_real
 
 __all__ = ["Option", "COMMON_OPTIONS", "TAIL_OPTIONS", "compose_options", "positive_real",
-           "int_at_least", "folder_or_none"]
+           "int_at_least", "iterations", "folder_or_none"]
 
 
 def positive_real(name: str, value) -> float:
@@ -35,17 +35,29 @@ def int_at_least(minimum: int) -> Callable[[str, object], int]:
     return check
 
 
+def iterations(minimum: int) -> Callable[[str, object], int]:
+    """The check of an iteration limit: an integer >= ``minimum`` within the limit
+    ``max_solver_iterations`` (:class:`snaketutor.limits.Limits`)."""
+    def check(name: str, value) -> int:
+        return check_limit("max_solver_iterations", name,
+                           check_int(name, value, minimum=minimum))
+    check.__doc__ = f"An iteration limit >= {minimum}."
+    return check
+
+
 def folder_or_none(name: str, value):
-    """None, or a folder's name (``str`` or path-like), made absolute; an empty one is
-    refused."""
+    """None, or a folder's name (text or path-like), made absolute against the current folder
+    (the compilation itself runs elsewhere); an empty one is refused."""
     if value is None:
         return None
     if not isinstance(value, (str, os.PathLike)):
         raise TypeError(f"{name} must be None or a folder name, got {type(value).__name__}")
-    text = os.fspath(value)
-    if not isinstance(text, str) or not text.strip():
-        raise ValueError(f"{name} must name a folder, got an empty name")
-    return os.path.abspath(os.path.expanduser(text))
+    folder = os.fspath(value)
+    if isinstance(folder, bytes):
+        raise TypeError(f"{name} must be None or a folder name (text), got bytes")
+    if not folder.strip():
+        raise ValueError(f"{name} must be None or a folder name, got an empty string")
+    return os.path.abspath(folder)
 
 
 @dataclass(frozen=True)
@@ -78,7 +90,7 @@ COMMON_OPTIONS = (
            "convergence tolerance of every converged back-end: ipopt's and fatrop's tol, "
            "sqpmethod's tol_pr and tol_du, the structured interior point's KKT error; and the "
            "accuracy of the real-time iteration's QP"),
-    Option("max_iter", 500, int_at_least(1),
+    Option("max_iter", 500, iterations(1),
            "iteration limit of the general NLP solvers (ipopt, fatrop, sqpmethod), the cold "
            "solves that the structured back-ends hand to ipopt included", int),
 )
@@ -86,8 +98,9 @@ COMMON_OPTIONS = (
 
 TAIL_OPTIONS = (
     Option("jit_cache", None, folder_or_none,
-           "the folder of the compiled-object cache of JIT compilation (made absolute); None: "
-           "$SNAKETUTOR_JIT_CACHE or ~/.cache/snaketutor/jit", str),
+           "the folder of the compiled-object cache of JIT compilation; None: "
+           "$SNAKETUTOR_JIT_CACHE or ~/.cache/snaketutor/jit (snaketutor._jit). A relative name "
+           "is made absolute, against the current folder; an empty one is refused", str),
 )
 """The options after the back-ends' own (the JIT's)."""
 

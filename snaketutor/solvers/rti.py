@@ -36,7 +36,7 @@ from .base import (
     TimingPart,
 )
 from .ipm import BANDED_PARTS, limit_multipliers, solve_ipm
-from .options import Option, int_at_least
+from .options import Option, iterations
 
 __all__ = ["RTIBackend", "QP_SOLVERS", "RTI_OPTIONS"]
 
@@ -45,7 +45,7 @@ QP_SOLVERS = ("ipm", "hpipm", "qrqp")
 :mod:`snaketutor.solvers.ipm`, HPIPM, and qrqp (an active-set method: the QP's exact solution,
 slow; for checks)."""
 
-RTI_OPTIONS = (Option("qp_max_iter", 50, int_at_least(1),
+RTI_OPTIONS = (Option("qp_max_iter", 50, iterations(1),
                       "iteration limit of the real-time iteration's QP solver (rti, rti-hpipm)",
                       int),)
 """The options of the real-time iteration's back-ends."""

@@ -20,17 +20,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import check_current, check_int, check_limit, check_progress, check_real
+from ..currents import check_current_profile
 from ..kinematics import head_position
 from ..mpc import MPCSolveError, ShapeMPC
-from ..obstacles import Disc, check_obstacles, clearance
+from ..obstacles import Disc, check_obstacles
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
-from ..simulation import simulate
+from ..simulation import check_result, obstacle_metrics, simulate
+from ..solvers import BACKENDS
 
 __all__ = ["corridor_field", "PAPER_FIELD", "VARIANTS", "run_variants", "comparison_rows",
            "head_advance", "compare_backends"]
@@ -50,7 +53,7 @@ def corridor_field(gap: float = 0.15, inner_radius: float = 0.25,
     path = Sinusoid() if path is None else path
     if not isinstance(path, Sinusoid):
         raise TypeError(f"path must be a Sinusoid, got {type(path).__name__}")
-    if bends not in (1, 2):
+    if isinstance(bends, bool) or bends not in (1, 2):
         raise ValueError(f"bends must be 1 or 2, got {bends!r}")
     A, w = path.amplitude, path.frequency
     out = []
@@ -73,8 +76,17 @@ VARIANTS = {
 velocity in the cost; (b) the paper's OCP (11)-(13); (c) (b) with the obstacle constraints."""
 
 
+def _field(field) -> tuple[Disc, ...]:
+    """The obstacle field of a study: at least one disc."""
+    field = check_obstacles("field", field)
+    if not field:
+        raise ValueError("field must hold at least one obstacle (a Disc)")
+    return field
+
+
 def head_advance(result) -> float:
     """[m] how far the head moved along x (the sinusoid is travelled towards +x)."""
+    check_result("result", result)
     x0, _ = head_position(result.q[0], result.info["settings"]["half_length"])
     x1, _ = head_position(result.q[-1], result.info["settings"]["half_length"])
     return float(x1 - x0)
@@ -87,10 +99,18 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
 
     Returns
     -------
-    dict of name -> SimulationResult (``metrics["min_clearance"]``, ``["collision_samples"]``)
+    dict of name -> SimulationResult (``metrics["min_clearance"]`` along the motion,
+    ``["min_sample_clearance"]``, ``["collision_samples"]``, ``["collision_intervals"]``)
     """
-    field = check_obstacles("field", field)
+    field = _field(field)
     variants = VARIANTS if variants is None else variants
+    if not isinstance(variants, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, Mapping) for k, v in variants.items()):
+        raise TypeError(f"variants must be a dict name -> ShapeMPC settings (as VARIANTS), got "
+                        f"{type(variants).__name__}")
+    duration = check_real("duration", duration, positive=True)
+    current = check_current_profile("current", current)
+    check_progress(progress)
     out = {}
     for name, kwargs in variants.items():
         kwargs = dict(kwargs)
@@ -103,12 +123,21 @@ def run_variants(field=PAPER_FIELD, *, duration: float = PAPER_DURATION,
 
 
 def comparison_rows(results: dict) -> list[dict]:
-    """One row per variant: min clearance [m], collision samples, head advance [m], average
-    link error [m] (Table 1's column 1), median solve time [ms], failed solves."""
+    """One row per variant: min clearance along the motion and at the samples [m], collision
+    samples, head advance [m], average link error [m] (Table 1's column 1), median solve time
+    [ms], failed solves."""
+    if not isinstance(results, Mapping) or not results:
+        raise TypeError(f"results must be a non-empty dict name -> SimulationResult (from "
+                        f"run_variants), got {type(results).__name__}")
     rows = []
     for name, r in results.items():
+        check_result(f"results[{name!r}]", r)
+        if "min_clearance" not in r.metrics:
+            raise ValueError(f"results[{name!r}] must be a run measured against obstacles "
+                             f"(its metrics have no min_clearance)")
         m = r.metrics
         rows.append({"controller": name, "min_clearance": m["min_clearance"],
+                     "min_sample_clearance": m["min_sample_clearance"],
                      "collision_samples": m["collision_samples"], "advance": head_advance(r),
                      "avg_link_error": m["avg_link_error"],
                      "median_solve_ms": 1e3 * m["median_solve_time"],
@@ -128,10 +157,13 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     dict with the median and 90th percentile of the warm solve times [ms] of each, the ratio
     of the medians, the largest differences between their plans (``max_plan_difference`` [m or
     rad] over all configurations; ``max_cost_difference``, relative), ipm's fallbacks, and the
-    run's ``min_clearance`` and ``collision_samples``.
+    run's :func:`snaketutor.simulation.obstacle_metrics` (``min_clearance`` along the motion,
+    ``min_sample_clearance``, ``collision_samples``, ``collision_intervals``).
     """
-    steps = check_int("steps", steps, minimum=2)
-    field = check_obstacles("field", field)
+    steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))
+    field = _field(field)
+    current = check_current("current", current)
+    BACKENDS.check(reference, "reference")
     ipm = ShapeMPC(Sinusoid(), obstacles=field)
     ref = ShapeMPC(Sinusoid(), obstacles=field, solver=reference)
     times = {"ipm": [], reference: []}
@@ -157,7 +189,7 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
             cost_diff = max(cost_diff, abs(plan.cost - other.cost) / max(1.0, abs(other.cost)))
         plant.step(plan.u[0], plan)
     result_q.append(plant.state)
-    gap = clearance(np.array(result_q), field, ipm.settings.half_length)
+    clear = obstacle_metrics(np.array(result_q), field, ipm.settings.half_length)
     t_ipm, t_ref = (1e3 * np.array(times[k]) for k in ("ipm", reference))
     return {
         "steps": steps, "reference": reference,
@@ -166,6 +198,5 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
         "speed_ratio": float(np.median(t_ref) / np.median(t_ipm)),
         "max_plan_difference": plan_diff, "max_cost_difference": cost_diff,
         "ipm_fallbacks": ipm.fallbacks, "ref_failures": ref_failures,
-        "min_clearance": float(gap.min()), "collision_samples": int(np.sum(gap < 0)),
-        "timestamp": time.strftime("%Y-%m-%d %H:%M"),
+        **clear, "timestamp": time.strftime("%Y-%m-%d %H:%M"),
     }
