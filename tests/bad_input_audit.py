@@ -388,6 +388,19 @@ def _plans_y():
 
 
 SPECS.update({
+    # the OCP layer and its back-ends
+    "shape_ocp.path": Spec(_path),
+    "shape_ocp.settings": Spec(lambda: _mpc().settings, category="object"),
+    "problem": Spec(lambda: _mpc().ocp, category="object"),
+    "options": Spec(lambda: _mpc().settings.solver_options, category="object"),
+    "Registry.check.problem": Spec(lambda: _mpc().ocp, category="object", none_ok=True),
+    "Registry.names.converged": Spec(lambda: True, category="flag", none_ok=True),
+    "Registry.names.obstacles": Spec(lambda: True, category="flag", none_ok=True),
+    "Registry.names.compiles": Spec(lambda: True, category="flag", none_ok=True),
+    "BandedOCP.ocp": Spec(lambda: _mpc().ocp, category="object"),
+    "limit_multipliers.ocp": Spec(lambda: _mpc().backend.view, category="object"),
+    "limit_multipliers.multipliers": Spec(lambda: _plan().multipliers, category="object"),
+    "ipopt_succeeded.code": Spec(lambda: "Solve_Succeeded"),
     # simulation and its metrics
     "SimulationResult.load.filename": Spec(lambda: "no-such-file.npz"),
     "SimulationResult.save.filename": Spec(lambda: "/nonexistent-folder/run.npz"),
@@ -901,6 +914,7 @@ def _instances():
     return {
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
+        "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.figures.static_explorer.Control": lambda: _mod(
             "snaketutor.figures.static_explorer").Control(
@@ -953,7 +967,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.base.SolveStatus", "snaketutor.solvers.base.SolveRequest",
         "snaketutor.solvers.base.Solution", "snaketutor.solvers.base.NLPMultipliers",
         "snaketutor.solvers.base.LimitMultipliers", "snaketutor.solvers.base.TimingPart",
-        "snaketutor.solvers.base.BackendSpec",
+        "snaketutor.solvers.base.BackendSpec*",
         "snaketutor.solvers.ipm.IPMResult",
         "snaketutor.solvers.nlpsol.StagedNLP*", "snaketutor.studies.dynamics.GapRow",
         "snaketutor.studies.estimation.EstimationRow", "snaketutor.studies.readings.ReadingScore",
@@ -974,10 +988,29 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.nlpsol.ipopt_options", "snaketutor.solvers.nlpsol.warm_ipopt_options",
         "snaketutor.solvers.nlpsol.ipopt_message",
         "snaketutor.solvers.banded.check_linear_dynamics")},
-    ("snaketutor.solvers.base.Registry.register", "*", "*"):
+    ("snaketutor.solvers.base.Registry.register*", "*", "*"):
         "skip: registers a back-end in the process-wide registry (an extension point for a "
         "new solver module, not for input); feeding it would change every later solve",
     ("snaketutor.loop.Controller*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.ocp.problem.*", "*", "*"):
+        "skip: a problem's definition (StageOCP, its groups and parameter blocks), built by "
+        "shape_ocp or by a new problem's author and verified as a whole by its own checks "
+        "and StageOCP.check() (tests/test_ocp.py), not argument by argument",
+    ("snaketutor.ocp.shape.shape_ocp", "obstacle_subdivisions", "huge"):
+        "skip: the pieces are bounded where ShapeMPC takes them (obstacle_subdivisions); "
+        "shape_ocp builds the rows it is asked for, and 10^15 pieces would take hours",
+    ("snaketutor.ocp.transcription.*", "*", "*"):
+        "skip: the back-ends' plumbing: the one walk over the horizon and the transcription "
+        "of a checked StageOCP, with the per-solve packing and duals it hands on",
+    ("snaketutor.solvers.banded.Kernels*", "*", "*"): PLUMBING,
+    ("snaketutor.solvers.banded.BlockLayout*", "*", "*"): PLUMBING,
+    ("snaketutor.solvers.base.Staged*", "*", "*"): PLUMBING,
+    ("snaketutor.solvers.timing.*", "*", "*"):
+        "skip: the timers the back-ends wrap their kernels with (profiling plumbing, built "
+        "by the package; tested with the profiles in tests/test_backends.py)",
+    ("snaketutor.solvers.options.*", "*", "*"):
+        "skip: the declarations the back-ends compose SolverOptions from (Option and its "
+        "checks); SolverOptions itself is audited",
     ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
         "a single alt text for a single image (documented: str or a sequence of them)",
     ("snaketutor.solvers.base.Backend", "*", "*"):
@@ -987,7 +1020,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "None means no obstacles (check_obstacles documents it): an empty field",
     ("snaketutor.loop.Plant*", "*", "*"): "skip: a protocol, not an implementation",
     ("snaketutor.loop.Estimator*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.solvers.base.SolverOptions", "jit_cache", "*"):
+    ("*", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "
         "(tests/test_jit_cache.py)",
     ("snaketutor.simulation.SimulationResult.*", "*", "*"):

@@ -130,7 +130,8 @@ def test_multipliers_are_read_by_group(shape):
         for i, name in enumerate(names):
             pushed = max(lo[j, i], hi[j, i]) > 1e-6
             assert pushed <= ((j, name) in active), (j, name)     # only active limits push
-    with pytest.raises(KeyError, match="no constraint group"):
+    with pytest.raises(ValueError, match="^name must name a constraint group: no constraint "
+                                         "group 'walls'"):
         m.lower("walls")
 
 

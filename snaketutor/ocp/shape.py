@@ -23,26 +23,30 @@ References
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
 
+from .._validation import check_instance, check_int, check_real
 from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, relative_angles
 from ..model import kinematic_model, rk4_step
 from ..obstacles import (
     OBSTACLE_MARGIN,
     OBSTACLE_SUBDIVISIONS,
+    check_obstacles,
     clearance_constraints,
     motion_constraints,
 )
+from ..paths import check_path
 from ..shape_metrics import link_errors
 from .problem import Capabilities, ConstraintGroup, Parameter, StageOCP
 
 __all__ = ["ShapeSettings", "shape_ocp"]
 
 
+@runtime_checkable
 class ShapeSettings(Protocol):
     """What :func:`shape_ocp` reads of its settings (:class:`snaketutor.mpc.MPCSettings`)."""
 
@@ -76,7 +80,7 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
     settings : ShapeSettings
         N, l, delta, M, the weights (13), k and h of (9), the limits of (11c)-(11d).
     obstacles : sequence of snaketutor.obstacles.Disc
-        Discs every link must clear by ``obstacle_margin`` [m] (checked by the caller).
+        Discs every link must clear by ``obstacle_margin`` [m] (>= 0).
     obstacle_subdivisions : int
         The pieces of each interval in the rows along the motion (0: rows at the samples
         only, without the guarantee between them).
@@ -88,7 +92,13 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
         ``stage_residual``, ``terminal_residual``, ``dynamics``, ``link_errors``,
         ``joint_angles`` and, with obstacles, ``obstacle_constraints``.
     """
-    s = settings
+    check_path(path)
+    s = check_instance("settings", settings, ShapeSettings,
+                       "the settings of the OCP (snaketutor.mpc.MPCSettings)")
+    obstacles = check_obstacles("obstacles", obstacles)
+    obstacle_margin = check_real("obstacle_margin", obstacle_margin, nonnegative=True)
+    obstacle_subdivisions = check_int("obstacle_subdivisions", obstacle_subdivisions,
+                                      minimum=0)
     n, l = s.n_links, s.half_length
     q = ca.SX.sym("q", n + 2)
     u = ca.SX.sym("u", n + 2)

@@ -42,7 +42,9 @@ from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.sparse import csr_matrix
 
 from .._jit import JITUnavailableWarning, generated_code_here, jit_options
+from .._validation import check_flag, check_instance
 from ..ocp import StageOCP
+from .options import folder_or_none
 from .timing import NULL_TIMER
 
 __all__ = ["BandedOCP", "Kernels", "BlockLayout"]
@@ -131,6 +133,8 @@ class BandedOCP:
     """
 
     def __init__(self, ocp: StageOCP, *, jit: bool = False, jit_cache: str | None = None):
+        check_instance("ocp", ocp, StageOCP, "a StageOCP (snaketutor.ocp; ShapeMPC(...).ocp)")
+        jit, jit_cache = check_flag("jit", jit), folder_or_none("jit_cache", jit_cache)
         if not ocp.capabilities.eliminable_inputs:
             raise ValueError(f"the structured solver needs the inputs eliminable from the "
                              f"dynamics (an exact linear step such as the kinematic model "

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import compiler_available
-from .._validation import check_text
+from .._validation import check_flag, check_text
 from ..ocp import StageOCP
 from .timing import NULL_TIMER, PartTimer
 
@@ -121,11 +121,20 @@ class Multipliers:
 
     def lower(self, name: str) -> np.ndarray:
         """The lower bounds' multipliers (>= 0) of group ``name``, shape (stages, rows)."""
-        return self._pair(name)[0]
+        return self._checked_pair(name)[0]
 
     def upper(self, name: str) -> np.ndarray:
         """The upper bounds' multipliers (>= 0) of group ``name``, shape (stages, rows)."""
-        return self._pair(name)[1]
+        return self._checked_pair(name)[1]
+
+    def _checked_pair(self, name) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_pair` of ``name``, a group's name (text); an unknown one is a ValueError
+        that lists the groups."""
+        check_text("name", name)
+        try:
+            return self._pair(name)
+        except KeyError as err:
+            raise ValueError(f"name must name a constraint group: {err.args[0]}") from None
 
     def _need_layout(self):
         if self.layout is None:
@@ -491,6 +500,10 @@ class Registry(Mapping):
               compiles: bool | None = None) -> tuple[str, ...]:
         """The back-ends' names in registration order, optionally only those that converge,
         handle obstacles or compile (``True``) or those that do not (``False``)."""
+        flags = {"converged": converged, "obstacles": obstacles, "compiles": compiles}
+        for key, value in flags.items():
+            if value is not None:
+                check_flag(key, value)
         out = []
         for name, spec in self._specs.items():
             if converged is not None and spec.converged != converged:
@@ -514,6 +527,9 @@ class Registry(Mapping):
             raise ValueError(f"{what} must be one of {sorted(self._specs)}, got {name!r}")
         spec = self._specs[name]
         if problem is not None:
+            if not isinstance(problem, StageOCP):
+                raise TypeError(f"problem must be None or a StageOCP (snaketutor.ocp; "
+                                f"ShapeMPC(...).ocp), got {type(problem).__name__}")
             why = spec.refusal(problem)
             if why is not None:
                 able = sorted(k for k, v in self._specs.items() if v.refusal(problem) is None)
@@ -523,6 +539,7 @@ class Registry(Mapping):
     def build(self, name: str, problem, options, jit: bool | None = None) -> Backend:
         """Build the back-end ``name`` for ``problem`` (a StageOCP) with ``options`` (its
         SolverOptions), wrapped with its declared cold start and fallback."""
+        check_problem(problem, options)
         spec = self.check(name, problem=problem)
         backend = spec.factory(problem, options, name=name, jit=spec.resolve_jit(jit),
                                **spec.preset)

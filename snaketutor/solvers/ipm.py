@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import check_instance
 from .banded import BandedOCP
 from .base import (
     EVALUATION,
@@ -318,6 +319,7 @@ class IpmBackend(Backend):
 def limit_multipliers(ocp: BandedOCP, multipliers) -> np.ndarray:
     """``multipliers`` as ``z`` in the structured interior point's rows: as they are when they
     come from it, read by group otherwise (an nlpsol solve's)."""
+    check_instance("ocp", ocp, BandedOCP, "a BandedOCP (the ipm back-end's view)")
     if isinstance(multipliers, LimitMultipliers):
         return np.asarray(multipliers.z, dtype=float)
     if isinstance(multipliers, Multipliers):

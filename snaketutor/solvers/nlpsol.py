@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from .._jit import generated_code_here, jit_options
+from .._validation import check_text
 from ..ocp import Transcription
 from .base import (
     EVALUATION,
@@ -39,6 +40,7 @@ from .base import (
     SolveRequest,
     SolveStatus,
     TimingPart,
+    check_problem,
 )
 from .options import Option, positive_real
 
@@ -81,7 +83,7 @@ _IPOPT_WORDS = {
 
 def ipopt_succeeded(code: str) -> bool:
     """Whether ipopt's return code ``code`` is a converged solve."""
-    return code in SUCCESS_STATUSES
+    return check_text("code", code) in SUCCESS_STATUSES
 
 
 def ipopt_message(code: str, max_iter: int) -> str:
@@ -214,6 +216,7 @@ class IpoptBackend(_WarmNlpsolBackend):
     plugin = "ipopt"
 
     def __init__(self, problem, options, *, name: str = "ipopt", jit: bool = False):
+        check_problem(problem, options)
         opts = {"print_time": False, "ipopt": ipopt_options(options)}
         super().__init__(problem, options, name=name, jit=jit, nlp=problem.transcription(),
                          cold_opts=opts, warm_opts=dict(opts, ipopt=warm_ipopt_options(options)))
@@ -233,6 +236,7 @@ class FatropBackend(_WarmNlpsolBackend):
     plugin = "fatrop"
 
     def __init__(self, problem, options, *, name: str = "fatrop", jit: bool = False):
+        check_problem(problem, options)
         o = options
         nlp = problem.transcription(bounds_in_g=True)
         base = {"print_level": 0, "tol": o.tol, "max_iter": o.max_iter}
