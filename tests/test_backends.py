@@ -24,11 +24,12 @@ from snaketutor.kinematics import relative_angles
 from snaketutor.model import kinematic_model, rk4_step
 from snaketutor.mpc import MPCSolveError, ShapeMPC
 from snaketutor.obstacles import Disc, link_clearances
+from snaketutor.ocp import Capabilities, StageOCP
 from snaketutor.paths import Circle, Sinusoid
 from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
 from snaketutor.solvers import BACKENDS
-from snaketutor.solvers.banded import check_linear_dynamics
-from snaketutor.solvers.base import LimitMultipliers
+from snaketutor.solvers.banded import BandedOCP
+from snaketutor.solvers.base import LimitMultipliers, NLPMultipliers
 from snaketutor.solvers.ipm import (
     BANDED_PARTS,
     IpmBackend,
@@ -101,7 +102,7 @@ def test_rti_qp_equals_an_active_set_solution_of_the_same_qp():
     hp, _ = _second_rti_plan(ShapeMPC(Sinusoid(), solver="rti-hpipm"))
     np.testing.assert_allclose(hp.u, ref.u, atol=1e-4)
     with pytest.raises(ValueError, match="qp must be"):
-        RTIBackend(exact.functions, exact.settings, name="rti", qp="osqp")
+        RTIBackend(exact.ocp, exact.settings.solver_options, name="rti", qp="osqp")
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +110,7 @@ def ocp_and_point():
     mpc = ShapeMPC(Sinusoid(), solver="ipm", horizon=1.0, tol=1e-11)
     q0 = np.r_[0.3, 0.2, np.deg2rad([10, 0, -15, -5, 10, 20])]
     plan = mpc.solve(q0, current=CURRENT)
-    return mpc, mpc.backend.ocp, plan, q0
+    return mpc, mpc.backend.view, plan, q0
 
 
 def _dense_eliminated_cost(mpc, q0):
@@ -186,7 +187,8 @@ def test_residuals_square_to_the_costs(ocp_and_point):
 def test_linear_constraints_reproduce_joint_angles_and_inputs(ocp_and_point):
     mpc, ocp, plan, q0 = ocp_and_point
     c = ocp.C @ ocp.to_x(plan.q) + ocp.offsets(q0, CURRENT)
-    nj = ocp.n_joint
+    nj = ocp.layout["joint_limits"].size
+    assert ocp.layout["rate_limits"].start == nj          # the joints' rows, then the inputs
     np.testing.assert_allclose(c[:nj], plan.joint_angles[1:].ravel(), atol=1e-12)
     np.testing.assert_allclose(c[nj:], plan.u.ravel(), atol=1e-10)
     qs, us = ocp.to_plan(ocp.to_x(plan.q), q0, CURRENT)
@@ -200,7 +202,7 @@ def test_linear_constraints_reproduce_joint_angles_and_inputs(ocp_and_point):
 
 def test_ipm_from_the_optimum_stays_and_from_a_perturbed_start_returns(ocp_and_point):
     mpc, ocp, plan, q0 = ocp_and_point
-    z = plan.multipliers.z
+    z = limit_multipliers(ocp, plan.multipliers)     # the cold solve's (ipopt's), read by group
     res = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, z, tol=1e-10)
     assert res.converged and res.iterations <= 3
     np.testing.assert_allclose(res.x, ocp.to_x(plan.q), atol=1e-6)
@@ -217,7 +219,7 @@ def test_shift_duals_moves_one_stage(ocp_and_point):
     m = ocp.lo.size
     z = np.arange(2 * m, dtype=float)
     zs = ocp.shift_duals(z)
-    n1, nq, nj = ocp.n - 1, ocp.nq, ocp.n_joint
+    n1, nq, nj = ocp.layout["joint_limits"].rows, ocp.nq, ocp.layout["joint_limits"].size
     for half in (0, m):
         np.testing.assert_array_equal(zs[half:half + nj - n1], z[half + n1:half + nj])
         np.testing.assert_array_equal(zs[half + nj - n1:half + nj], z[half + nj - n1:half + nj])
@@ -242,10 +244,26 @@ def test_ipm_falls_back_to_ipopt_and_says_so():
 
 
 def test_structured_solver_refuses_a_nonlinear_step():
+    """A problem whose inputs cannot be eliminated is refused by the banded view, and a false
+    claim that they can is caught by the problem's own check."""
+    from snaketutor.ocp import Parameter
     x, u, v = ca.SX.sym("q", 4), ca.SX.sym("u", 4), ca.SX.sym("v", 2)
     nonlinear = ca.Function("f", [x, u, v], [x + 0.1 * ca.sin(u)])
-    with pytest.raises(ValueError, match="exact linear step"):
-        check_linear_dynamics(nonlinear, 4, 0.1)
+    cost = ca.Function("L", [x, u, v], [ca.sumsqr(u)])
+    end = ca.Function("E", [x], [ca.sumsqr(x)])
+    plain = dict(name="a nonlinear OCP", nx=4, nu=4, M=3, dt=0.1,
+                 parameters=(Parameter("current", 2, "[m/s]"),), dynamics=nonlinear,
+                 stage_cost=cost, terminal_cost=end)
+    with pytest.raises(ValueError, match="eliminable from the dynamics"):
+        BandedOCP(StageOCP(**plain))
+    x1 = ca.SX.sym("q_next", 4)
+    wrong = ca.Function("u_of_q", [x, x1, v], [(x1 - x) / 0.1])    # not the inverse of f
+    claim = StageOCP(**plain, eliminate=wrong,
+                     capabilities=Capabilities(eliminable_inputs=True))
+    with pytest.raises(ValueError, match="not eliminable as claimed"):
+        claim.check()
+    with pytest.raises(ValueError, match="needs eliminable_inputs"):
+        BACKENDS.check("ipm", problem=StageOCP(**plain))
 
 
 def test_ipm_on_another_path_and_robot_size():
@@ -522,7 +540,8 @@ def test_ipm_as_a_qp_with_the_exact_hessian_at_the_optimum_returns_it(ocp_and_po
     """The QP of the real-time iteration built at the optimum x* with the exact Hessian has
     x* as its solution (the NLP's KKT conditions at x* are the QP's)."""
     mpc, ocp, plan, q0 = ocp_and_point
-    x_star = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, plan.multipliers.z, tol=1e-12).x
+    z = limit_multipliers(ocp, plan.multipliers)       # the cold solve's, read by group
+    x_star = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, z, tol=1e-12).x
     _, grad, band = ocp.evaluate(x_star, q0, CURRENT)
     res = solve_ipm(ocp, _perturbed(ocp, plan, seed=4), q0, CURRENT, tol=1e-12, max_iter=80,
                     model=(grad, band, x_star))
@@ -573,7 +592,7 @@ def obstacle_problem():
 
 def test_ipm_keeps_the_obstacle_margin_from_a_perturbed_start(obstacle_problem):
     mpc, disc, q0, plan = obstacle_problem
-    ocp = mpc.backend.ocp
+    ocp = mpc.backend.view
     d_plan = link_clearances(plan.q[1:], [disc], 0.2)
     assert d_plan.min() >= 0.05 - 1e-6                     # the margin kept at the samples
     assert mpc.constraint_report(plan, q0).active_obstacles   # and active in ipopt's plan
@@ -600,7 +619,7 @@ def test_ipm_sizes_its_repair_by_the_hessian_where_there_are_obstacle_rows(obsta
     """With obstacle rows reg_min is 1e-8 times the largest diagonal entry of the Lagrangian's
     Hessian (here the one negative entry, -2500): the repair is 2500 or ten times that."""
     mpc, disc, q0, plan = obstacle_problem
-    ocp = mpc.backend.ocp
+    ocp = mpc.backend.view
     x = _holding(ocp, q0)
     band = np.zeros((ocp.kd + 1) * ocp.nx)
     band[ocp.kd + 1] = -2.5e3
@@ -617,16 +636,17 @@ def test_ipopts_multipliers_are_converted_into_ipms_rows(ocp_and_point):
     from snaketutor.solvers.nlpsol import ColdIpopt
 
     mpc, ocp, _, q0 = ocp_and_point
-    ipopt = ColdIpopt(mpc.functions, mpc.settings)
+    ipopt = ColdIpopt(mpc.ocp, mpc.settings.solver_options)
     guess = mpc.initial_guess(q0, CURRENT)
     sol = ipopt.solve(SolveRequest(q0, CURRENT, *guess, None, guess))
     assert sol.status.success and isinstance(sol.multipliers, NLPMultipliers)
-    z = limit_multipliers(ocp, ipopt, sol.multipliers)
-    assert isinstance(z, LimitMultipliers) and z.z.shape == (ocp.n_limits,)
-    res = solve_ipm(ocp, ocp.to_x(sol.q), q0, CURRENT, z.z, tol=1e-9)
+    z = limit_multipliers(ocp, sol.multipliers)
+    assert z.shape == (ocp.n_limits,) and (z >= 0).all()
+    res = solve_ipm(ocp, ocp.to_x(sol.x), q0, CURRENT, z, tol=1e-9)
     assert res.converged and res.iterations <= 3
-    np.testing.assert_allclose(res.x, ocp.to_x(sol.q), atol=1e-6)
-    assert limit_multipliers(ocp, ipopt, z) is z              # already in ipm's rows
+    np.testing.assert_allclose(res.x, ocp.to_x(sol.x), atol=1e-6)
+    in_rows = LimitMultipliers(z)                            # already in ipm's rows
+    np.testing.assert_array_equal(limit_multipliers(ocp, in_rows), z)
 
 
 def test_a_warm_ipm_solve_reports_its_status_and_timings_and_agrees_with_ipopt():
@@ -676,13 +696,16 @@ def test_ipms_fallback_names_the_attempt_and_jit_is_reported():
                                "1 iterations)")
     assert attempt.iterations == 1 and attempt.code == "iteration limit"
     assert 0 < attempt.solve_time <= st.solve_time <= elapsed
-    assert isinstance(plan.multipliers, LimitMultipliers)  # handed on in ipm's rows
-    mpc.solve(q + 0.03, current=CURRENT)
+    # ipopt's multipliers, read by group into ipm's rows for the next warm solve
+    assert isinstance(plan.multipliers, NLPMultipliers)
+    z = limit_multipliers(mpc.backend.view, plan.multipliers)
+    assert z.shape == (mpc.backend.view.n_rows,) and (z >= 0).all()
+    assert isinstance(mpc.solve(q + 0.03, current=CURRENT).multipliers, (LimitMultipliers,
+                                                                         NLPMultipliers))
     assert mpc.backend.fallbacks == 2
-    backend = IpmBackend(mpc.functions, mpc.settings)        # its defaults
+    backend = IpmBackend(mpc.ocp, mpc.settings.solver_options)     # its defaults
     assert backend.name == "ipm" and backend.jit is False
     if jit_mod.compiler_available():
         assert ShapeMPC(Sinusoid(), horizon=0.5, jit=True).backend.jit is True
-    with pytest.raises(TypeError, match="^multipliers must be LimitMultipliers or "
-                                        "NLPMultipliers, got float$"):
-        limit_multipliers(mpc.backend.ocp, None, 3.0)
+    with pytest.raises(TypeError, match="^multipliers must be Multipliers, got float$"):
+        limit_multipliers(mpc.backend.view, 3.0)
