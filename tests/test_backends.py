@@ -500,7 +500,7 @@ def test_ipm_starts_its_multipliers_as_documented(ocp_and_point):
 def test_ipm_from_a_start_outside_the_limits_ends_inside_them(ocp_and_point):
     mpc, ocp, plan, q0 = ocp_and_point
     zigzag = np.zeros((ocp.M, ocp.nq))
-    zigzag[:, 2:] = 0.1 * (-1.0) ** np.arange(ocp.n)      # every joint bent 0.2 rad more
+    zigzag[:, 2:] = 0.1 * (-1.0) ** np.arange(ocp.nq - 2)      # every joint bent 0.2 rad more
     x = ocp.to_x(plan.q) + zigzag.ravel()
     g = ocp.G @ x + ocp.limit_offsets(q0, CURRENT)
     assert g.min() < -0.1
