@@ -102,8 +102,19 @@ def _note(report: Path | None, note: dict) -> None:
 def _gcc(cc: str, argv: list[str], report: Path | None) -> int:
     """Run gcc (killed and reaped if this process is interrupted); note a failure in the
     report."""
-    proc = subprocess.Popen([cc, *argv])
+    # Ctrl-C is held back until gcc runs under the try below: one that arrived while Popen
+    # was still starting gcc would otherwise leave it running (and holding the terminal's
+    # pipes) after this wrapper has gone. gcc itself starts with the mask it had before.
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
+        proc = subprocess.Popen([cc, *argv],
+                                preexec_fn=lambda: signal.pthread_sigmask(signal.SIG_SETMASK,
+                                                                          mask))
+    except BaseException:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        raise
+    try:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)    # a held Ctrl-C is raised here
         code = proc.wait()
     except BaseException:
         proc.kill()

@@ -535,7 +535,8 @@ class ShapeMPC:
                              obstacle_margin=self.obstacle_margin,
                              obstacle_subdivisions=self.obstacle_subdivisions)
         """The optimal control problem (11)-(13) that the back-end solves
-        (:class:`snaketutor.ocp.StageOCP`, built by :func:`snaketutor.ocp.shape.shape_ocp`)."""
+        (:class:`snaketutor.ocp.problem.StageOCP`, built by
+        :func:`snaketutor.ocp.shape.shape_ocp`)."""
         self._functions = dict(self.ocp.functions)
         self._plan_maps = self._plan_evaluators()
         start = time.perf_counter()

@@ -1,10 +1,12 @@
 """Optimal control problems, stage-wise: the object every solver of :mod:`snaketutor.solvers`
 consumes, and the one transcription of its horizon.
 
-- :mod:`snaketutor.ocp.problem`: :class:`StageOCP` (dimensions, stage functions, named
-  constraint groups, parameter blocks, capability flags) and its parts;
-- :mod:`snaketutor.ocp.transcription`: :func:`walk_horizon`, the only place the horizon is
-  laid out, and :class:`Transcription`, the problem as one NLP for CasADi's ``nlpsol``;
+- :mod:`snaketutor.ocp.problem`: :class:`~snaketutor.ocp.problem.StageOCP` (dimensions, stage
+  functions, named constraint groups, parameter blocks, capability flags) and its parts;
+- :mod:`snaketutor.ocp.transcription`: :func:`~snaketutor.ocp.transcription.walk_horizon`, the
+  only place the horizon is laid out, and
+  :class:`~snaketutor.ocp.transcription.Transcription`, the problem as one NLP for CasADi's
+  ``nlpsol``;
 - :mod:`snaketutor.ocp.shape`: the paper's OCP (11)-(13) built as a StageOCP (it imports the
   model; nothing here imports it, so a solver never does).
 

@@ -211,7 +211,7 @@ class Transcription:
 
     def arguments(self, x0, p, x_guess, u_guess) -> dict:
         """The arguments of an ``nlpsol`` call: the measured state, the parameter vector
-        (:meth:`StageOCP.parameter_vector`) and a guess."""
+        (:meth:`~snaketutor.ocp.problem.StageOCP.parameter_vector`) and a guess."""
         return dict(x0=self.pack(x_guess, u_guess), p=np.r_[x0, p], lbg=self.lbg,
                     ubg=self.ubg, lbx=self.lbx, ubx=self.ubx)
 

@@ -1,7 +1,7 @@
 """A stage-wise OCP in the form the structured solvers work on: the inputs eliminated, the
 states the only variables, a banded Hessian and linear limits.
 
-Three properties of a :class:`~snaketutor.ocp.StageOCP` make a small dedicated solver much
+Three properties of a :class:`~snaketutor.ocp.problem.StageOCP` make a small dedicated solver much
 faster than a general NLP solver, and the paper's OCP (11)-(13) has all three:
 
 1. **The inputs are eliminable** (the capability ``eliminable_inputs``). The kinematic model
@@ -112,12 +112,13 @@ def _dpbtrf(K):
 
 
 class BandedOCP:
-    """A :class:`~snaketutor.ocp.StageOCP` in its states ``x = (x_1, ..., x_M)`` only, with its
+    """A :class:`~snaketutor.ocp.problem.StageOCP` in its states ``x = (x_1, ..., x_M)`` only,
+    with its
     band structure.
 
     Parameters
     ----------
-    ocp : snaketutor.ocp.StageOCP
+    ocp : snaketutor.ocp.problem.StageOCP
         With the capability ``eliminable_inputs``; its linear groups become the limits
         ``G x + h >= 0``, its nonlinear groups (each reading one interval, or one state at
         the stages 1..M) the rows ``c(x) >= 0``.
@@ -468,7 +469,7 @@ class BandedOCP:
 
     def nonlinear_terms(self, x, z, q0, p_rows=None):
         """The nonlinear rows at ``x`` (from the measured ``q0``; ``p_rows`` the values of
-        :attr:`row_parameters`) with their multipliers ``z`` (shape (M m,)): ``c`` (M m,), the
+        ``row_parameters``) with their multipliers ``z`` (shape (M m,)): ``c`` (M m,), the
         Jacobian blocks (M, m, 2 nq) with respect to ``(q_j, q_{j+1})`` and the lower
         triangles of ``sum_k z_k Hess c_k`` per interval (M, 2nq (2nq + 1) / 2)."""
         return self._nonlinear_terms(x, z, q0, self.row_defaults() if p_rows is None
@@ -498,14 +499,14 @@ class BandedOCP:
         return out.ravel()
 
     def row_values(self, p) -> np.ndarray:
-        """The values of :attr:`row_parameters` in the parameter vector ``p`` (all blocks)."""
+        """The values of ``row_parameters`` in the parameter vector ``p`` (all blocks)."""
         if not self.row_parameters:
             return np.zeros(0)
         return np.concatenate([np.asarray(p, dtype=float)[self.ocp.parameter_slice(b)]
                                for b in self.row_parameters])
 
     def row_defaults(self) -> np.ndarray:
-        """The defaults of :attr:`row_parameters` (e.g. no tightening)."""
+        """The defaults of ``row_parameters`` (e.g. no tightening)."""
         parts = [np.asarray(self.ocp.parameter(b).default, dtype=float)
                  for b in self.row_parameters]
         return np.concatenate(parts) if parts else np.zeros(0)

@@ -1,7 +1,7 @@
 """The back-end protocol: what a controller hands a solver, what the solver hands back, and
 how it says how the solve went.
 
-Every back-end solves a :class:`~snaketutor.ocp.StageOCP` (the paper's OCP (11)-(13) is one,
+Every back-end solves a :class:`~snaketutor.ocp.problem.StageOCP` (the paper's OCP (11)-(13) is one,
 :func:`snaketutor.ocp.shape.shape_ocp`; a back-end never imports the model). A back-end
 
 - is built once, as ``Backend(problem, options, name=..., jit=...)`` from the problem and its
@@ -47,7 +47,7 @@ __all__ = ["SolveStatus", "SolveRequest", "Solution", "Multipliers", "NLPMultipl
 
 def check_problem(problem, options) -> None:
     """What every back-end is built from, checked before anything is built: ``problem``, a
-    :class:`~snaketutor.ocp.StageOCP` (``ShapeMPC(...).ocp``), and ``options``, its
+    :class:`~snaketutor.ocp.problem.StageOCP` (``ShapeMPC(...).ocp``), and ``options``, its
     :class:`~snaketutor.solvers.SolverOptions` (``ShapeMPC(...).settings.solver_options``)."""
     if not isinstance(problem, StageOCP):
         raise TypeError(f"problem must be a StageOCP (snaketutor.ocp; ShapeMPC(...).ocp), got "
@@ -84,7 +84,7 @@ class SolveStatus:
         attempt's iterate is returned.
     timings : mapping of str to float
         [s] per part of the solve, keys as the back-end's
-        :attr:`~snaketutor.solvers.base.Backend.timing_parts`; filled inside
+        ``timing_parts``; filled inside
         :meth:`~snaketutor.solvers.base.Backend.profiling` (and by the nlpsol back-ends
         always, from the solver's own statistics).
     """
@@ -110,7 +110,7 @@ class Multipliers:
 
     ``lower(name)`` and ``upper(name)``: the multipliers (>= 0) of group ``name``'s lower and
     upper bounds, shape (stages, rows), through the ``layout`` of the back-end that made them
-    (a :class:`~snaketutor.ocp.Transcription` or a
+    (a :class:`~snaketutor.ocp.transcription.Transcription` or a
     :class:`~snaketutor.solvers.banded.BandedOCP`).
     """
 
@@ -144,7 +144,8 @@ class Multipliers:
 @dataclass(frozen=True)
 class NLPMultipliers(Multipliers):
     """The multipliers of an nlpsol solve (ipopt, fatrop, sqpmethod): of the constraints ``g``
-    and of the simple bounds on the variables, in a :class:`~snaketutor.ocp.Transcription`'s
+    and of the simple bounds on the variables, in a
+    :class:`~snaketutor.ocp.transcription.Transcription`'s
     layout (CasADi's sign: > 0 where an upper bound is active)."""
 
     lam_g: np.ndarray
@@ -182,7 +183,7 @@ class SolveRequest:
     p : ndarray, shape (np,)
         The parameter vector (the problem's blocks in order: the current estimate V_c_hat of
         (11b) [m/s], with obstacles the margin's tightening [m]):
-        :meth:`~snaketutor.ocp.StageOCP.parameter_vector`.
+        :meth:`~snaketutor.ocp.problem.StageOCP.parameter_vector`.
     x_guess, u_guess : ndarray, shapes (M+1, nx) and (M, nu)
         The start of the iterations: the previous plan shifted by one sample (a warm solve) or
         :attr:`cold_guess`.
@@ -236,19 +237,20 @@ class TimingPart:
 
 
 class Backend(ABC):
-    """A solver of a :class:`~snaketutor.ocp.StageOCP`. Subclasses implement :meth:`solve`.
+    """A solver of a :class:`~snaketutor.ocp.problem.StageOCP`. Subclasses implement :meth:`solve`.
 
     You may read the following attributes:
 
     - ``name``: the registry name it was built under (:data:`snaketutor.solvers.BACKENDS`);
-    - ``problem``: the :class:`~snaketutor.ocp.StageOCP` it solves;
+    - ``problem``: the :class:`~snaketutor.ocp.problem.StageOCP` it solves;
     - ``options``: its :class:`~snaketutor.solvers.SolverOptions`;
     - :attr:`jit`: whether compiled code is in use;
     - ``fallbacks``: how many solves were handed to a fallback solver;
     - :attr:`view`: the form of the problem it iterates on (a
-      :class:`~snaketutor.ocp.Transcription`, a :class:`~snaketutor.solvers.banded.BandedOCP`,
+      :class:`~snaketutor.ocp.transcription.Transcription`, a
+      :class:`~snaketutor.solvers.banded.BandedOCP`,
       CasADi's Opti);
-    - :attr:`timing_parts` and :attr:`timing_rest`: what the keys of ``status.timings``
+    - ``timing_parts`` and :attr:`timing_rest`: what the keys of ``status.timings``
       measure, and what the rest of a solve's time is.
 
     Profiling is one documented hook, :meth:`profiling`: inside it the statuses carry the
@@ -300,7 +302,7 @@ class Backend(ABC):
     @contextlib.contextmanager
     def profiling(self) -> Iterator[Backend]:
         """Within the block, every solve's ``status.timings`` holds the seconds of each part
-        (:attr:`timing_parts`). The measurements cost a few microseconds per solve."""
+        (``timing_parts``). The measurements cost a few microseconds per solve."""
         before, self._profiling = self._profiling, True
         try:
             yield self
@@ -336,7 +338,7 @@ class BackendSpec:
     options : tuple of Option
         The numerical options it declares (:mod:`snaketutor.solvers.options`).
     requires : frozenset of str
-        The problem's capability flags it needs (:class:`~snaketutor.ocp.Capabilities`).
+        The problem's capability flags it needs (:class:`~snaketutor.ocp.problem.Capabilities`).
     nonlinear : bool
         Whether it solves nonlinear constraint groups (beyond the paper: the obstacles).
     cold_start : str or None

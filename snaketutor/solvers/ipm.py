@@ -124,7 +124,8 @@ def solve_ipm(ocp: BandedOCP, x, q0, p, z=None, *, tol: float = 1e-8, max_iter: 
         The values of the nonlinear rows' parameter blocks (``ocp.row_parameters``: with
         obstacles, the margin's tightening [m]); default the blocks' defaults.
     timer : snaketutor.solvers.timing.Timer
-        Wraps the iteration's kernels (:meth:`BandedOCP.kernels`); ``timings`` uses its own.
+        Wraps the iteration's kernels (:meth:`~snaketutor.solvers.banded.BandedOCP.kernels`);
+        ``timings`` uses its own.
 
     Returns
     -------

@@ -1,6 +1,7 @@
 """A stage-wise OCP as one NLP for CasADi's ``nlpsol``: ipopt, fatrop and SQP back-ends.
 
-They solve the :class:`~snaketutor.ocp.Transcription` of the problem (the horizon written once,
+They solve the :class:`~snaketutor.ocp.transcription.Transcription` of the problem (the horizon
+written once,
 on SX, the variables interleaved stage by stage, ``w = (q_0, u_0, q_1, u_1, ..., q_M)``: the
 layout structure-exploiting solvers need), shared by every back-end built on the same problem.
 

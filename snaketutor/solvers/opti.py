@@ -31,11 +31,11 @@ __all__ = ["OptiBackend"]
 
 class OptiBackend(Backend):
     """CasADi Opti + ipopt, declared stage by stage through the problem's one walk over the
-    horizon (:func:`snaketutor.ocp.walk_horizon`).
+    horizon (:func:`snaketutor.ocp.transcription.walk_horizon`).
 
     Parameters
     ----------
-    problem : snaketutor.ocp.StageOCP
+    problem : snaketutor.ocp.problem.StageOCP
         Linear groups only (Opti here takes no obstacle rows).
     options : SolverOptions
     expand : bool

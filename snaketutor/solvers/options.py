@@ -1,9 +1,10 @@
 """The back-ends' numerical options: each back-end declares its own, and
 :class:`~snaketutor.solvers.SolverOptions` is composed from them.
 
-An :class:`Option` is a name (the keyword of ``ShapeMPC(path, tol=...)`` and the command line's
-``--tol``), a default, a check that names the option when a value is wrong, and one line of
-help. :func:`compose_options` makes one frozen dataclass of the options every back-end shares
+An :class:`~snaketutor.solvers.options.Option` is a name (the keyword of
+``ShapeMPC(path, tol=...)`` and the command line's ``--tol``), a default, a check that names
+the option when a value is wrong, and one line of help. :func:`compose_options` makes one
+frozen dataclass of the options every back-end shares
 (:data:`COMMON_OPTIONS`), each registered back-end's own (in the registry's order, each once)
 and the JIT cache (:data:`TAIL_OPTIONS`). A back-end reads its options from that object by
 name; none of them is stated in the paper.
@@ -126,7 +127,8 @@ def compose_options(groups: Iterable[tuple[Option, ...]], *, name: str = "Solver
         return tuple(options)
 
     def declared(cls) -> tuple[Option, ...]:
-        """The :class:`Option` of every field, in order (help texts, command-line types)."""
+        """The :class:`~snaketutor.solvers.options.Option` of every field, in order (help texts,
+        command-line types)."""
         return tuple(options.values())
 
     doc = ["Numerical settings of the back-ends (none of them is stated in the paper: all "
