@@ -27,6 +27,7 @@ import threading
 from pathlib import Path
 
 __all__ = ["atomic_write", "write_bytes", "write_text", "FileBatch", "interrupts_deferred",
+           "interrupts_reraised",
            "open_regular", "unwritable_reason", "parse_json"]
 
 
@@ -144,6 +145,47 @@ def interrupts_deferred():
                 previous(signal.SIGINT, None)
             elif previous == signal.SIG_DFL:
                 raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def interrupts_reraised():
+    """Deliver a Ctrl-C (SIGINT) received inside the block as ``KeyboardInterrupt``, even
+    where a C library catches it.
+
+    CasADi's solvers check for Ctrl-C between iterations; when the handler raises, they
+    catch the exception, stop, print a warning and return a failed solve (ipopt's status
+    ``NonIpopt_Exception_Thrown`` or ``User_Requested_Stop``), so the interrupt would be
+    taken for one more failed solve and the closed loop would go on. Inside this block
+    the installed handler still runs (the solve stops at once); when it raised, the block
+    raises ``KeyboardInterrupt`` on its way out, whatever the library did with it. Only the
+    main thread receives signals in Python; elsewhere the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is None or previous == signal.SIG_IGN:   # not Python's, or ignored
+        yield
+        return
+    raised = []
+
+    def handler(signum, frame):
+        try:
+            if callable(previous):
+                previous(signum, frame)
+            else:                    # SIG_DFL: stop, as the default would, but gently
+                raise KeyboardInterrupt
+        except BaseException:
+            raised.append(signum)
+            raise
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if raised:
+        raise KeyboardInterrupt
 
 
 class FileBatch:

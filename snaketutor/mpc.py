@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._files import interrupts_reraised
 from ._validation import (
     as_finite_array,
     check_current,
@@ -753,7 +754,8 @@ class ShapeMPC:
         request = SolveRequest(q, self.ocp.parameter_vector(**values), qs, us,
                                previous.multipliers if previous is not None else None, cold)
         try:
-            solution = self._backend.solve(request)
+            with interrupts_reraised():      # Ctrl-C stops the run, not only this solve
+                solution = self._backend.solve(request)
         except Exception as exc:      # a solver's own error: a failed solve, explained
             self._previous = None
             raise MPCSolveError(

@@ -179,8 +179,11 @@ def test_ctrl_c_in_the_command_line_leaves_all_outputs_or_none(tmp_path, when):
     last = bytes(err).decode().strip().splitlines()[-1]
     assert proc.returncode in (0, 130), bytes(err).decode()
     # no KeyboardInterrupt escaped as a traceback (a library's destructor may still complain
-    # about an object that an interrupted import left half made: "Exception ignored in")
-    assert "KeyboardInterrupt" not in bytes(err).decode()
+    # about an object that an interrupted import left half made: "Exception ignored in";
+    # CasADi's ipopt, stopped by the interrupt, warns WARNING("KeyboardInterruptException"))
+    assert "KeyboardInterrupt" not in "\n".join(
+        line for line in bytes(err).decode().splitlines()
+        if 'WARNING("KeyboardInterruptException")' not in line)
     assert not _leftovers(tmp_path)
     outputs = [out / "run.npz", *(out / "figs" / name for name in FIGURE_FILES)]
     if not (out / "run.npz").exists():
@@ -196,3 +199,67 @@ def test_ctrl_c_in_the_command_line_leaves_all_outputs_or_none(tmp_path, when):
             assert all(str(p) in last for p in outputs)
     if when == "first sample":
         assert proc.returncode == 130 and not out.exists()
+
+
+# ------------------------------------------------------------------ inside a solver
+
+#: A child that checks Ctrl-C inside a solve. First the guard alone: a block that catches
+#: the KeyboardInterrupt (as CasADi's solvers do) still raises one on its way out. Then a
+#: ShapeMPC: one cold ipopt solve is timed ("solving <seconds>"), the MPC is reset and the
+#: parent interrupts the same solve a third of the way in. The sleep after the solve catches
+#: a signal that came late (the solve ended first), so the child always says one word.
+SOLVER_CHILD = """
+import os, signal, sys, time
+from snaketutor._files import interrupts_reraised
+from snaketutor.mpc import MPCSolveError, ShapeMPC
+from snaketutor.paths import Sinusoid
+from snaketutor.scenario import paper_initial_state
+
+try:
+    with interrupts_reraised():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            print("caught inside", flush=True)
+    print("guard: swallowed", flush=True)
+except KeyboardInterrupt:
+    print("guard: raised", flush=True)
+
+mpc = ShapeMPC(Sinusoid(), horizon=10.0, dt=0.1, solver="ipopt")
+q = paper_initial_state(6)
+start = time.perf_counter()
+mpc.solve(q, (-0.2, 0.1))
+print(f"solving {time.perf_counter() - start:.4f}", flush=True)
+mpc.reset()
+try:
+    mpc.solve(q, (-0.2, 0.1))
+    time.sleep(30)
+    print("solved", flush=True)
+except MPCSolveError as exc:
+    print("swallowed:", str(exc).splitlines()[0], flush=True)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+
+
+def test_ctrl_c_inside_a_solver_stops_the_run_and_is_not_a_failed_solve(tmp_path):
+    """CasADi's ipopt catches the KeyboardInterrupt of a Ctrl-C and returns a failed solve
+    (NonIpopt_Exception_Thrown): the closed loop would take it for one more failure and
+    carry on. ShapeMPC.solve delivers it as KeyboardInterrupt."""
+    child = subprocess.Popen([sys.executable, "-c", SOLVER_CHILD], cwd=tmp_path, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             start_new_session=True)
+    try:
+        seen = _lines_until(child, "guard: raised")
+        assert seen == ["caught inside", "guard: raised"]
+        line = child.stdout.readline().split()
+        assert line[0] == "solving", line
+        time.sleep(float(line[1]) / 3)
+        os.killpg(child.pid, signal.SIGINT)
+        out, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+    assert out.split("\n")[0] == "interrupted", out + err
