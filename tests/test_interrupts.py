@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
+from child_processes import ctrl_c, session_child
 
 from snaketutor.cli import FIGURE_FILES
 from snaketutor.simulation import SimulationResult
@@ -83,29 +84,19 @@ def _lines_until(proc, text: str, timeout: float = 300) -> list[str]:
 def test_ctrl_c_during_a_save_leaves_the_old_file_or_the_new(tmp_path, fraction):
     """The first big save is timed; a second child is interrupted that fraction of the way
     into its first big save (wherever it lands: in the compression, the fsync, the rename)."""
-    timing = subprocess.Popen([sys.executable, "-c", SAVER], cwd=tmp_path, text=True,
-                              stdout=subprocess.PIPE, start_new_session=True)
-    try:
+    with session_child([sys.executable, "-c", SAVER], cwd=tmp_path, text=True,
+                       stdout=subprocess.PIPE) as timing:
         _lines_until(timing, "saving 2")
         start = time.monotonic()
         _lines_until(timing, "saved 2")
         duration = time.monotonic() - start
-    finally:
-        os.killpg(timing.pid, signal.SIGKILL)
-        timing.wait()
     (tmp_path / "run.npz").unlink()
-    child = subprocess.Popen([sys.executable, "-c", SAVER], cwd=tmp_path, text=True,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             start_new_session=True)
-    try:
+    with session_child([sys.executable, "-c", SAVER], cwd=tmp_path, text=True,
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE) as child:
         _lines_until(child, "saving 2")
         time.sleep(fraction * duration)
-        os.killpg(child.pid, signal.SIGINT)
+        ctrl_c(child)
         _, err = child.communicate(timeout=120)
-    finally:
-        if child.poll() is None:
-            os.killpg(child.pid, signal.SIGKILL)
-            child.wait()
     assert child.returncode == -signal.SIGINT and "KeyboardInterrupt" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"], _leftovers(tmp_path)
     back = SimulationResult.load(tmp_path / "run.npz")      # complete: version 1, 2 or 3
@@ -124,22 +115,25 @@ def test_a_full_disk_leaves_the_old_file(tmp_path):
 
 # ------------------------------------------------------------------ the command line
 
+@contextlib.contextmanager
 def _cli(tmp_path, *extra):
+    """The command line's simulate in a session of its own: the process, the output folder,
+    its stderr as it grows and the thread that reads it."""
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "snaketutor", "simulate", "--horizon", "0.5",
            "--duration", "3", "--out", str(out / "run.npz"), "--plot", str(out / "figs"),
            *extra]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
-    err = bytearray()
+    with session_child(cmd, cwd=tmp_path, stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE) as proc:
+        err = bytearray()
 
-    def read():
-        for chunk in iter(lambda: proc.stderr.read1(4096), b""):
-            err.extend(chunk)
+        def read():
+            for chunk in iter(lambda: proc.stderr.read1(4096), b""):
+                err.extend(chunk)
 
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    return proc, out, err, reader
+        reader = threading.Thread(target=read, daemon=True)
+        reader.start()
+        yield proc, out, err, reader
 
 
 def _wait_for(err: bytearray, text: bytes, proc, timeout: float = 300) -> None:
@@ -160,21 +154,15 @@ def test_ctrl_c_in_the_command_line_leaves_all_outputs_or_none(tmp_path, when):
     """Interrupted during the run, or at several moments while the result is saved and the
     three figures are drawn: exit 130 and one line saying what was written (or 0 if the work
     was done first), and either no output at all or every one of them complete."""
-    proc, out, err, reader = _cli(tmp_path)
-    try:
+    with _cli(tmp_path) as (proc, out, err, reader):
         if when == "first sample":
             _wait_for(err, b"(1/30)", proc)
         else:
             _wait_for(err, b"100% (30/30)", proc)
             time.sleep(float(when.split("+")[1].split()[0]))
-        with contextlib.suppress(ProcessLookupError):         # it may have ended by now
-            os.killpg(proc.pid, signal.SIGINT)
+        ctrl_c(proc)                                          # it may have ended by now
         proc.wait(timeout=120)
         reader.join(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     stdout = proc.stdout.read().decode()
     last = bytes(err).decode().strip().splitlines()[-1]
     assert proc.returncode in (0, 130), bytes(err).decode()
@@ -247,19 +235,13 @@ def test_ctrl_c_inside_a_solver_stops_the_run_and_is_not_a_failed_solve(tmp_path
     """CasADi's ipopt catches the KeyboardInterrupt of a Ctrl-C and returns a failed solve
     (NonIpopt_Exception_Thrown): the closed loop would take it for one more failure and
     carry on. ShapeMPC.solve delivers it as KeyboardInterrupt."""
-    child = subprocess.Popen([sys.executable, "-c", SOLVER_CHILD], cwd=tmp_path, text=True,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             start_new_session=True)
-    try:
+    with session_child([sys.executable, "-c", SOLVER_CHILD], cwd=tmp_path, text=True,
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE) as child:
         seen = _lines_until(child, "guard: raised")
         assert seen == ["caught inside", "guard: raised"]
         line = child.stdout.readline().split()
         assert line[0] == "solving", line
         time.sleep(float(line[1]) / 3)
-        os.killpg(child.pid, signal.SIGINT)
+        ctrl_c(child)
         out, err = child.communicate(timeout=120)
-    finally:
-        if child.poll() is None:
-            os.killpg(child.pid, signal.SIGKILL)
-            child.wait()
     assert out.split("\n")[0] == "interrupted", out + err

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from child_processes import ctrl_c, session_child
 
 import snaketutor._jit as jit_mod
 from snaketutor import _jitcc
@@ -292,21 +293,15 @@ def test_a_wrapper_stopped_before_it_could_report_counts_as_interrupted(tmp_path
 def _interrupt_compilation(cmd, cwd, env, pid_file):
     """Run ``cmd`` in a session of its own, wait until the fake gcc hangs on the MPC's source,
     send Ctrl-C to the session (as a terminal does); the finished process and gcc's pid."""
-    proc = subprocess.Popen(cmd, cwd=cwd, env=dict(env, FAKE_GCC_MODE="hang"),
-                            start_new_session=True, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    try:
+    with session_child(cmd, cwd=cwd, env=dict(env, FAKE_GCC_MODE="hang"),
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as proc:
         deadline = time.monotonic() + 600
         while not pid_file.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         assert pid_file.exists(), "gcc was never called"
         time.sleep(0.2)                                      # let the script reach its sleep
-        os.killpg(proc.pid, signal.SIGINT)
+        ctrl_c(proc)
         out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     return proc.returncode, out, err, int(pid_file.read_text())
 
 
