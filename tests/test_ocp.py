@@ -21,6 +21,7 @@ from snaketutor.ocp import (
     Parameter,
     StageOCP,
     Transcription,
+    transcribe,
 )
 from snaketutor.paths import Sinusoid
 from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
@@ -98,7 +99,7 @@ def test_each_stage_lays_out_its_dynamics_first(shape_obstacles):
 
 
 def test_pack_unpack_and_the_shifted_duals(shape):
-    nlp = shape.ocp.transcription()
+    nlp = transcribe(shape.ocp)
     rng = np.random.default_rng(0)
     xs, us = rng.standard_normal((shape.steps + 1, 8)), rng.standard_normal((shape.steps, 8))
     back = nlp.unpack(nlp.pack(xs, us))

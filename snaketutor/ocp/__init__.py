@@ -26,7 +26,8 @@ from .problem import (
     Parameter,
     StageOCP,
 )
-from .transcription import GroupRows, Transcription, walk_horizon
+from .transcription import GroupRows, Transcription, transcribe, walk_horizon
 
 __all__ = ["StageOCP", "ConstraintGroup", "Parameter", "Capabilities", "DYNAMICS",
-           "INITIAL_STATE", "GROUP_KINDS", "Transcription", "GroupRows", "walk_horizon"]
+           "INITIAL_STATE", "GROUP_KINDS", "Transcription", "GroupRows", "walk_horizon",
+           "transcribe"]

@@ -204,6 +204,10 @@ class StageOCP:
         The names of the state and input symbols of a transcription (``"q"``, ``"u"``).
     data : mapping
         Build-time constants in JSON-able form (what :meth:`describe` reports).
+    transcriptions : dict
+        The NLPs built from this problem, one per layout
+        (:func:`snaketutor.ocp.transcription.transcribe` fills it), so that every solver of
+        the problem shares them.
     """
 
     name: str
@@ -224,6 +228,7 @@ class StageOCP:
     x_symbol: str = "x"
     u_symbol: str = "u"
     data: Mapping = field(default_factory=dict)
+    transcriptions: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self):
         names = [g.name for g in self.groups]
@@ -242,16 +247,6 @@ class StageOCP:
             last = self.M - 1 if g.kind in ("input", "interval") else self.M
             if any(j < 0 or j > last for j in g.stages):
                 raise ValueError(f"{self.name}: group {g.name!r} has stages outside 0..{last}")
-
-    # ------------------------------------------------------------------ transcribing
-    def transcription(self, *, bounds_in_g: bool = False):
-        """The problem as one NLP (:class:`~snaketutor.ocp.transcription.Transcription`),
-        built once per layout and shared by every solver of this problem."""
-        cache = self.__dict__.setdefault("_transcriptions", {})
-        if bounds_in_g not in cache:
-            from .transcription import Transcription  # the module imports this one
-            cache[bounds_in_g] = Transcription(self, bounds_in_g=bounds_in_g)
-        return cache[bounds_in_g]
 
     # ------------------------------------------------------------------ reading
     @property

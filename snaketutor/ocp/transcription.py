@@ -29,7 +29,7 @@ import numpy as np
 
 from .problem import DYNAMICS, INITIAL_STATE, StageOCP
 
-__all__ = ["walk_horizon", "GroupRows", "Transcription"]
+__all__ = ["walk_horizon", "GroupRows", "Transcription", "transcribe"]
 
 
 def walk_horizon(ocp: StageOCP, X, U, x0, blocks: dict, *, rows: Callable, cost: Callable,
@@ -266,3 +266,20 @@ class Transcription:
             for j, idx in zip(r.stages, r.index, strict=True):
                 counts[j] += len(idx)
         return counts
+
+
+def transcribe(ocp: StageOCP, *, bounds_in_g: bool = False) -> Transcription:
+    """``ocp`` as one NLP (:class:`Transcription`), built once per problem and layout and
+    shared by every solver of the problem (kept in ``ocp.transcriptions``).
+
+    Examples
+    --------
+    >>> from snaketutor.mpc import ShapeMPC
+    >>> from snaketutor.paths import Line
+    >>> ocp = ShapeMPC(Line(0.0), horizon=0.3, dt=0.1).ocp
+    >>> transcribe(ocp) is transcribe(ocp), transcribe(ocp, bounds_in_g=True).bounds_in_g
+    (True, True)
+    """
+    if bounds_in_g not in ocp.transcriptions:
+        ocp.transcriptions[bounds_in_g] = Transcription(ocp, bounds_in_g=bounds_in_g)
+    return ocp.transcriptions[bounds_in_g]

@@ -31,7 +31,7 @@ import numpy as np
 
 from .._jit import generated_code_here, jit_options
 from .._validation import check_text
-from ..ocp import Transcription
+from ..ocp import Transcription, transcribe
 from .base import (
     EVALUATION,
     SOLVER,
@@ -155,7 +155,7 @@ class ColdIpopt(Backend):
 
     def __init__(self, problem, options, *, name: str = "ipopt-cold", jit: bool = False):
         super().__init__(problem, options, name=name, jit=False)
-        self.nlp = problem.transcription()
+        self.nlp = transcribe(problem)
         self.timing_rest = TimingPart("ipopt's own work (KKT factorisations and solves, line "
                                       "search, bookkeeping)", SOLVER)
         self.solver = ca.nlpsol("shape_mpc", "ipopt", self.nlp.nlp,
@@ -219,7 +219,7 @@ class IpoptBackend(_WarmNlpsolBackend):
     def __init__(self, problem, options, *, name: str = "ipopt", jit: bool = False):
         check_problem(problem, options)
         opts = {"print_time": False, "ipopt": ipopt_options(options)}
-        super().__init__(problem, options, name=name, jit=jit, nlp=problem.transcription(),
+        super().__init__(problem, options, name=name, jit=jit, nlp=transcribe(problem),
                          cold_opts=opts, warm_opts=dict(opts, ipopt=warm_ipopt_options(options)))
 
 
@@ -239,7 +239,7 @@ class FatropBackend(_WarmNlpsolBackend):
     def __init__(self, problem, options, *, name: str = "fatrop", jit: bool = False):
         check_problem(problem, options)
         o = options
-        nlp = problem.transcription(bounds_in_g=True)
+        nlp = transcribe(problem, bounds_in_g=True)
         base = {"print_level": 0, "tol": o.tol, "max_iter": o.max_iter}
         opts = {"print_time": False, "structure_detection": "auto",
                 "equality": nlp.equality, "fatrop": base}
@@ -266,7 +266,7 @@ class SQPBackend(Backend):
     def __init__(self, problem, options, *, name: str = "sqp", jit: bool = False):
         super().__init__(problem, options, name=name, jit=jit)
         o = self.options
-        self.nlp = problem.transcription()
+        self.nlp = transcribe(problem)
         opts = {"print_time": False, "print_header": False, "print_iteration": False,
                 "print_status": False, "hessian_approximation": "exact",
                 "tol_pr": o.tol, "tol_du": o.tol, "max_iter": o.max_iter,

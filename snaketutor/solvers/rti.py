@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .._jit import generated_code_here, jit_options
+from ..ocp import transcribe
 from .banded import BandedOCP
 from .base import (
     EVALUATION,
@@ -80,7 +81,7 @@ class RTIBackend(Backend):
                                 EVALUATION),
             "qp": TimingPart(f"QP solve ({qp.upper()})", SOLVER)}
         self.timing_rest = TimingPart("rest (numpy: shifting, packing, cost)", PYTHON)
-        nlp = self.nlp = problem.transcription()
+        nlp = self.nlp = transcribe(problem)
         nx, nu, M = problem.nx, problem.nu, problem.M
         w, p = nlp.nlp["x"], nlp.nlp["p"]
         r = nlp.residual()
