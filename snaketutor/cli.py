@@ -253,8 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the back-end that solves (11)-(13): "
                         + "; ".join(f"{k}: {v.description}" for k, v in BACKENDS.items()))
     m.add_argument("--jit", choices=("auto", "on", "off"), default="auto",
-                   help="compile the solver's functions with gcc: auto (default: for ipm and "
-                        "rti, where gcc works), on, off")
+                   help="compile the solver's functions with gcc: auto (default: for "
+                        + " and ".join(n for n in BACKENDS.names() if BACKENDS[n].jit_default)
+                        + ", where gcc works), on, off")
     o = sim.add_argument_group("output")
     o.add_argument("--out", default=None, metavar="FILE",
                    help="write the result: FILE.npz (reload with SimulationResult.load) or "

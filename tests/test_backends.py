@@ -64,7 +64,8 @@ def baseline_loop():
     return closed_loop(ShapeMPC(Sinusoid(), solver="opti-mx"), 150)
 
 
-@pytest.mark.parametrize("solver", ["ipm", "ipopt", "fatrop", "sqp"])
+# the converged back-ends beside the baseline's own family (Opti, never compiled)
+@pytest.mark.parametrize("solver", BACKENDS.names(converged=True, compiles=True))
 def test_converged_backends_agree_with_the_baseline_in_closed_loop(solver, baseline_loop):
     err, qs = closed_loop(ShapeMPC(Sinusoid(), solver=solver), 150)
     base_err, base_qs = baseline_loop

@@ -14,6 +14,7 @@ import pytest
 
 from snaketutor.mpc import MPCSettings, MPCSolveError, ShapeMPC
 from snaketutor.paths import Line, Sinusoid
+from snaketutor.solvers import BACKENDS
 
 N = 6
 L_HALF = 0.2
@@ -202,7 +203,7 @@ def test_iteration_limit_is_explained():
         mpc.solve(Q0_PAPER, current=CURRENT)
 
 
-@pytest.mark.parametrize("solver", ["ipm", "ipopt", "fatrop", "sqp", "opti", "opti-mx"])
+@pytest.mark.parametrize("solver", BACKENDS.names(converged=True))
 def test_every_backend_finds_the_same_optimum(solver):
     """Back-ends solve the same problem: first input and cost agree with the reference."""
     q0 = np.r_[0.3, 0.2, np.deg2rad([10, 0, -15, -5, 10, 20])]

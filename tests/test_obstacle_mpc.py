@@ -22,6 +22,7 @@ from snaketutor.paths import Sinusoid
 from snaketutor.plants import KinematicPlant
 from snaketutor.scenario import paper_initial_state
 from snaketutor.simulation import simulate
+from snaketutor.solvers import BACKENDS
 from snaketutor.studies.obstacles import PAPER_FIELD, comparison_rows, run_variants
 from snaketutor.widgets import crest_field
 
@@ -138,7 +139,7 @@ def near_disc_state():
     return r.q[k - 1], r.q[k]
 
 
-@pytest.mark.parametrize("solver", ["ipopt", "fatrop", "sqp"])
+@pytest.mark.parametrize("solver", [n for n in BACKENDS.names(obstacles=True) if n != "ipm"])
 def test_backends_agree_with_the_default_on_the_obstacle_problem(near_disc_state, solver):
     q_before, q = near_disc_state
     plans = {}
