@@ -38,6 +38,7 @@ from ._validation import (
     check_text,
 )
 from .limits import using
+from .paper import PAPER
 from .scenario import PAPER_CURRENT
 
 __all__ = ["StepCurrent", "RotatingCurrent", "TidalCurrent", "RandomWalkCurrent",
@@ -174,8 +175,9 @@ class RandomWalkCurrent:
         default the active limits.
     """
 
-    def __init__(self, process_std: float = 0.2, dt: float = 0.1, duration: float = 15.0,
-                 start=PAPER_CURRENT, seed: int = 0, *, limits=None):
+    def __init__(self, process_std: float = PAPER.process_std, dt: float = PAPER.dt,
+                 duration: float = PAPER.duration, start=PAPER_CURRENT, seed: int = 0, *,
+                 limits=None):
         self.process_std = check_real("process_std", process_std, nonnegative=True)
         self.dt = check_real("dt", dt, positive=True)
         self.duration = check_real("duration", duration, positive=True)

@@ -50,6 +50,7 @@ from ._validation import (
     check_real,
 )
 from .kinematics import k_matrix, link_velocities
+from .paper import PAPER
 
 __all__ = ["SnakeDynamics", "ComputedTorque", "FluidParameters", "fluid_parameters",
            "link_fluid_forces", "WATER_DENSITY"]
@@ -80,7 +81,8 @@ class FluidParameters:
     """(lambda_2, lambda_3) = (rho pi C_f (a + b) l^3 / 6, rho pi C_f (a + b) l^4 / 8)."""
 
 
-def fluid_parameters(half_length: float = 0.2, a: float = 0.03, b: float = 0.05, *,
+def fluid_parameters(half_length: float = PAPER.half_length, a: float = 0.03,
+                     b: float = 0.05, *,
                      density: float = WATER_DENSITY, C_f: float = 0.03, C_D: float = 2.0,
                      C_A: float = 1.0, C_M: float = 1.0) -> FluidParameters:
     """The link parameters of Kelasidi et al. (2014, their (10)) for a link of half length
@@ -245,9 +247,10 @@ class SnakeDynamics:
     (True, True)
     """
 
-    def __init__(self, n_links: int = 6, half_length: float = 0.2, *, mass=None, inertia=None,
-                 added_mass=None, added_inertia=None, linear_drag=None, quadratic_drag=None,
-                 rotational_drag=None, fluid: bool = True):
+    def __init__(self, n_links: int = PAPER.n_links, half_length: float = PAPER.half_length, *,
+                 mass=None, inertia=None, added_mass=None, added_inertia=None,
+                 linear_drag=None, quadratic_drag=None, rotational_drag=None,
+                 fluid: bool = True):
         self.n_links = check_links("n_links", n_links)
         self.half_length = check_length("half_length", half_length)
         check_flag("fluid", fluid)

@@ -42,13 +42,14 @@ from filterpy.kalman import KalmanFilter
 from scipy import stats
 
 from ._validation import as_finite_array, check_current, check_int, check_real, check_text
+from .paper import PAPER
 
 __all__ = ["KalmanCurrent", "DEFAULT_PROCESS_STD", "MIN_MEASUREMENT_STD",
            "DEFAULT_INITIAL_CURRENT_STD", "transition_matrices", "scalar_steady_gain",
            "alpha_beta_gains", "steady_noise_std", "nees", "nees_bounds", "check_covariance",
            "SYMMETRY_TOLERANCE"]
 
-DEFAULT_PROCESS_STD = 0.2
+DEFAULT_PROCESS_STD = PAPER.process_std
 """[m/s^2] the filter's default sigma_a: how fast it believes the current may change."""
 
 MIN_MEASUREMENT_STD = 1e-3

@@ -66,6 +66,7 @@ from .obstacles import (
     motion_constraints,
 )
 from .ocp.shape import shape_ocp
+from .paper import PAPER
 from .paths import Path, check_path
 from .shape_metrics import link_errors
 from .solvers import (
@@ -83,7 +84,7 @@ __all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError
 
 def _paper_weights(n_links: int) -> tuple[float, ...]:
     """(13a)/(13b): ones for the body links and 15 for the head (the last link)."""
-    return (1.0,) * (n_links - 1) + (15.0,)
+    return PAPER.link_weights(n_links)
 
 
 def _head_weights(n_links: int) -> tuple[float, ...]:
@@ -116,13 +117,13 @@ class MPCSettings:
     an error naming the field.
     """
 
-    n_links: int = 6
+    n_links: int = PAPER.n_links
     """N, the number of links (the paper's Q and F have six entries)."""
-    half_length: float = 0.2
+    half_length: float = PAPER.half_length
     """l [m], half the length of one link (Liljebaeck's convention). Not stated in the paper."""
-    horizon: float = 2.0
+    horizon: float = PAPER.horizon
     """T [s], the prediction horizon T_mpc (Section 4: 2 s)."""
-    dt: float = 0.1
+    dt: float = PAPER.dt
     """delta [s], the sampling interval delta_mpc (Section 4: 0.1 s); T must be a multiple of it."""
     Q: tuple | None = None
     """Diagonal of Q (12a), one weight per link, tail first. None: (13a), (1, ..., 1, 15)."""
@@ -130,17 +131,17 @@ class MPCSettings:
     """Diagonal of the terminal weight F (12b), one per link. None: (13b), (1, ..., 1, 15)."""
     R: tuple | None = None
     """Diagonal of R (12a), N + 2 entries. None: (13c) read as diag(0.01 I_2, 30 pi/180 I_N)."""
-    w_N: float = 1.0
+    w_N: float = PAPER.w_N
     """w_N, the weight of the head-velocity term (13a)."""
-    k: float = 2.7
+    k: float = PAPER.k
     """k, the guidance gain of (9) (Section 4: 2.7)."""
-    h: int = -1
+    h: int = PAPER.h
     """h = +-1, the direction of travel in (9); -1 travels y - sin x towards +x."""
-    joint_limit: float = math.radians(25.0)
+    joint_limit: float = PAPER.joint_limit
     """phi_max [rad], the joint-angle limit of (11c) (Section 4: 25 deg)."""
-    angular_rate_limit: float = math.radians(40.0)
+    angular_rate_limit: float = PAPER.angular_rate_limit
     """[rad/s], the limit on each link-angle rate in (11d) (Section 4: 40 deg/s)."""
-    linear_rate_limit: float = 1.0
+    linear_rate_limit: float = PAPER.linear_rate_limit
     """[m/s], the limit on each of u_px, u_py in (11d) (Section 4: 1 m/s each)."""
     solver_options: SolverOptions = field(default_factory=SolverOptions)
     """The back-ends' numerical settings (tolerance, iteration limits, warm-start barrier):
@@ -159,8 +160,7 @@ class MPCSettings:
         set_("dt", dt)
         set_("Q", self._weights("Q", self.Q, n, _paper_weights(n)))
         set_("F", self._weights("F", self.F, n, _paper_weights(n)))
-        default_R = (0.01, 0.01) + (30.0 * math.pi / 180.0,) * n
-        set_("R", self._weights("R", self.R, n + 2, default_R))
+        set_("R", self._weights("R", self.R, n + 2, PAPER.input_weights(n)))
         set_("w_N", check_real("w_N", self.w_N, nonnegative=True, maximum=MAX_WEIGHT))
         set_("k", check_real("k", self.k, positive=True))
         if isinstance(self.h, bool) or self.h not in (1, -1):
@@ -481,8 +481,9 @@ class ShapeMPC:
     (True, (5, 8), (6, 8))
     """
 
-    def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
-                 horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,
+    def __init__(self, path: Path, n_links: int = PAPER.n_links,
+                 half_length: float = PAPER.half_length, horizon: float = PAPER.horizon,
+                 dt: float = PAPER.dt, solver: str = DEFAULT_SOLVER,
                  jit: bool | None = None, obstacles=(), obstacle_margin: float = OBSTACLE_MARGIN,
                  link_weights: str = "paper", obstacle_sigmas: float = OBSTACLE_SIGMAS,
                  obstacle_subdivisions: int = OBSTACLE_SUBDIVISIONS, limits=None, **settings):

@@ -67,6 +67,7 @@ from ._validation import (
 )
 from .kinematics import k_matrix, link_ends, n_links_of
 from .limits import active_limits, using
+from .paper import PAPER
 
 __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS",
            "TRAVEL_SMOOTHING", "MOTION_TOLERANCE", "MOTION_PIECES", "MAX_SUBDIVISIONS",
@@ -77,7 +78,7 @@ __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS"
            "check_start_clear", "load_obstacles", "obstacles_from_json"]
 
 
-OBSTACLE_MARGIN = 0.05
+OBSTACLE_MARGIN = PAPER.obstacle_margin
 """[m] the clearance the shape MPC keeps from every obstacle by default (ours: the paper has no
 obstacles): small against a link (2 l = 0.4 m), large against the solver's tolerance."""
 

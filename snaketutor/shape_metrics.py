@@ -45,6 +45,7 @@ from ._validation import (
     is_symbolic,
 )
 from .kinematics import link_ends, link_positions, n_links_of
+from .paper import PAPER
 from .paths import check_path, distance_to_path
 
 __all__ = [
@@ -511,7 +512,8 @@ def _project_to_path(path, point, steps=50):
     return xi
 
 
-def chord_configuration(path, start, n_links: int, l: float, *, h: int = -1, scan: int = 721):
+def chord_configuration(path, start, n_links: int, l: float, *, h: int = PAPER.h,
+                        scan: int = 721):
     """The configuration whose joints and both ends all lie on the path: every link a chord.
 
     Starting from the path point nearest-ish to ``start`` (Newton steps onto ``Phi = 0``) as the

@@ -42,6 +42,7 @@ from ..estimators import KnownCurrent
 from ..kinematics import relative_angles
 from ..loop import ClosedLoop, run_lockstep
 from ..mpc import ShapeMPC
+from ..paper import PAPER
 from ..paths import Path, check_path
 from ..plants import KinematicPlant
 from ..scenario import PAPER_CURRENT, paper_initial_state, paper_path
@@ -197,7 +198,8 @@ def compare_controllers(controllers, *, steps: int, current=PAPER_CURRENT, q0=No
             for (label, c, build), smp, f0 in zip(controllers, samples, before, strict=True)]
 
 
-def compare_backends(variants, *, steps: int = 20, horizon: float = 2.0, dt: float = 0.1,
+def compare_backends(variants, *, steps: int = 20, horizon: float = PAPER.horizon,
+                     dt: float = PAPER.dt,
                      current=PAPER_CURRENT, q0=None, path: Path | None = None,
                      progress=None) -> list[dict]:
     """Closed loops of several back-ends on the same problem, advancing in lock-step.
@@ -311,7 +313,7 @@ class HorizonSweep:
         return (np.array([r["horizon"] for r in rows]), np.array([r[key] for r in rows]))
 
 
-def horizon_sweep(solvers=SWEEP_SOLVERS, horizons=SWEEP_HORIZONS, *, dt: float = 0.1,
+def horizon_sweep(solvers=SWEEP_SOLVERS, horizons=SWEEP_HORIZONS, *, dt: float = PAPER.dt,
                   steps: int = 25, current=PAPER_CURRENT, progress=None) -> HorizonSweep:
     """Solve time against the horizon for several back-ends: the paper's Table 1 column.
 

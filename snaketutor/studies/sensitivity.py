@@ -31,6 +31,7 @@ from .._validation import (
     whole_multiple,
 )
 from ..mpc import MPCSettings, ShapeMPC
+from ..paper import PAPER
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import SimulationResult, simulate
 from .readings import error_definitions, window
@@ -164,7 +165,7 @@ def _variant(name: str, value) -> Variant:
 
 def sensitivity(progress=None, *, duration: float = PAPER_DURATION, durations=(10.0, 20.0, 30.0),
                 variants=SENSITIVITY_VARIANTS, transient: float = 5.0,
-                horizon: float = 2.0) -> SensitivityStudy:
+                horizon: float = PAPER.horizon) -> SensitivityStudy:
     """The closed loop with the paper's unstated or ambiguous choices varied one at a time.
 
     The baseline is our Table 1 "Known current" case (T = 2 s, l = 0.2 m, N = 6). It is run
@@ -334,7 +335,7 @@ def _plain(value):
 
 
 def current_penalty(progress=None, *, variants=PENALTY_VARIANTS, duration: float = PAPER_DURATION,
-                    horizon: float = 2.0, reuse=()) -> list[PenaltyRow]:
+                    horizon: float = PAPER.horizon, reuse=()) -> list[PenaltyRow]:
     """The unknown current's penalty (Table 1's last row over its "Known current") for
     settings that fit the body more or less tightly.
 
