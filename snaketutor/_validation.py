@@ -7,6 +7,7 @@ from deep inside numpy or a CasADi traceback.
 
 from __future__ import annotations
 
+import functools
 import inspect
 import numbers
 import warnings
@@ -20,6 +21,31 @@ SYMBOLIC_TYPES = (ca.SX, ca.MX)
 
 BOOLS = (bool, np.bool_)
 """Booleans: never accepted where a number is asked for (True is not 1 m/s)."""
+
+
+def renamed(**old_names: str):
+    """Keep renamed keywords working for one release: ``@renamed(l="half_length")``.
+
+    The decorated function accepts ``l=`` as ``half_length=``, with a ``DeprecationWarning``
+    that names both; giving both is a ``TypeError``. Positional calls are not affected. The
+    signature and the docstring are the function's own (``functools.wraps``).
+    """
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            if kwargs:
+                for old, new in old_names.items():
+                    if old in kwargs:
+                        if new in kwargs:
+                            raise TypeError(f"{func.__name__}() got both {old}= and {new}=: "
+                                            f"{old} is the old name of {new}")
+                        warnings.warn(f"{func.__qualname__}: the keyword {old}= is now "
+                                      f"{new}= (the old name is kept for one release)",
+                                      DeprecationWarning, stacklevel=2)
+                        kwargs[new] = kwargs.pop(old)
+            return func(*args, **kwargs)
+        return wrapper
+    return decorate
 
 
 def _beyond(value, maximum) -> str:

@@ -2,7 +2,9 @@
 
 The configuration is ``q = (p_x, p_y, theta_1, ..., theta_N)`` ((2) in the paper): the centre
 of mass ``p`` and the absolute link angles, links indexed from the tail (1) to the head (N).
-``l`` is HALF the length of a link (Liljebaeck et al.'s convention), so a link is ``2 l`` long.
+``l`` is HALF the length of a link (Liljebaeck et al.'s convention), so a link is ``2 l`` long;
+the functions take it as ``half_length`` and the number of links ``N`` as ``n_links`` (the
+formulas keep the paper's symbols ``l`` and ``N``).
 
 Every function takes numpy arrays (with any leading batch axes: ``q`` of shape ``(..., N+2)``)
 and CasADi ``SX``/``MX`` column vectors alike, through the same code, so the simulator, the
@@ -27,6 +29,7 @@ from ._validation import (
     check_length,
     check_text,
     is_symbolic,
+    renamed,
     symbolic_length,
 )
 
@@ -44,15 +47,16 @@ __all__ = [
 ]
 
 
-def addition_matrix(n: int) -> np.ndarray:
+@renamed(n="n_links")
+def addition_matrix(n_links: int) -> np.ndarray:
     """The addition matrix ``A`` of (1) in the paper.
 
     ``A @ v`` is the vector of sums of adjacent entries, ``(v_1 + v_2, ..., v_{n-1} + v_n)``.
 
     Parameters
     ----------
-    n : int
-        Number of links, ``n >= 2``.
+    n_links : int
+        Number of links n, ``n >= 2``.
 
     Returns
     -------
@@ -61,7 +65,7 @@ def addition_matrix(n: int) -> np.ndarray:
     Raises
     ------
     TypeError, ValueError
-        If ``n`` is not an integer ``>= 2``.
+        If ``n_links`` is not an integer ``>= 2``.
 
     References
     ----------
@@ -73,11 +77,12 @@ def addition_matrix(n: int) -> np.ndarray:
     array([[1., 1., 0.],
            [0., 1., 1.]])
     """
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     return np.eye(n - 1, n) + np.eye(n - 1, n, k=1)
 
 
-def difference_matrix(n: int) -> np.ndarray:
+@renamed(n="n_links")
+def difference_matrix(n_links: int) -> np.ndarray:
     """The difference matrix ``D`` of (1) in the paper.
 
     ``D @ v`` is ``(v_1 - v_2, ..., v_{n-1} - v_n)``; for the link angles it gives the joint
@@ -85,8 +90,8 @@ def difference_matrix(n: int) -> np.ndarray:
 
     Parameters
     ----------
-    n : int
-        Number of links, ``n >= 2``.
+    n_links : int
+        Number of links n, ``n >= 2``.
 
     Returns
     -------
@@ -102,7 +107,7 @@ def difference_matrix(n: int) -> np.ndarray:
     array([[ 1., -1.,  0.],
            [ 0.,  1., -1.]])
     """
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     return np.eye(n - 1, n) - np.eye(n - 1, n, k=1)
 
 
@@ -115,7 +120,8 @@ def _k_matrix_cached(n: int) -> np.ndarray:
     return K
 
 
-def k_matrix(n: int) -> np.ndarray:
+@renamed(n="n_links")
+def k_matrix(n_links: int) -> np.ndarray:
     """The matrix ``K = A^T (D D^T)^{-1} D`` of the forward kinematics (4).
 
     ``-l K^T cos(theta)`` is the vector of the link centres' x-coordinates relative to the
@@ -123,8 +129,8 @@ def k_matrix(n: int) -> np.ndarray:
 
     Parameters
     ----------
-    n : int
-        Number of links, ``n >= 2``.
+    n_links : int
+        Number of links n, ``n >= 2``.
 
     Returns
     -------
@@ -141,7 +147,7 @@ def k_matrix(n: int) -> np.ndarray:
     array([[ 0.5, -0.5],
            [ 0.5, -0.5]])
     """
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     return _k_matrix_cached(n).copy()
 
 
@@ -224,7 +230,8 @@ def relative_angles(theta):
     return theta[..., :-1] - theta[..., 1:]
 
 
-def link_positions(q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def link_positions(q, half_length, n_links: int | None = None):
     """Positions of the link centres, (4) in the paper.
 
     ``X = -l K^T cos(theta) + e p_x``, ``Y = -l K^T sin(theta) + e p_y``.
@@ -233,8 +240,8 @@ def link_positions(q, l, n_links: int | None = None):
     ----------
     q : array_like, shape (..., N+2), or CasADi SX/MX vector of length N+2
         Configuration ``(p_x, p_y, theta_1, ..., theta_N)`` [m, m, rad...].
-    l : float
-        Half the length of one link [m], ``l > 0``.
+    half_length : float
+        l [m], half the length of one link, ``l > 0``.
     n_links : int, optional
         If given, ``q`` must have length ``n_links + 2``.
 
@@ -246,7 +253,7 @@ def link_positions(q, l, n_links: int | None = None):
     Raises
     ------
     ValueError, TypeError
-        For ``l <= 0``, fewer than two links, a wrong length or non-finite values.
+        For ``half_length <= 0``, fewer than two links, a wrong length or non-finite values.
 
     References
     ----------
@@ -256,11 +263,11 @@ def link_positions(q, l, n_links: int | None = None):
     --------
     A straight robot along x: the centres are spaced by ``2 l`` around ``p``.
 
-    >>> X, Y = link_positions([0.0, 0.0, 0.0, 0.0, 0.0], l=0.5)
+    >>> X, Y = link_positions([0.0, 0.0, 0.0, 0.0, 0.0], half_length=0.5)
     >>> X.round(12), Y.round(12)
     (array([-1.,  0.,  1.]), array([0., 0., 0.]))
     """
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     px, py, theta, symbolic = _split(q, "q", n_links)
     n = n_links_of(q if not isinstance(q, ca.DM) else np.asarray(q).ravel())
     K = _k_matrix_cached(n)
@@ -275,7 +282,8 @@ def link_positions(q, l, n_links: int | None = None):
     return X, Y
 
 
-def link_velocities(q, qdot, l, n_links: int | None = None):
+@renamed(l="half_length")
+def link_velocities(q, qdot, half_length, n_links: int | None = None):
     """Linear velocities of the link centres, (5) in the paper.
 
     ``Xdot = l K^T S(theta) thetadot + e pdot_x``, ``Ydot = -l K^T C(theta) thetadot + e pdot_y``,
@@ -287,8 +295,8 @@ def link_velocities(q, qdot, l, n_links: int | None = None):
         Configuration ``(p_x, p_y, theta_1..theta_N)``.
     qdot : array_like, shape (..., N+2), or CasADi vector
         Configuration velocity ``(pdot_x, pdot_y, thetadot_1..thetadot_N)`` [m/s, rad/s].
-    l : float
-        Half the length of one link [m], ``l > 0``.
+    half_length : float
+        l [m], half the length of one link, ``l > 0``.
     n_links : int, optional
         If given, ``q`` and ``qdot`` must have length ``n_links + 2``.
 
@@ -305,11 +313,11 @@ def link_velocities(q, qdot, l, n_links: int | None = None):
     --------
     Turning a straight two-link robot about its centre of mass at 1 rad/s:
 
-    >>> Xd, Yd = link_velocities([0, 0, 0, 0], [0, 0, 1.0, 1.0], l=0.5)
+    >>> Xd, Yd = link_velocities([0, 0, 0, 0], [0, 0, 1.0, 1.0], half_length=0.5)
     >>> Xd.round(12), Yd.round(12)
     (array([0., 0.]), array([-0.5,  0.5]))
     """
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     px, py, theta, sym_q = _split(q, "q", n_links)
     n = theta.shape[0] if sym_q else theta.shape[-1]
     dpx, dpy, dtheta, sym_qd = _split(qdot, "qdot", None)
@@ -348,7 +356,8 @@ def link_velocities(q, qdot, l, n_links: int | None = None):
     return Xd, Yd
 
 
-def link_ends(q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def link_ends(q, half_length, n_links: int | None = None):
     """Tail-side and head-side end points of every link, for drawing and for Remark 1.
 
     Link ``i`` runs from ``(X_i - l cos theta_i, Y_i - l sin theta_i)`` to
@@ -361,35 +370,38 @@ def link_ends(q, l, n_links: int | None = None):
 
     Examples
     --------
-    >>> (Xt, Yt), (Xh, Yh) = link_ends([0, 0, 0, 0], l=0.5)
+    >>> (Xt, Yt), (Xh, Yh) = link_ends([0, 0, 0, 0], half_length=0.5)
     >>> Xt.round(12), Xh.round(12)
     (array([-1.,  0.]), array([0., 1.]))
     """
+    l = check_length("half_length", half_length)
     X, Y = link_positions(q, l, n_links)
     _, _, theta, symbolic = _split(q, "q", n_links)
     cos, sin = (ca.cos, ca.sin) if symbolic else (np.cos, np.sin)
     return (X - l * cos(theta), Y - l * sin(theta)), (X + l * cos(theta), Y + l * sin(theta))
 
 
-def head_position(q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def head_position(q, half_length, n_links: int | None = None):
     """Position ``p_N = (X_N, Y_N)`` of the head link's centre (last entries of (4)).
 
     Returns
     -------
     x, y : floats or ndarrays of the batch shape, or CasADi scalars
     """
-    X, Y = link_positions(q, l, n_links)
+    X, Y = link_positions(q, half_length, n_links)
     if is_symbolic(X):
         return X[-1], Y[-1]
     return X[..., -1], Y[..., -1]
 
 
-def head_velocity(q, qdot, l, n_links: int | None = None):
+@renamed(l="half_length")
+def head_velocity(q, qdot, half_length, n_links: int | None = None):
     """Velocity ``pdot_N = (Xdot_N, Ydot_N)`` of the head link (last entries of (5)).
 
     The MPC's head-velocity term in (12a) compares this with the guidance vector (9).
     """
-    Xd, Yd = link_velocities(q, qdot, l, n_links)
+    Xd, Yd = link_velocities(q, qdot, half_length, n_links)
     if is_symbolic(Xd):
         return Xd[-1], Yd[-1]
     return Xd[..., -1], Yd[..., -1]

@@ -59,8 +59,9 @@ class Limits:
     """
 
     max_links: int = 20
-    """N, the number of links of an MPC, a plant, a dynamic model or a derivation (also ``n``
-    of :func:`snaketutor.kinematics.k_matrix` and the symbolic derivations). The paper has 6.
+    """N, the number of links of an MPC, a plant, a dynamic model or a derivation (also
+    ``n_links`` of :func:`snaketutor.kinematics.k_matrix` and the symbolic derivations). The
+    paper has 6.
     At 20 links and 20 horizon steps ``ShapeMPC`` builds in about 4 s and one warm solve takes
     about 0.05 s; at 50 links the build took 66 s and 1.3 GB."""
 

@@ -30,6 +30,8 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from ._validation import as_finite_array, check_length, check_links, check_real, check_sequence
+
 __all__ = ["PaperValues", "PAPER"]
 
 
@@ -111,20 +113,44 @@ class PaperValues:
     obstacle_margin: float = _ours("the clearance kept from an obstacle (beyond the paper)",
                                    0.05)
 
+    def __post_init__(self):
+        """A variant (``dataclasses.replace(PAPER, horizon=1.0)``) is checked field by field."""
+        check_links("n_links", self.n_links)
+        check_length("half_length", self.half_length)
+        for name in ("horizon", "dt", "head_weight", "k", "joint_limit", "angular_rate_limit",
+                     "linear_rate_limit", "duration"):
+            check_real(name, getattr(self, name), positive=True)
+        for name in ("body_weight", "w_N", "R_linear", "R_angular", "stochastic_std",
+                     "process_std", "obstacle_margin"):
+            check_real(name, getattr(self, name), nonnegative=True)
+        if isinstance(self.h, bool) or self.h not in (1, -1):
+            raise ValueError(f"h must be +1 or -1 (the direction of travel in (9)), "
+                             f"got {self.h!r}")
+        for name in ("current", "start"):
+            pair = as_finite_array(name, getattr(self, name))
+            if pair.shape != (2,):
+                raise ValueError(f"{name} must be a pair (x, y), got shape {pair.shape}")
+            object.__setattr__(self, name, tuple(float(v) for v in pair))
+        times = check_sequence("snapshot_times", self.snapshot_times,
+                               lambda n, v: check_real(n, v, nonnegative=True), item="time")
+        object.__setattr__(self, "snapshot_times", tuple(times))
+
     def link_weights(self, n_links: int) -> tuple[float, ...]:
         """The diagonal of Q and F, (13a)/(13b): the body weight for the N - 1 body links and
         the head weight for the head (the last link)."""
+        n_links = check_links("n_links", n_links)
         return (self.body_weight,) * (n_links - 1) + (self.head_weight,)
 
     def input_weights(self, n_links: int) -> tuple[float, ...]:
         """The diagonal of R, (13c): ``(0.01, 0.01)`` for the position rates, then
         ``30 pi / 180`` for each of the N link-angle rates."""
+        n_links = check_links("n_links", n_links)
         return (self.R_linear, self.R_linear) + (self.R_angular,) * n_links
 
     def provenance(self, name: str) -> str:
         """Where the field ``name``'s value comes from: ``"paper: ..."`` or ``"ours: ..."``."""
         fields = {f.name: f for f in dataclasses.fields(self)}
-        if name not in fields:
+        if not isinstance(name, str) or name not in fields:
             raise ValueError(f"name must be a field of PaperValues ({', '.join(fields)}), "
                              f"got {name!r}")
         return fields[name].metadata["source"]

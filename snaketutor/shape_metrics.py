@@ -18,8 +18,8 @@ configurations, so the book can compare them:
 - :func:`chord_configuration` -- the configuration whose joints all lie on the path (every
   link a chord of it): zero end errors, a reference "fitted" shape.
 
-Configurations are ``q = (p_x, p_y, theta_1..theta_N)`` ((2)), tail link first, ``l`` is half a
-link's length (:mod:`snaketutor.kinematics`).
+Configurations are ``q = (p_x, p_y, theta_1..theta_N)`` ((2)), tail link first, ``l`` (the
+keyword ``half_length``) is half a link's length (:mod:`snaketutor.kinematics`).
 
 References
 ----------
@@ -43,6 +43,7 @@ from ._validation import (
     check_resolution,
     holds_bool,
     is_symbolic,
+    renamed,
 )
 from .kinematics import link_ends, link_positions, n_links_of
 from .paper import PAPER
@@ -107,7 +108,8 @@ def _check_window(window):
 # Closed-form metrics: numpy and CasADi
 # --------------------------------------------------------------------------------------------
 
-def link_errors(path, q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def link_errors(path, q, half_length, n_links: int | None = None):
     """The link errors ``e_p``: the potential at the link centres, (8a) with (4) in the paper.
 
     ``e_{p,i} = Phi(X_i, Y_i)`` with ``X = -l K^T cos(theta) + e p_x`` and
@@ -120,8 +122,8 @@ def link_errors(path, q, l, n_links: int | None = None):
         The path, the zero level set of ``Phi`` (6).
     q : array_like, shape (..., N+2), or CasADi SX/MX vector of length N+2
         Configuration(s) ``(p_x, p_y, theta_1..theta_N)`` [m, m, rad...].
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     n_links : int, optional
         If given, ``q`` must have length ``n_links + 2``.
 
@@ -146,16 +148,17 @@ def link_errors(path, q, l, n_links: int | None = None):
     A straight robot lying 0.1 m above the x-axis (the line ``Phi = y``):
 
     >>> from snaketutor.paths import Line
-    >>> link_errors(Line(0.0), [0.0, 0.1, 0.0, 0.0, 0.0], l=0.2).round(12)
+    >>> link_errors(Line(0.0), [0.0, 0.1, 0.0, 0.0, 0.0], half_length=0.2).round(12)
     array([0.1, 0.1, 0.1])
     """
     check_path(path)
     q = _check_q(q, n_links)
-    X, Y = link_positions(q, l, n_links)          # (4)
+    X, Y = link_positions(q, half_length, n_links)          # (4)
     return path.phi(X, Y)                          # (8a) at every link centre
 
 
-def link_end_errors(path, q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def link_end_errors(path, q, half_length, n_links: int | None = None):
     """The potential at both ends of every link, Remark 1's first alternative to ``e_p``.
 
     Link ``i`` runs from ``(X_i - l cos theta_i, Y_i - l sin theta_i)`` (its tail-side end) to
@@ -168,8 +171,8 @@ def link_end_errors(path, q, l, n_links: int | None = None):
     path : snaketutor.paths.Path
     q : array_like, shape (..., N+2), or CasADi SX/MX vector of length N+2
         Configuration(s) [m, m, rad...].
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     n_links : int, optional
         If given, ``q`` must have length ``n_links + 2``.
 
@@ -189,17 +192,18 @@ def link_end_errors(path, q, l, n_links: int | None = None):
 
     >>> import numpy as np
     >>> from snaketutor.paths import Line
-    >>> tail, head = link_end_errors(Line(0.0), [0.0, 0.0, 0.1, 0.1], l=0.5)
+    >>> tail, head = link_end_errors(Line(0.0), [0.0, 0.0, 0.1, 0.1], half_length=0.5)
     >>> np.allclose(tail, [-np.sin(0.1), 0.0]), np.allclose(head, [0.0, np.sin(0.1)])
     (True, True)
     """
     check_path(path)
     q = _check_q(q, n_links)
-    (xt, yt), (xh, yh) = link_ends(q, l, n_links)
+    (xt, yt), (xh, yh) = link_ends(q, half_length, n_links)
     return path.phi(xt, yt), path.phi(xh, yh)
 
 
-def normalized_link_errors(path, q, l, n_links: int | None = None):
+@renamed(l="half_length")
+def normalized_link_errors(path, q, half_length, n_links: int | None = None):
     """``Phi / ||grad Phi||`` at the link centres: the first-order signed distance to the path.
 
     Near the path, ``Phi(xi) ~ grad Phi^T (xi - xi*)`` for the nearest path point ``xi*``, so
@@ -213,8 +217,8 @@ def normalized_link_errors(path, q, l, n_links: int | None = None):
     path : snaketutor.paths.Path
         Its gradient (7) must not vanish at the link centres.
     q : array_like, shape (..., N+2), or CasADi SX/MX vector of length N+2
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     n_links : int, optional
 
     Returns
@@ -237,12 +241,12 @@ def normalized_link_errors(path, q, l, n_links: int | None = None):
     instead of the distances 0.9 and 1.1.
 
     >>> from snaketutor.paths import Circle
-    >>> normalized_link_errors(Circle(1.0), [2.0, 0.0, 0.0, 0.0], l=0.1).round(4)
+    >>> normalized_link_errors(Circle(1.0), [2.0, 0.0, 0.0, 0.0], half_length=0.1).round(4)
     array([0.6868, 0.8119])
     """
     check_path(path)
     q = _check_q(q, n_links)
-    X, Y = link_positions(q, l, n_links)
+    X, Y = link_positions(q, half_length, n_links)
     phi, gx, gy = path.phi_and_grad(X, Y)
     if is_symbolic(phi):
         return phi / ca.sqrt(gx * gx + gy * gy)
@@ -294,7 +298,8 @@ def _check_resolution(resolution):
     return check_resolution("resolution", int(resolution), minimum=10)
 
 
-def link_distances(path, q, l, n_links: int | None = None, *, window=None,
+@renamed(l="half_length")
+def link_distances(path, q, half_length, n_links: int | None = None, *, window=None,
                    resolution: int = 400):
     """The exact signed distance of every link centre from the path, computed numerically.
 
@@ -309,8 +314,8 @@ def link_distances(path, q, l, n_links: int | None = None, *, window=None,
     path : snaketutor.paths.Path
     q : array_like, shape (..., N+2)
         Configuration(s) [m, m, rad...] (numpy only).
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     n_links : int, optional
     window : (x_min, x_max, y_min, y_max) or None
         Where to look for the path [m]. None: around the robot, grown until the result is
@@ -339,14 +344,14 @@ def link_distances(path, q, l, n_links: int | None = None, *, window=None,
     ``r = 1.9`` and ``2.1``:
 
     >>> from snaketutor.paths import Circle
-    >>> link_distances(Circle(1.0), [2.0, 0.0, 0.0, 0.0], l=0.1).round(12)
+    >>> link_distances(Circle(1.0), [2.0, 0.0, 0.0, 0.0], half_length=0.1).round(12)
     array([0.9, 1.1])
     """
     check_path(path)
     q = _check_q(q, n_links, numeric_only=True)
     window = _check_window(window)
     resolution = _check_resolution(resolution)
-    X, Y = link_positions(q, l, n_links)
+    X, Y = link_positions(q, half_length, n_links)
     d = _distances(path, X.ravel(), Y.ravel(), window, resolution).reshape(X.shape)
     return np.sign(path.phi(X, Y)) * d
 
@@ -380,7 +385,9 @@ def _crossings(path, xt, yt, ux, uy, l, scan):
     return [np.sort(np.asarray(r, dtype=float)) for r in roots]
 
 
-def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, scan: int = 65,
+@renamed(l="half_length")
+def link_areas(path, q, half_length, n_links: int | None = None, *, samples: int = 16,
+               scan: int = 65,
                window=None, resolution: int = 400):
     """For every link, the area between the link and the path, Remark 1's second alternative.
 
@@ -398,8 +405,8 @@ def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, sca
     path : snaketutor.paths.Path
     q : array_like, shape (..., N+2)
         Configuration(s) [m, m, rad...] (numpy only: the area has no closed form in ``q``).
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     n_links : int, optional
     samples : int, default 16
         Gauss-Legendre nodes per smooth piece of a link, ``>= 1``.
@@ -448,12 +455,12 @@ def link_areas(path, q, l, n_links: int | None = None, *, samples: int = 16, sca
     >>> import numpy as np
     >>> from snaketutor.paths import Line
     >>> q = [0.0, 0.0, np.pi / 6, np.pi / 6]
-    >>> link_areas(Line(0.0), q, l=0.5).round(12)
+    >>> link_areas(Line(0.0), q, half_length=0.5).round(12)
     array([0.25, 0.25])
     """
     check_path(path)
     q = _check_q(q, n_links, numeric_only=True)
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     samples = check_int("samples", samples, minimum=1)
     scan = check_int("scan", scan, minimum=2)
     check_limit("max_grid_points", "scan", samples * scan, what="samples x scan points")
@@ -512,7 +519,8 @@ def _project_to_path(path, point, steps=50):
     return xi
 
 
-def chord_configuration(path, start, n_links: int, l: float, *, h: int = PAPER.h,
+@renamed(l="half_length")
+def chord_configuration(path, start, n_links: int, half_length: float, *, h: int = PAPER.h,
                         scan: int = 721):
     """The configuration whose joints and both ends all lie on the path: every link a chord.
 
@@ -534,8 +542,8 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = PAPER.h
         A point at (or near) the path where the tail end goes [m].
     n_links : int
         N, ``>= 2``.
-    l : float
-        Half the length of one link [m], ``> 0``.
+    half_length : float
+        l [m], half the length of one link, ``> 0``.
     h : {1, -1}, default -1
         Direction along the path from the tail to the head, as in (9) (``-1`` is ``+x`` on the
         paper's sinusoid).
@@ -567,7 +575,7 @@ def chord_configuration(path, start, n_links: int, l: float, *, h: int = PAPER.h
     """
     check_path(path)
     n = check_chain("n_links", n_links)
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     start = as_finite_array("start", start)
     if start.shape != (2,):
         raise ValueError(f"start must be a point (x, y) in metres, got shape {start.shape}")

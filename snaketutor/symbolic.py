@@ -14,11 +14,12 @@ References
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import sympy as sp
 
-from ._validation import check_chain, check_links
+from ._validation import check_chain, check_links, renamed
 
 __all__ = [
     "addition_matrix_sym",
@@ -36,19 +37,22 @@ __all__ = [
 ]
 
 
-def addition_matrix_sym(n: int) -> sp.Matrix:
+@renamed(n="n_links")
+def addition_matrix_sym(n_links: int) -> sp.Matrix:
     """Exact addition matrix ``A`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j in (i, i + 1) else 0)
 
 
-def difference_matrix_sym(n: int) -> sp.Matrix:
+@renamed(n="n_links")
+def difference_matrix_sym(n_links: int) -> sp.Matrix:
     """Exact difference matrix ``D`` of (1), an ``(n-1) x n`` sympy Matrix."""
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     return sp.Matrix(n - 1, n, lambda i, j: 1 if j == i else (-1 if j == i + 1 else 0))
 
 
-def k_matrix_sym(n: int) -> sp.Matrix:
+@renamed(n="n_links")
+def k_matrix_sym(n_links: int) -> sp.Matrix:
     """Exact ``K = A^T (D D^T)^{-1} D`` (below (4) in the paper), with rational entries.
 
     Examples
@@ -59,17 +63,18 @@ def k_matrix_sym(n: int) -> sp.Matrix:
     [  1,    0,   -1],
     [1/3,  1/3, -2/3]])
     """
-    A = addition_matrix_sym(n)
-    D = difference_matrix_sym(n)
+    A = addition_matrix_sym(n_links)
+    D = difference_matrix_sym(n_links)
     return A.T * (D * D.T).inv() * D
 
 
-def kinematic_symbols(n: int):
+@renamed(n="n_links")
+def kinematic_symbols(n_links: int):
     """The symbols of an ``n``-link robot: ``(p_x, p_y, l, theta)`` with ``theta`` an n-vector.
 
     ``l`` is positive (half a link's length); the angles are real.
     """
-    n = check_chain("n", n)
+    n = check_chain("n_links", n_links)
     px, py = sp.symbols("p_x p_y", real=True)
     l = sp.Symbol("l", positive=True)
     theta = sp.Matrix(sp.symbols(f"theta_1:{n + 1}", real=True))
@@ -82,8 +87,8 @@ class ForwardKinematicsDerivation:
 
     Attributes
     ----------
-    n : int
-        Number of links.
+    n_links : int
+        n, the number of links (``n`` is its old name, kept for one release).
     symbols : tuple
         ``(p_x, p_y, l, theta)``.
     unknowns_x, unknowns_y : sympy.Matrix
@@ -98,7 +103,7 @@ class ForwardKinematicsDerivation:
         ``-l K^T sin(theta) + e p_y``.
     """
 
-    n: int
+    n_links: int
     symbols: tuple
     unknowns_x: sp.Matrix
     unknowns_y: sp.Matrix
@@ -108,6 +113,13 @@ class ForwardKinematicsDerivation:
     Y: sp.Matrix
     X_paper: sp.Matrix
     Y_paper: sp.Matrix
+
+    @property
+    def n(self) -> int:
+        """The old name of :attr:`n_links` (kept for one release)."""
+        warnings.warn(f"{type(self).__name__}.n is now {type(self).__name__}.n_links (the "
+                      f"old name is kept for one release)", DeprecationWarning, stacklevel=2)
+        return self.n_links
 
     def residual(self) -> tuple[sp.Matrix, sp.Matrix]:
         """``(X - X_paper, Y - Y_paper)``, simplified; both zero when (4) is right."""
@@ -119,7 +131,8 @@ class ForwardKinematicsDerivation:
         return rx.is_zero_matrix is True and ry.is_zero_matrix is True
 
 
-def derive_forward_kinematics(n: int) -> ForwardKinematicsDerivation:
+@renamed(n="n_links")
+def derive_forward_kinematics(n_links: int) -> ForwardKinematicsDerivation:
     """Solve the joint constraints and the centre-of-mass definition for the link centres.
 
     Link ``i`` has centre ``(X_i, Y_i)``, angle ``theta_i`` and half length ``l``; its head-side
@@ -134,7 +147,7 @@ def derive_forward_kinematics(n: int) -> ForwardKinematicsDerivation:
     >>> d.matches_paper()
     True
     """
-    n = check_links("n", n)
+    n = check_links("n_links", n_links)
     px, py, l, theta = kinematic_symbols(n)
     A, D = addition_matrix_sym(n), difference_matrix_sym(n)
     K = k_matrix_sym(n)
@@ -172,7 +185,8 @@ class VelocityDerivation:
 
     Attributes
     ----------
-    n : int
+    n_links : int
+        n, the number of links (``n`` is its old name, kept for one release).
     t : sympy.Symbol
         Time.
     q_of_t : sympy.Matrix
@@ -184,13 +198,20 @@ class VelocityDerivation:
         ``-l K^T C(theta) thetadot + e pdot_y``.
     """
 
-    n: int
+    n_links: int
     t: sp.Symbol
     q_of_t: sp.Matrix
     Xdot: sp.Matrix
     Ydot: sp.Matrix
     Xdot_paper: sp.Matrix
     Ydot_paper: sp.Matrix
+
+    @property
+    def n(self) -> int:
+        """The old name of :attr:`n_links` (kept for one release)."""
+        warnings.warn(f"{type(self).__name__}.n is now {type(self).__name__}.n_links (the "
+                      f"old name is kept for one release)", DeprecationWarning, stacklevel=2)
+        return self.n_links
 
     def matches_paper(self) -> bool:
         """True when ``d/dt`` of (4) equals (5) identically."""
@@ -199,7 +220,8 @@ class VelocityDerivation:
         return rx.is_zero_matrix is True and ry.is_zero_matrix is True
 
 
-def derive_link_velocities(n: int) -> VelocityDerivation:
+@renamed(n="n_links")
+def derive_link_velocities(n_links: int) -> VelocityDerivation:
     """Differentiate (4) with respect to time and return it beside (5).
 
     Examples
@@ -207,7 +229,7 @@ def derive_link_velocities(n: int) -> VelocityDerivation:
     >>> derive_link_velocities(3).matches_paper()
     True
     """
-    n = check_links("n", n)
+    n = check_links("n_links", n_links)
     t = sp.Symbol("t", real=True)
     l = sp.Symbol("l", positive=True)
     px = sp.Function("p_x", real=True)(t)
@@ -344,7 +366,8 @@ class DynamicsDerivation:
 
     Attributes
     ----------
-    n : int
+    n_links : int
+        n, the number of links (``n`` is its old name, kept for one release).
     q, qdot, qddot : sympy.Matrix
         ``(p_x, p_y, theta_1..theta_n)`` and their rates, as plain symbols.
     params : tuple of sympy.Symbol
@@ -360,7 +383,7 @@ class DynamicsDerivation:
         generalised forces).
     """
 
-    n: int
+    n_links: int
     q: sp.Matrix
     qdot: sp.Matrix
     qddot: sp.Matrix
@@ -371,6 +394,13 @@ class DynamicsDerivation:
     M: sp.Matrix
     lhs: sp.Matrix
 
+    @property
+    def n(self) -> int:
+        """The old name of :attr:`n_links` (kept for one release)."""
+        warnings.warn(f"{type(self).__name__}.n is now {type(self).__name__}.n_links (the "
+                      f"old name is kept for one release)", DeprecationWarning, stacklevel=2)
+        return self.n_links
+
     def energy_is_quadratic_form(self) -> bool:
         """True when ``T = 1/2 qdot^T M qdot`` identically (T is quadratic in qdot)."""
         r = sp.expand(self.T - (self.qdot.T * self.M * self.qdot)[0, 0] / 2)
@@ -379,12 +409,13 @@ class DynamicsDerivation:
     def centre_of_mass_decouples(self) -> bool:
         """True when ``M`` is block diagonal with ``n m I_2`` for p (because K 1 = 0)."""
         m = self.params[0]
-        block = sp.simplify(self.M[:2, :2] - self.n * m * sp.eye(2))
+        block = sp.simplify(self.M[:2, :2] - self.n_links * m * sp.eye(2))
         cross = sp.simplify(self.M[:2, 2:])
         return block.is_zero_matrix is True and cross.is_zero_matrix is True
 
 
-def derive_equations_of_motion(n: int) -> DynamicsDerivation:
+@renamed(n="n_links")
+def derive_equations_of_motion(n_links: int) -> DynamicsDerivation:
     """The rigid links' kinetic energy from (5), the mass matrix as its Hessian, and
     Lagrange's equations ``d/dt dT/dqdot - dT/dq = Q``.
 
@@ -394,7 +425,7 @@ def derive_equations_of_motion(n: int) -> DynamicsDerivation:
     >>> d.energy_is_quadratic_form(), d.centre_of_mass_decouples()
     (True, True)
     """
-    n = check_links("n", n)
+    n = check_links("n_links", n_links)
     m, J, l = sp.symbols("m J l", positive=True)
     names = ["p_x", "p_y"] + [f"theta_{i}" for i in range(1, n + 1)]
     q = sp.Matrix(sp.symbols(names, real=True))

@@ -54,8 +54,10 @@ import numpy as np
 import snaketutor
 from snaketutor.exercises import ExerciseError
 
-TIME_BOUND = 20.0
-"""[s] a case that runs longer is a hang."""
+TIME_BOUND = 60.0
+"""[s] a case that runs longer is a hang. A valid case of the obstacle explorer's static runs
+(closed loops for a grid of radii) took 20 s on a 2-core machine shared by four processes; the
+bound is three times that, still far below any unbounded work."""
 
 MEMORY_BOUND = 3 * 2 ** 30
 """[bytes] the address space a case may add to the process (larger: a hang, unbounded)."""
@@ -931,6 +933,7 @@ def _instances():
 
     return {
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
+        "snaketutor.paper.PaperValues": lambda: _mod("snaketutor.paper").PAPER,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),

@@ -7,6 +7,8 @@ and the numpy and CasADi (SX and MX) paths through the same functions must agree
 
 from __future__ import annotations
 
+import inspect
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -25,7 +27,7 @@ from snaketutor.kinematics import (
     n_links_of,
     relative_angles,
 )
-from snaketutor.symbolic import k_matrix_sym
+from snaketutor.symbolic import derive_forward_kinematics, k_matrix_sym
 
 FAST = settings(max_examples=50, deadline=None)
 
@@ -319,14 +321,14 @@ def test_batch_evaluation_equals_per_sample_evaluation(n, l, seed):
 @pytest.mark.parametrize("func", [addition_matrix, difference_matrix, k_matrix, k_matrix_sym])
 @pytest.mark.parametrize("n", [1, 0, -3])
 def test_too_few_links_is_a_value_error_naming_n(func, n):
-    with pytest.raises(ValueError, match=r"n must be an integer >= 2"):
+    with pytest.raises(ValueError, match=r"n_links must be an integer >= 2"):
         func(n)
 
 
 @pytest.mark.parametrize("func", [addition_matrix, difference_matrix, k_matrix, k_matrix_sym])
 @pytest.mark.parametrize("n", [2.0, 3.5, "4", True, None])
 def test_non_integer_n_is_a_type_error_naming_n(func, n):
-    with pytest.raises(TypeError, match=r"n must be an integer"):
+    with pytest.raises(TypeError, match=r"n_links must be an integer"):
         func(n)
 
 
@@ -337,23 +339,23 @@ def test_numpy_integer_n_is_accepted():
 @pytest.mark.parametrize("l", [0.0, -0.2, -np.inf])
 def test_non_positive_l_is_a_value_error_naming_l(l):
     q = np.zeros(5)
-    with pytest.raises(ValueError, match=r"^l must be"):
+    with pytest.raises(ValueError, match=r"^half_length must be"):
         link_positions(q, l)
-    with pytest.raises(ValueError, match=r"^l must be"):
+    with pytest.raises(ValueError, match=r"^half_length must be"):
         link_velocities(q, q, l)
-    with pytest.raises(ValueError, match=r"^l must be"):
+    with pytest.raises(ValueError, match=r"^half_length must be"):
         link_ends(q, l)
 
 
 @pytest.mark.parametrize("l", [np.nan, np.inf])
 def test_non_finite_l_is_a_value_error_naming_l(l):
-    with pytest.raises(ValueError, match=r"^l must be finite"):
+    with pytest.raises(ValueError, match=r"^half_length must be finite"):
         link_positions(np.zeros(5), l)
 
 
 @pytest.mark.parametrize("l", ["0.2", None, [0.2], ca.SX.sym("l")])
 def test_non_real_l_is_a_type_error_naming_l(l):
-    with pytest.raises(TypeError, match=r"^l must be a real number"):
+    with pytest.raises(TypeError, match=r"^half_length must be a real number"):
         link_positions(np.zeros(5), l)
 
 
@@ -474,3 +476,24 @@ def test_n_links_is_checked_by_head_velocity():
     with pytest.raises(ValueError, match=r"^q must have length n_links \+ 2 = 6"):
         head_velocity(np.zeros(5), np.zeros(5), 0.2, 4)
     np.testing.assert_array_equal(head_velocity(np.zeros(5), [1, 1, 0, 0, 0], 0.2, 3), (1.0, 1.0))
+
+
+def test_the_old_keywords_l_and_n_still_work_with_a_warning_naming_the_new_ones():
+    """One name per concept: half_length and n_links; l= and n= keep working for one release
+    (the same call underneath), both at once is refused, positional calls never warn."""
+    q = np.r_[0.1, -0.2, 0.3, -0.1, 0.2]
+    new = link_positions(q, half_length=0.3)
+    with pytest.warns(DeprecationWarning, match=r"^link_positions: the keyword l= is now "
+                                                r"half_length= \(the old name is kept"):
+        old = link_positions(q, l=0.3)
+    np.testing.assert_array_equal(old, new)                  # the same code path twice
+    np.testing.assert_array_equal(link_positions(q, 0.3), new)
+    with pytest.raises(TypeError, match=r"^link_positions\(\) got both l= and half_length="):
+        link_positions(q, l=0.3, half_length=0.3)
+    assert list(inspect.signature(link_positions).parameters) == ["q", "half_length", "n_links"]
+    with pytest.warns(DeprecationWarning, match=r"^k_matrix: the keyword n= is now n_links="):
+        np.testing.assert_array_equal(k_matrix(n=4), k_matrix(n_links=4))
+    fk = derive_forward_kinematics(2)
+    with pytest.warns(DeprecationWarning, match=r"^ForwardKinematicsDerivation.n is now "
+                                                r"ForwardKinematicsDerivation.n_links"):
+        assert fk.n == fk.n_links == 2

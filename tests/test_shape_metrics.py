@@ -275,7 +275,7 @@ def test_bad_input_is_refused_by_name(func):
     q = straight(N, 0.0)
     with pytest.raises(TypeError, match="path must be"):
         func("y - sin(x)", q, L_HALF)
-    with pytest.raises(ValueError, match="l must be > 0"):
+    with pytest.raises(ValueError, match="half_length must be > 0"):
         func(Sinusoid(), q, 0.0)
     with pytest.raises(ValueError, match="q must have length"):
         func(Sinusoid(), np.zeros(3), L_HALF)
@@ -437,8 +437,8 @@ def test_chord_configuration_options_at_their_limits():
 
 @pytest.mark.parametrize("args, kwargs, error, message", [
     ((Sinusoid(), (0.0, 0.0), 1, L_HALF), {}, ValueError, r"^n_links must be an integer >= 2"),
-    ((Sinusoid(), (0.0, 0.0), N, 0.0), {}, ValueError, r"^l must be > 0, got 0.0"),
-    ((Sinusoid(), (0.0, 0.0), N, -0.2), {}, ValueError, r"^l must be > 0"),
+    ((Sinusoid(), (0.0, 0.0), N, 0.0), {}, ValueError, r"^half_length must be > 0, got 0.0"),
+    ((Sinusoid(), (0.0, 0.0), N, -0.2), {}, ValueError, r"^half_length must be > 0"),
     ((Sinusoid(), (0.0, np.nan), N, L_HALF), {}, ValueError, r"^start must contain only finite"),
     ((Sinusoid(), (0.0, 0.0), N, L_HALF), {"scan": 2}, ValueError,
      r"^scan must be an integer >= 3, got 2"),
@@ -541,7 +541,8 @@ def test_casadi_normalized_errors_on_a_circle():
      r"^samples must be an integer >= 1, got 0$"),
     (lambda: link_areas(Line(0.0), np.zeros(4), L_HALF, scan=1), ValueError,
      r"^scan must be an integer >= 2, got 1$"),
-    (lambda: link_areas(Line(0.0), np.zeros(4), 0.0), ValueError, r"^l must be > 0, got 0.0$"),
+    (lambda: link_areas(Line(0.0), np.zeros(4), 0.0), ValueError,
+     r"^half_length must be > 0, got 0.0$"),
 ])
 def test_refusals_of_the_metrics_say_what_they_got(call, error, message):
     with pytest.raises(error, match=message):

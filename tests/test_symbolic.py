@@ -76,7 +76,7 @@ def test_k_has_the_closed_form_of_the_link_layout(n):
 @pytest.mark.parametrize("n", range(2, 9))
 def test_forward_kinematics_derivation_matches_paper(n):
     d = derive_forward_kinematics(n)
-    assert d.n == n
+    assert d.n_links == n
     assert len(d.equations_x) == len(d.equations_y) == n
     assert d.matches_paper()
     rx, ry = d.residual()
@@ -93,7 +93,7 @@ def test_forward_kinematics_derivation_matches_paper(n):
 @pytest.mark.parametrize("n", range(2, 9))
 def test_velocity_derivation_matches_paper(n):
     v = derive_link_velocities(n)
-    assert v.n == n
+    assert v.n_links == n
     assert v.Xdot.shape == v.Ydot.shape == (n, 1)
     assert v.matches_paper()
 
@@ -174,11 +174,11 @@ def test_exact_k_agrees_with_numeric_k(n):
      derive_forward_kinematics, derive_link_velocities],
 )
 def test_bad_n_is_rejected_by_name(func):
-    with pytest.raises(ValueError, match=r"^n must be an integer >= 2, got 1"):
+    with pytest.raises(ValueError, match=r"^n_links must be an integer >= 2, got 1"):
         func(1)
-    with pytest.raises(TypeError, match=r"^n must be an integer, got 2.0"):
+    with pytest.raises(TypeError, match=r"^n_links must be an integer, got 2.0"):
         func(2.0)
-    with pytest.raises(TypeError, match=r"^n must be an integer"):
+    with pytest.raises(TypeError, match=r"^n_links must be an integer"):
         func("3")
 
 

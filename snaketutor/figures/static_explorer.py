@@ -46,6 +46,7 @@ import contourpy  # matplotlib's own dependency
 import numpy as np
 
 from .._validation import (
+    as_finite_array,
     check_chain,
     check_int,
     check_length,
@@ -797,11 +798,15 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
         SVG markup.
     """
     check_path(path)
-    t = np.asarray(t, dtype=float)
-    xi = np.asarray(xi, dtype=float).reshape(-1, 2)
-    if len(t) != len(xi):
-        raise ValueError(f"t and xi must have one time per point, got {len(t)} times and "
-                         f"{len(xi)} points")
+    k = check_real("k", k, nonnegative=True)
+    t = as_finite_array("t", t)
+    if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
+        raise ValueError(f"t must be at least two increasing times [s], got "
+                         f"{np.array2string(t, threshold=6)}")
+    xi = as_finite_array("xi", xi)
+    if xi.shape != (len(t), 2):
+        raise ValueError(f"xi must be one point (x, y) per time, shape ({len(t)}, 2), got "
+                         f"shape {xi.shape}")
     with np.errstate(all="ignore"):
         phi, gx, gy = (np.asarray(a, dtype=float) for a in path.phi_and_grad(xi[:, 0], xi[:, 1]))
     g2 = gx**2 + gy**2
