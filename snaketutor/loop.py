@@ -44,10 +44,19 @@ from ._validation import (
     check_limit,
     check_progress,
 )
-from .mpc import MPCSolveError
 
-__all__ = ["Controller", "Plant", "Estimator", "Sample", "ClosedLoop", "input_after_failure",
-           "run_lockstep"]
+__all__ = ["ControllerError", "Controller", "Plant", "Estimator", "Sample", "ClosedLoop",
+           "input_after_failure", "run_lockstep"]
+
+
+class ControllerError(RuntimeError):
+    """A controller's solve failed; the message says why in words.
+
+    The loop's failure type: :class:`ClosedLoop` records a ``ControllerError`` raised by
+    :meth:`Controller.solve` and applies the last plan's next input instead
+    (:func:`input_after_failure`); anything else propagates.
+    :class:`snaketutor.mpc.MPCSolveError` is one.
+    """
 
 
 @runtime_checkable
@@ -56,7 +65,8 @@ class Controller(Protocol):
 
     ``solve(q, current)`` returns a plan with ``u`` (the inputs over the horizon, ``u[0]``
     applied), ``solve_time`` [s] and ``iterations``, or raises
-    :class:`~snaketutor.mpc.MPCSolveError` (explained in words) when it fails; ``reset()``
+    :class:`ControllerError` (explained in words, e.g. :class:`~snaketutor.mpc.MPCSolveError`)
+    when it fails; ``reset()``
     forgets the previous plan before a new run. A controller whose ``solve`` also takes a
     keyword ``covariance`` (:class:`~snaketutor.mpc.ShapeMPC`, which tightens its obstacle
     margin by it) is handed the estimator's covariance, when the estimator has one.
@@ -231,14 +241,14 @@ class ClosedLoop:
         The start; the loop is reset to it (and may be :meth:`reset` again).
     failures : tuple of exception types
         The controller errors that are recorded and survived (the previous plan's next input
-        applied); anything else propagates. Default :class:`~snaketutor.mpc.MPCSolveError`.
+        applied); anything else propagates. Default :class:`ControllerError`.
 
     You may read ``k`` (samples done), ``t``, ``state`` (the plant's), ``last_plan`` and
     ``controller``, ``plant``, ``estimator``, and ``hands_covariance``: whether the
     controller's ``solve`` takes the estimator's ``covariance`` (a keyword of its own).
     """
 
-    def __init__(self, controller, plant, estimator, q0, *, failures=(MPCSolveError,)):
+    def __init__(self, controller, plant, estimator, q0, *, failures=(ControllerError,)):
         for name, obj, members in (("controller", controller, _CONTROLLER),
                                    ("plant", plant, _PLANT), ("estimator", estimator, _ESTIMATOR)):
             if inspect.isclass(obj):

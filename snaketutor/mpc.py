@@ -56,6 +56,7 @@ from ._validation import (
 )
 from .kinematics import relative_angles
 from .limits import using
+from .loop import ControllerError
 from .obstacles import (
     MAX_SUBDIVISIONS,
     OBSTACLE_MARGIN,
@@ -384,8 +385,9 @@ class MPCPlan:
         return self.status.solve_time
 
 
-class MPCSolveError(RuntimeError):
-    """A solve of the OCP failed; the message says why in words.
+class MPCSolveError(ControllerError):
+    """A solve of the OCP failed; the message says why in words (the closed loop's
+    :class:`~snaketutor.loop.ControllerError`).
 
     Attributes
     ----------

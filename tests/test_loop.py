@@ -464,3 +464,18 @@ def test_a_time_varying_current_is_integrated_exactly_for_cubics():
                        ([np.nan] * 4, "^u must contain only finite")]:
         with pytest.raises(ValueError, match=match):
             plant.step(bad)
+
+
+def test_the_loop_knows_only_its_protocols_and_its_failure_type():
+    import ast
+    import inspect as inspect_
+
+    import snaketutor.loop as loop_module
+    from snaketutor.loop import ControllerError
+
+    assert issubclass(MPCSolveError, ControllerError)
+    tree = ast.parse(inspect_.getsource(loop_module))
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert not any(m and m.lstrip(".").split(".")[0] in {"mpc", "plants", "simulation",
+                                                         "estimators", "solvers"}
+                   for m in imported), imported
