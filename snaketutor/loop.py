@@ -39,14 +39,13 @@ import numpy as np
 
 from ._validation import (
     check_callable,
-    check_chain,
     check_int,
     check_limit,
     check_progress,
 )
 
-__all__ = ["ControllerError", "Controller", "Plant", "Estimator", "Sample", "ClosedLoop",
-           "input_after_failure", "run_lockstep"]
+__all__ = ["ControllerError", "Plan", "ReferencePlan", "Controller", "CovarianceController",
+           "Plant", "Estimator", "Sample", "ClosedLoop", "input_after_failure", "run_lockstep"]
 
 
 class ControllerError(RuntimeError):
@@ -60,16 +59,53 @@ class ControllerError(RuntimeError):
 
 
 @runtime_checkable
+class Plan(Protocol):
+    """What a controller's solve returns (:class:`snaketutor.mpc.MPCPlan` is one).
+
+    ``u0`` is the input applied now; ``input_at(k)`` the input the plan foresees ``k >= 0``
+    samples after it was made (``input_at(0)`` is ``u0``; beyond the plan's end its last
+    one): what the loop applies while later solves fail. ``solve_time`` [s] is the solver's
+    own time and ``iterations`` its iterations (each recorded per sample).
+    """
+
+    @property
+    def u0(self) -> np.ndarray: ...
+
+    def input_at(self, k: int) -> np.ndarray: ...
+
+    @property
+    def solve_time(self) -> float: ...
+
+    @property
+    def iterations(self) -> int: ...
+
+
+@runtime_checkable
+class ReferencePlan(Plan, Protocol):
+    """A plan that also predicts the state: what a plant whose low-level controller tracks
+    the plan needs (:class:`snaketutor.plants.DynamicPlant`; an
+    :class:`~snaketutor.mpc.MPCPlan` is one).
+
+    ``state_at(j)`` is the predicted state ``j`` samples after the plan was made
+    (``state_at(0)`` the state it started from), for ``j`` from 0 to at least 1; ``current``
+    the current estimate [m/s], ``(V_cx, V_cy)``, the prediction assumed.
+    """
+
+    @property
+    def current(self) -> np.ndarray: ...
+
+    def state_at(self, j: int) -> np.ndarray: ...
+
+
+@runtime_checkable
 class Controller(Protocol):
     """What the loop needs of a controller (:class:`snaketutor.mpc.ShapeMPC` is one).
 
-    ``solve(q, current)`` returns a plan with ``u`` (the inputs over the horizon, ``u[0]``
-    applied), ``solve_time`` [s] and ``iterations``, or raises
+    ``solve(q, current)`` returns a :class:`Plan` (its ``u0`` applied), or raises a
     :class:`ControllerError` (explained in words, e.g. :class:`~snaketutor.mpc.MPCSolveError`)
-    when it fails; ``reset()``
-    forgets the previous plan before a new run. A controller whose ``solve`` also takes a
-    keyword ``covariance`` (:class:`~snaketutor.mpc.ShapeMPC`, which tightens its obstacle
-    margin by it) is handed the estimator's covariance, when the estimator has one.
+    when it fails; ``reset()`` forgets the previous plan before a new run. A controller that
+    is also a :class:`CovarianceController` is handed the estimator's covariance, when the
+    estimator has one.
     """
 
     def reset(self) -> None: ...
@@ -78,17 +114,32 @@ class Controller(Protocol):
 
 
 @runtime_checkable
+class CovarianceController(Controller, Protocol):
+    """A controller whose solve uses the uncertainty of the estimate it is given: it declares
+    ``uses_covariance = True`` and its ``solve(q, current, covariance=P)`` takes the
+    estimator's covariance ``P`` (:class:`snaketutor.mpc.ShapeMPC`, which tightens its
+    obstacle margin by it, :meth:`~snaketutor.mpc.ShapeMPC.obstacle_tightening`).
+    """
+
+    uses_covariance: bool
+
+    def solve(self, q, current, *, covariance=None): ...
+
+
+@runtime_checkable
 class Plant(Protocol):
     """What the loop needs of a plant: the system the controller acts on.
 
-    ``dt`` [s] is its sampling interval; ``reset(q0)`` starts it at ``q0``; ``state`` is its
-    configuration now; ``measure()`` what its sensors report of it; ``step(u, plan)``
-    integrates its true dynamics over one interval with the input ``u`` held (``plan``, the
-    controller's whole plan or None after a failure, for a plant whose low-level controller
+    ``dt`` [s] is its sampling interval; ``nu`` the size of its input (the loop sizes the
+    input it applies without a plan by it); ``reset(q0)`` starts it at ``q0``; ``state`` is
+    its state now; ``measure()`` what its sensors report of it; ``step(u, plan)`` integrates
+    its true dynamics over one interval with the input ``u`` held (``plan``, the controller's
+    whole :class:`Plan` or None after a failure, for a plant whose low-level controller
     tracks it) and returns the new state.
     """
 
     dt: float
+    nu: int
 
     def reset(self, q0) -> None: ...
 
@@ -126,21 +177,22 @@ class Sample:
         The sample index; ``t = k delta``.
     t : float
         [s].
-    q : ndarray, shape (N+2,)
-        The plant's true state at ``t``.
+    q : ndarray
+        The plant's true state at ``t`` (the configuration, shape (N+2,), for the package's
+        plants).
     measurement : ndarray
         What the sensors reported.
-    q_estimate : ndarray, shape (N+2,)
+    q_estimate : ndarray
         The state the controller started from.
     current_estimate : ndarray, shape (2,)
         The current [m/s] the controller predicted with.
-    plan : object or None
+    plan : Plan or None
         The controller's plan; None when the solve failed.
     failure : Exception or None
         The controller's error when the solve failed (its message says why in words).
-    u : ndarray, shape (N+2,)
-        The input applied over ``[t, t + delta)``.
-    q_next : ndarray, shape (N+2,)
+    u : ndarray, shape (nu,)
+        The input applied over ``[t, t + delta)`` (``plant.nu``).
+    q_next : ndarray
         The plant's state at ``t + delta``.
     call_time : float
         [s] wall time of the controller's ``solve`` call (its own overhead included).
@@ -177,7 +229,7 @@ class Sample:
 
 
 _CONTROLLER = ("reset", "solve")
-_PLANT = ("dt", "reset", "state", "measure", "step")
+_PLANT = ("dt", "nu", "reset", "state", "measure", "step")
 _ESTIMATOR = ("reset", "estimate", "applied")
 
 
@@ -187,16 +239,6 @@ def _lookup(obj, name):
         return inspect.getattr_static(obj, name)
     except AttributeError:
         return None
-
-
-def _takes_keyword(method, name: str) -> bool:
-    """Whether ``method`` accepts the keyword argument ``name`` (by name, not ``**kwargs``)."""
-    try:
-        params = inspect.signature(method).parameters
-    except (TypeError, ValueError):
-        return False
-    p = params.get(name)
-    return p is not None and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
 
 
 def _check_observers(observers, n_args: int, form: str) -> tuple:
@@ -211,19 +253,23 @@ def _check_observers(observers, n_args: int, form: str) -> tuple:
     return observers
 
 
-def input_after_failure(last_plan, since: int, n_links: int) -> np.ndarray:
+def input_after_failure(last_plan, since: int, nu: int) -> np.ndarray:
     """The input applied when a solve fails: the last successful plan's input ``since``
-    samples after it was made (its last input once it runs out), zero without any plan."""
+    samples after it was made (``last_plan.input_at(since)``: its last input once it runs
+    out), zero without any plan; ``nu`` is the input's size (the plant's ``nu``)."""
     since = check_int("since", since, minimum=0)
-    n_links = check_chain("n_links", n_links)
+    nu = check_int("nu", nu, minimum=1)
     if last_plan is None:
-        return np.zeros(n_links + 2)
-    u = getattr(last_plan, "u", None)
-    if inspect.isclass(last_plan) or not isinstance(u, np.ndarray) or u.ndim != 2 or \
-            len(u) == 0 or u.shape[1] != n_links + 2:
-        raise TypeError(f"last_plan must be None or a plan whose inputs u have shape (M, "
-                        f"{n_links + 2}) (an MPCPlan), got {type(last_plan).__name__}")
-    return u[min(since, len(u) - 1)]
+        return np.zeros(nu)
+    if inspect.isclass(last_plan) or not isinstance(last_plan, Plan):
+        raise TypeError(f"last_plan must be None or a Plan (u0, input_at, solve_time, "
+                        f"iterations; e.g. an MPCPlan), got {type(last_plan).__name__}")
+    u = last_plan.input_at(since)
+    if not isinstance(u, np.ndarray) or u.shape != (nu,):
+        raise ValueError(f"nu must be the size of last_plan's inputs: nu = {nu}, but "
+                         f"last_plan.input_at({since}) is a {type(u).__name__} of shape "
+                         f"{np.shape(u)}")
+    return u
 
 
 class ClosedLoop:
@@ -245,7 +291,7 @@ class ClosedLoop:
 
     You may read ``k`` (samples done), ``t``, ``state`` (the plant's), ``last_plan`` and
     ``controller``, ``plant``, ``estimator``, and ``hands_covariance``: whether the
-    controller's ``solve`` takes the estimator's ``covariance`` (a keyword of its own).
+    controller is a :class:`CovarianceController` that uses the estimator's covariance.
     """
 
     def __init__(self, controller, plant, estimator, q0, *, failures=(ControllerError,)):
@@ -261,7 +307,8 @@ class ClosedLoop:
                                 f"snaketutor.loop ({', '.join(members)}), got "
                                 f"{type(obj).__name__} without {', '.join(missing)}")
         self.controller, self.plant, self.estimator = controller, plant, estimator
-        self.hands_covariance = _takes_keyword(controller.solve, "covariance")
+        self.hands_covariance = (isinstance(controller, CovarianceController)
+                                 and controller.uses_covariance is True)
         self._failures = tuple(failures)
         self.reset(q0)
 
@@ -301,12 +348,16 @@ class ClosedLoop:
             call = time.perf_counter() - call
             plan, failure = None, exc
             self._since += 1
-            u = input_after_failure(self.last_plan, self._since, q.size - 2)
+            u = input_after_failure(self.last_plan, self._since, self.plant.nu)
         else:
             call = time.perf_counter() - call
+            if inspect.isclass(plan) or not isinstance(plan, Plan):
+                raise TypeError(f"controller.solve must return a Plan (u0, input_at, "
+                                f"solve_time, iterations) of snaketutor.loop, got "
+                                f"{type(plan).__name__}")
             failure = None
             self.last_plan, self._since = plan, 0
-            u = plan.u[0]
+            u = plan.u0
         q_next = self.plant.step(u, plan)
         self.estimator.applied(u)
         self.k += 1

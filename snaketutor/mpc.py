@@ -370,6 +370,23 @@ class MPCPlan:
     obstacle_tightening: float = 0.0
 
     @property
+    def u0(self) -> np.ndarray:
+        """The input applied now, ``u[0]`` (the :class:`snaketutor.loop.Plan` protocol)."""
+        return self.u[0]
+
+    def input_at(self, k: int) -> np.ndarray:
+        """The input ``k >= 0`` samples after the solve: ``u[k]``, the last one ``u[M-1]``
+        beyond the horizon (what the closed loop applies while later solves fail)."""
+        k = check_int("k", k, minimum=0)
+        return self.u[min(k, len(self.u) - 1)]
+
+    def state_at(self, j: int) -> np.ndarray:
+        """The predicted configuration ``q[j]``, ``0 <= j <= M`` (the
+        :class:`snaketutor.loop.ReferencePlan` protocol: what a tracking plant follows)."""
+        j = check_int("j", j, minimum=0, maximum=len(self.q) - 1)
+        return self.q[j]
+
+    @property
     def success(self) -> bool:
         """Whether the solve succeeded (``status.success``)."""
         return self.status.success
@@ -482,6 +499,10 @@ class ShapeMPC:
     >>> plan.success, plan.u.shape, plan.q.shape
     (True, (5, 8), (6, 8))
     """
+
+    #: A :class:`snaketutor.loop.CovarianceController`: the closed loop hands ``solve`` the
+    #: estimator's covariance, by which the obstacle margin is tightened.
+    uses_covariance = True
 
     def __init__(self, path: Path, n_links: int = 6, half_length: float = 0.2,
                  horizon: float = 2.0, dt: float = 0.1, solver: str = DEFAULT_SOLVER,

@@ -14,6 +14,7 @@ References
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -32,6 +33,7 @@ from ._validation import (
 )
 from .currents import check_current_profile, evaluate_current
 from .dynamics import ComputedTorque, SnakeDynamics
+from .loop import Plan, ReferencePlan
 from .model import kinematic_model, rk4_step
 
 __all__ = ["KinematicPlant", "DynamicPlant", "DynamicStep", "PLANTS", "NOISE_STREAM",
@@ -71,8 +73,8 @@ class KinematicPlant:
         Seed of the measurement noise, ``numpy.random.default_rng((seed, NOISE_STREAM))``,
         restarted at every :meth:`reset` (independent of the stochastic estimate's draws).
 
-    You may read ``n_links``, ``dt``, ``current``, ``measurement_noise``, ``t`` (the time of
-    the state) and ``state``.
+    You may read ``n_links``, ``nu`` (N+2, the size of the input u), ``dt``, ``current``,
+    ``measurement_noise``, ``t`` (the time of the state) and ``state``.
 
     Notes
     -----
@@ -87,6 +89,7 @@ class KinematicPlant:
     def __init__(self, n_links: int, dt: float, current, measurement_noise: float = 0.0,
                  seed: int = 0):
         self.n_links = check_links("n_links", n_links)
+        self.nu = self.n_links + 2
         self.dt = check_real("dt", dt, positive=True)
         self.current = check_current_profile("current", current)
         self.measurement_noise = check_real("measurement_noise", measurement_noise,
@@ -193,8 +196,11 @@ class DynamicPlant:
     plan's current estimate V_c_hat) runs ``n_c = delta * control_rate`` times per interval,
     its forces held over a tick; between ticks the model
     (:class:`~snaketutor.dynamics.SnakeDynamics`, with the TRUE current) is integrated by RK4
-    with ``substeps`` steps. When the MPC's solve failed
-    (``plan`` is None) the reference velocity is ``u`` plus the last plan's current estimate.
+    with ``substeps`` steps. The plan is read through the
+    :class:`snaketutor.loop.ReferencePlan` protocol (``state_at(0)``, ``state_at(1)``,
+    ``current``). When the MPC's solve failed (``plan`` is None), or the plan predicts no
+    states (a :class:`~snaketutor.loop.Plan` only), the reference is ``q(t)`` moving with
+    the velocity ``u`` plus the last plan's current estimate.
 
     Parameters
     ----------
@@ -211,7 +217,8 @@ class DynamicPlant:
     substeps : int
         RK4 steps per controller tick (default 2).
 
-    You may read ``robot``, ``controller``, ``dt``, ``current``, ``n_links``, ``n_control``,
+    You may read ``robot``, ``controller``, ``dt``, ``current``, ``n_links``, ``nu`` (N+2,
+    the size of the input), ``n_control``,
     ``state`` (q), ``velocity`` (qdot) and ``last_step`` (a :class:`DynamicStep`, None before
     the first step). ``measure()`` returns q exactly, as the kinematic plant's.
     """
@@ -221,6 +228,7 @@ class DynamicPlant:
         check_instance("robot", robot, SnakeDynamics, "a SnakeDynamics")
         self.robot = robot
         self.n_links = robot.n_links
+        self.nu = self.n_links + 2
         self.dt = check_real("dt", dt, positive=True)
         self.current = check_current("current", current)
         controller = ComputedTorque(robot) if controller is None else controller
@@ -292,17 +300,20 @@ class DynamicPlant:
         (or ``u`` when there is no plan); returns the new q."""
         m = self.n_links + 2
         u = check_configuration("u", u, self.n_links)
-        if plan is not None:
-            if isinstance(plan, type) or np.shape(getattr(plan, "q", None))[1:] != (m,) or \
-                    len(getattr(plan, "q", ())) < 2 or np.shape(getattr(plan, "current", None)) \
-                    != (2,):
-                raise TypeError(f"plan must be None or a plan with q (shape (M+1, {m})) and "
-                                f"current (V_cx, V_cy), e.g. an MPCPlan; got "
-                                f"{type(plan).__name__}")
-            self._current_hat = np.asarray(plan.current, dtype=float)
-            q_ref0 = np.asarray(plan.q[0], dtype=float)
-            v_ref = (np.asarray(plan.q[1], dtype=float) - q_ref0) / self.dt
-        else:
+        if plan is not None and (inspect.isclass(plan) or not isinstance(plan, Plan)):
+            raise TypeError(f"plan must be None or a Plan of snaketutor.loop (e.g. an "
+                            f"MPCPlan), got {type(plan).__name__}")
+        if isinstance(plan, ReferencePlan):
+            current_hat = np.asarray(plan.current, dtype=float)
+            q_ref0 = np.asarray(plan.state_at(0), dtype=float)
+            q_ref1 = np.asarray(plan.state_at(1), dtype=float)
+            if current_hat.shape != (2,) or q_ref0.shape != (m,) or q_ref1.shape != (m,):
+                raise TypeError(f"plan must predict configurations of shape ({m},) "
+                                f"(state_at) and a current (V_cx, V_cy), got shapes "
+                                f"{q_ref0.shape} and {current_hat.shape}")
+            self._current_hat = current_hat
+            v_ref = (q_ref1 - q_ref0) / self.dt
+        else:                      # no plan, or one without a prediction: track u
             q_ref0 = self._q.copy()
             v_ref = u + np.r_[self._current_hat, np.zeros(self.n_links)]
         x = np.concatenate([self._q, self._qd])

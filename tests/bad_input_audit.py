@@ -503,6 +503,9 @@ SPECS.update({
     "ClosedLoop.run.observers": Spec(lambda: (lambda sample: None,), category="any"),
     "input_after_failure.last_plan": Spec(_plan, none_ok=True),
     "since": Spec(lambda: 1),
+    "input_after_failure.nu": Spec(lambda: 8),
+    "MPCPlan.input_at.k": Spec(lambda: 1),
+    "MPCPlan.state_at.j": Spec(lambda: 1),
     "run_lockstep.loops": Spec(lambda: [_loop()]),
     "run_lockstep.observers": Spec(lambda: (), category="any"),
     # the model
@@ -949,6 +952,7 @@ def _instances():
         "snaketutor.kalman.KalmanCurrent": _kalman,
         "snaketutor.loop.ClosedLoop": _loop,
         "snaketutor.mpc.ShapeMPC": _mpc,
+        "snaketutor.mpc.MPCPlan": _plan,
         "snaketutor.mpc.ShapeMPC.obstacle_multipliers": _obstacle_mpc,
         "snaketutor.mpc.ShapeMPC.shifted_guess": _solved_mpc,
         "snaketutor.paths.Path": _path,
@@ -1040,6 +1044,10 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("*", "obstacles", "none"):
         "None means no obstacles (check_obstacles documents it): an empty field",
     ("snaketutor.loop.Plant*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.loop.Plan*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.loop.ReferencePlan*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.loop.CovarianceController*", "*", "*"):
+        "skip: a protocol, not an implementation",
     ("snaketutor.loop.Estimator*", "*", "*"): "skip: a protocol, not an implementation",
     ("*", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "

@@ -413,12 +413,29 @@ def test_the_dynamic_explorer_and_its_static_companion(paper_pair):
 # ------------------------------------------------------------------ the dynamic plant, tick by tick
 
 
-def _plan(q0, q1, current):
-    """The two members of a plan the dynamic plant reads: its first two configurations and
-    the current it was made with."""
-    from types import SimpleNamespace
+class _Reference:
+    """A plan with what the dynamic plant reads (the ReferencePlan protocol): its first two
+    configurations and the current it was made with."""
 
-    return SimpleNamespace(q=np.array([q0, q1, q1]), current=np.array(current))
+    solve_time, iterations = 0.0, 0
+
+    def __init__(self, q, current):
+        self.q, self.current = q, current
+
+    @property
+    def u0(self):
+        return np.zeros(self.q.shape[1])
+
+    def input_at(self, k):
+        return self.u0
+
+    def state_at(self, j):
+        return self.q[j]
+
+
+def _plan(q0, q1, current):
+    """A plan whose first interval runs from ``q0`` to ``q1``, made with ``current``."""
+    return _Reference(np.array([q0, q1, q1]), np.array(current))
 
 
 def _ticks_by_hand(robot, ctrl, rate, substeps, q, qd, q_ref0, v_ref, vc_hat, vc, n_c):
@@ -486,6 +503,17 @@ def test_the_dynamic_plant_is_its_controller_and_robot_tick_by_tick(robot):
     qs, _, _ = _ticks_by_hand(robot, ctrl, 50.0, 3, q0, np.zeros(N + 2), q0, u,
                               np.zeros(2), np.array(PAPER_CURRENT), 5)
     np.testing.assert_allclose(plant.state, qs[-1], rtol=1e-9, atol=1e-12)
+    # a plan that predicts no states (the Plan protocol only) is tracked as its input u
+    plant.reset(q0)
+    only_inputs = type("Inputs", (), {"u0": u, "input_at": lambda self, k: u,
+                                      "solve_time": 0.0, "iterations": 0})()
+    plant.step(u, only_inputs)
+    np.testing.assert_allclose(plant.state, qs[-1], rtol=1e-9, atol=1e-12)
+    assert plant.nu == N + 2
+    with pytest.raises(TypeError, match="plan must be None or a Plan of snaketutor.loop"):
+        plant.step(u, {"q": np.zeros((3, N + 2))})
+    with pytest.raises(TypeError, match=r"plan must predict configurations of shape \(8,\)"):
+        plant.step(u, _plan(q0[:-1], q1[:-1], vc_hat))
 
 
 def test_the_dynamic_plants_default_controller_and_its_refusals(robot):

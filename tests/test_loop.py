@@ -40,6 +40,22 @@ CURRENT = np.array(PAPER_CURRENT)
 Q0 = paper_initial_state()
 
 
+class ListPlan:
+    """A plan that is a list of inputs (the Plan protocol and no more)."""
+
+    solve_time, iterations = 1e-3, 2
+
+    def __init__(self, u):
+        self.u = u
+
+    @property
+    def u0(self):
+        return self.u[0]
+
+    def input_at(self, k):
+        return self.u[min(k, len(self.u) - 1)]
+
+
 class HoldStill:
     """A controller that plans to stand still (zero input), failing on request."""
 
@@ -56,7 +72,7 @@ class HoldStill:
             raise MPCSolveError(f"planned failure at call {k}")
         u = np.tile(np.r_[0.1 * (k + 1), 0.0, np.zeros(self.n_links)], (3, 1))
         u[1:, 1] = [0.5, 0.7]               # later inputs of the plan differ from u[0]
-        return type("Plan", (), {"u": u, "solve_time": 1e-3, "iterations": 2})()
+        return ListPlan(u)
 
 
 class RecordingEstimator:
@@ -79,7 +95,7 @@ class RecordingEstimator:
 class Drifter:
     """A plant that moves by ``u * dt`` plus a constant drift, measured with an offset."""
 
-    dt = 0.5
+    dt, nu = 0.5, 8
 
     def reset(self, q0):
         self._q = np.array(q0, dtype=float)
@@ -146,7 +162,7 @@ def test_a_failed_solve_applies_the_last_plans_next_inputs_and_is_recorded():
 
 
 def test_without_any_plan_the_input_is_zero():
-    assert np.array_equal(input_after_failure(None, 3, 4), np.zeros(6))
+    assert np.array_equal(input_after_failure(None, 3, 6), np.zeros(6))
     loop = ClosedLoop(HoldStill(fail_at={0}), Drifter(), RecordingEstimator(), np.zeros(8))
     assert np.array_equal(loop.step().u, np.zeros(8))
 
@@ -479,3 +495,52 @@ def test_the_loop_knows_only_its_protocols_and_its_failure_type():
     assert not any(m and m.lstrip(".").split(".")[0] in {"mpc", "plants", "simulation",
                                                          "estimators", "solvers"}
                    for m in imported), imported
+
+
+def test_the_loop_sizes_its_inputs_by_the_plant_and_reads_plans_through_the_protocol():
+    from snaketutor.loop import Plan, ReferencePlan
+
+    class Wide(Drifter):                             # a plant whose input is not q's rate
+        nu = 3
+
+        def step(self, u, plan=None):
+            assert np.shape(u) == (3,)
+            self._q = self._q + self.dt * np.sum(u)
+            return self._q
+
+    class ThreeInputs(HoldStill):
+        def solve(self, q, current):
+            if len(self.calls) >= 1:
+                self.calls.append(None)
+                raise MPCSolveError("no plan")
+            self.calls.append(None)
+            return ListPlan(np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]))
+
+    loop = ClosedLoop(ThreeInputs(), Wide(), RecordingEstimator(), np.zeros(5))
+    samples = loop.run(3)
+    np.testing.assert_array_equal([s.u for s in samples], [[1, 2, 3], [4, 5, 6], [4, 5, 6]])
+    loop = ClosedLoop(HoldStill(fail_at={0}), Wide(), RecordingEstimator(), np.zeros(5))
+    np.testing.assert_array_equal(loop.step().u, np.zeros(3))      # no plan: nu zeros
+    assert isinstance(ListPlan(np.zeros((2, 3))), Plan)
+    assert not isinstance(ListPlan(np.zeros((2, 3))), ReferencePlan)
+    mpc = ShapeMPC(Sinusoid(), horizon=0.3)
+    plan = mpc.solve(Q0, CURRENT)
+    assert isinstance(plan, ReferencePlan)
+    assert plan.u0 is not None and np.array_equal(plan.u0, plan.u[0])
+    np.testing.assert_array_equal(plan.input_at(1), plan.u[1])
+    np.testing.assert_array_equal(plan.input_at(99), plan.u[-1])
+    np.testing.assert_array_equal(plan.state_at(1), plan.q[1])
+    with pytest.raises(ValueError, match="k must be an integer >= 0"):
+        plan.input_at(-1)
+    with pytest.raises(TypeError, match="last_plan must be None or a Plan"):
+        input_after_failure(object(), 1, 8)
+    with pytest.raises(ValueError, match=r"nu = 8, but last_plan.input_at\(1\) is a ndarray "
+                                         r"of shape \(3,\)"):
+        input_after_failure(ListPlan(np.zeros((2, 3))), 1, 8)
+
+    class NoPlan(HoldStill):
+        def solve(self, q, current):
+            return {"u": np.zeros((2, 8))}
+
+    with pytest.raises(TypeError, match="controller.solve must return a Plan"):
+        ClosedLoop(NoPlan(), Drifter(), RecordingEstimator(), np.zeros(8)).step()
