@@ -7,6 +7,12 @@
 - :class:`DynamicPlant`: the robot's dynamics (:mod:`snaketutor.dynamics`) under a low-level
   computed-torque controller that tracks the MPC's plan (the paper's future work).
 
+:data:`PLANTS` is their registry (as :data:`snaketutor.estimators.ESTIMATORS` and
+:data:`snaketutor.solvers.BACKENDS` are the estimators' and the solvers'): the names
+:func:`snaketutor.simulation.simulate` takes, each built from the scenario (the robot, the
+sampling interval, the true current, the sensor's noise and the seed) by one factory. A new
+plant is one class and one :meth:`PlantRegistry.register` line.
+
 References
 ----------
 (3), Section 4, Assumption 2 and the conclusions of the paper.
@@ -16,7 +22,9 @@ from __future__ import annotations
 
 import inspect
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -25,22 +33,22 @@ from ._validation import (
     as_finite_array,
     check_configuration,
     check_current,
+    check_flag,
     check_instance,
     check_int,
+    check_length,
     check_limit,
     check_links,
     check_real,
+    check_text,
 )
 from .currents import check_current_profile, evaluate_current
 from .dynamics import ComputedTorque, SnakeDynamics
-from .loop import Plan, ReferencePlan
+from .loop import Plan, Plant, ReferencePlan
 from .model import kinematic_model, rk4_step
 
-__all__ = ["KinematicPlant", "DynamicPlant", "DynamicStep", "PLANTS", "NOISE_STREAM",
-           "GAUSS_NODES", "MAX_SUBSTEPS"]
-
-PLANTS = ("kinematic", "dynamic")
-"""The plants :func:`snaketutor.simulation.simulate` knows by name."""
+__all__ = ["KinematicPlant", "DynamicPlant", "DynamicStep", "TrackingPlant", "PlantSpec",
+           "PlantRegistry", "PLANTS", "NOISE_STREAM", "GAUSS_NODES", "MAX_SUBSTEPS"]
 
 NOISE_STREAM = 0x6E6F6973
 """The second word of the measurement noise's seed, ``default_rng((seed, NOISE_STREAM))``: a
@@ -334,3 +342,127 @@ class DynamicPlant:
                                      np.abs(error).max(axis=0), saturated, ticks[:, :m],
                                      ticks[:, m:], q_ref, np.tile(v_ref, (len(ticks), 1)))
         return self._q
+
+
+@runtime_checkable
+class TrackingPlant(Plant, Protocol):
+    """A plant under a low-level controller whose every interval is recorded
+    (:class:`DynamicPlant` is one): ``last_step``, the :class:`DynamicStep` of the interval
+    just integrated (None before the first), and ``controller.limits``, the generalised
+    forces' limits (shape (N+2,)) of that controller."""
+
+    last_step: DynamicStep | None
+    controller: ComputedTorque
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """One plant of the registry.
+
+    Attributes
+    ----------
+    name : str
+        What :func:`snaketutor.simulation.simulate`'s ``plant=`` takes.
+    factory : callable
+        ``factory(*, n_links, half_length, dt, current, measurement_noise, seed) -> Plant``:
+        the plant of a scenario (it refuses, by name, what it cannot simulate).
+    description : str
+        One line for menus and errors.
+    kinematic : bool
+        Whether the plant moves by the kinematic model (3), the model the Kalman filter
+        (:class:`snaketutor.kalman.KalmanCurrent`) assumes.
+    """
+
+    name: str
+    factory: Callable[..., Plant]
+    description: str
+    kinematic: bool = False
+
+    def __post_init__(self):
+        check_text("name", self.name)
+        if inspect.isclass(self.factory) or not callable(self.factory):
+            raise TypeError(f"factory must be a function factory(*, n_links, half_length, dt, "
+                            f"current, measurement_noise, seed) -> Plant, got "
+                            f"{type(self.factory).__name__}")
+        check_text("description", self.description)
+        check_flag("kinematic", self.kinematic)
+
+
+class PlantRegistry(Mapping):
+    """The plants by name: ``name -> PlantSpec``. One :meth:`register` line adds one.
+
+    A read-only mapping (``name in PLANTS``, ``tuple(PLANTS)``, ``PLANTS["dynamic"]``) with
+    :meth:`build`, the one place a plant is made from a scenario.
+    """
+
+    def __init__(self):
+        self._specs: dict[str, PlantSpec] = {}
+
+    def register(self, name: str, factory: Callable[..., Plant], description: str, *,
+                 kinematic: bool = False) -> PlantSpec:
+        """Add a plant (see :class:`PlantSpec` for the fields)."""
+        spec = PlantSpec(name, factory, description, kinematic)
+        if spec.name in self._specs:
+            raise ValueError(f"a plant named {name!r} is registered already")
+        self._specs[spec.name] = spec
+        return spec
+
+    def __getitem__(self, name: str) -> PlantSpec:
+        try:
+            return self._specs[name]
+        except KeyError:
+            raise KeyError(f"no plant named {name!r}; the plants are "
+                           f"{tuple(self._specs)}") from None
+
+    def __iter__(self):
+        return iter(self._specs)
+
+    def __len__(self) -> int:
+        return len(self._specs)
+
+    def check(self, name, what: str = "plant") -> PlantSpec:
+        """The spec of ``name``, or a ValueError naming ``what`` and the accepted names."""
+        check_text("what", what)
+        if not isinstance(name, str) or name not in self._specs:
+            raise ValueError(f"{what} must be one of {tuple(self._specs)} or a Plant object, "
+                             f"got {name!r}")
+        return self._specs[name]
+
+    def build(self, name: str, *, n_links: int, half_length: float, dt: float, current,
+              measurement_noise: float = 0.0, seed: int = 0) -> Plant:
+        """The plant ``name`` of a scenario: the robot (``n_links``, ``half_length`` [m]), the
+        sampling interval ``dt`` [s], the TRUE ``current`` (a pair, or a function of time),
+        the sensor's ``measurement_noise`` sigma [m] and the ``seed`` of its noise."""
+        spec = self.check(name)
+        return spec.factory(n_links=check_links("n_links", n_links),
+                            half_length=check_length("half_length", half_length),
+                            dt=check_real("dt", dt, positive=True),
+                            current=check_current_profile("current", current),
+                            measurement_noise=check_real("measurement_noise", measurement_noise,
+                                                         nonnegative=True),
+                            seed=check_int("seed", seed, minimum=0))
+
+
+def _kinematic(*, n_links, half_length, dt, current, measurement_noise, seed):
+    """The paper's plant: (3) with the true current, the sensors' noise on p."""
+    return KinematicPlant(n_links, dt, current, measurement_noise=measurement_noise, seed=seed)
+
+
+def _dynamic(*, n_links, half_length, dt, current, measurement_noise, seed):
+    """The robot's dynamics with the literature's parameters, its computed-torque controller
+    with the defaults."""
+    if callable(current):
+        raise ValueError("plant='dynamic' takes a constant current (V_cx, V_cy); a current "
+                         "that changes in time needs plant='kinematic'")
+    if measurement_noise > 0:
+        raise ValueError("plant='dynamic' measures its configuration exactly: "
+                         "measurement_noise must be 0 with it")
+    return DynamicPlant(SnakeDynamics(n_links, half_length), dt, current)
+
+
+PLANTS = PlantRegistry()
+"""The plants :func:`snaketutor.simulation.simulate` knows by name."""
+PLANTS.register("kinematic", _kinematic, "the kinematic model (3) with the true current, "
+                "integrated by RK4 (the paper's simulation)", kinematic=True)
+PLANTS.register("dynamic", _dynamic, "the robot's dynamics under a computed-torque "
+                "controller that tracks the plan (the literature's parameters)")

@@ -40,7 +40,6 @@ from ._validation import (
     whole_multiple,
 )
 from .currents import check_current_profile, evaluate_current
-from .dynamics import SnakeDynamics
 from .estimators import ESTIMATORS, make_estimator
 from .kalman import KalmanCurrent
 from .kinematics import relative_angles
@@ -48,7 +47,7 @@ from .limits import using
 from .loop import ClosedLoop, Estimator, Plant, input_after_failure
 from .mpc import ShapeMPC
 from .obstacles import check_obstacles, check_start_clear, clearance, interval_clearances
-from .plants import PLANTS, DynamicPlant, KinematicPlant
+from .plants import PLANTS, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
 
 __all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics",
@@ -551,42 +550,34 @@ def dynamic_metrics(forces, tracking_errors, max_tracking_errors, saturated, *,
     }
 
 
-def _make_plant(plant, mpc: ShapeMPC, true_current, *, measurement_noise: float = 0.0,
-                seed: int = 0):
-    """The plant of :func:`simulate`: by name, or an object with the Plant protocol.
-
-    ``true_current`` is a pair or a function of time (:mod:`snaketutor.currents`); the
-    kinematic plant takes either, and the measurement noise."""
-    s = mpc.settings
-    constant = not callable(true_current)
+def _plant_of(plant, settings, true_current, *, measurement_noise: float, seed: int):
+    """The plant of :func:`simulate` and its name: one of :data:`snaketutor.plants.PLANTS`
+    built for the controller's robot and sampling interval, or a Plant object (checked against
+    them and the true current)."""
     if isinstance(plant, str):
-        if plant == "kinematic":
-            return KinematicPlant(s.n_links, s.dt, true_current,
-                                  measurement_noise=measurement_noise, seed=seed), "kinematic"
-        if plant == "dynamic":
-            if not constant:
-                raise ValueError("plant='dynamic' takes a constant current (V_cx, V_cy); a "
-                                 "current that changes in time needs plant='kinematic'")
-            if measurement_noise > 0:
-                raise ValueError("plant='dynamic' measures its configuration exactly: "
-                                 "measurement_noise must be 0 with it")
-            robot = SnakeDynamics(s.n_links, s.half_length)
-            return DynamicPlant(robot, s.dt, true_current), "dynamic"
-        raise ValueError(f"plant must be one of {PLANTS} or a Plant object, got {plant!r}")
-    accepts = f"one of {PLANTS} or a Plant object (dt, reset, state, measure, step)"
+        plant_obj = PLANTS.build(plant, n_links=settings.n_links,
+                                 half_length=settings.half_length, dt=settings.dt,
+                                 current=true_current, measurement_noise=measurement_noise,
+                                 seed=seed)
+        return plant_obj, plant
+    accepts = f"one of {tuple(PLANTS)} or a Plant object (dt, nu, reset, state, measure, step)"
     if not inspect.isclass(plant) and not isinstance(plant, Plant):
         raise ValueError(f"plant must be {accepts}, got {type(plant).__name__}")
     check_instance("plant", plant, Plant, accepts)
     if measurement_noise > 0:
         raise ValueError("measurement_noise applies to the plants made by name; a Plant "
                          "object measures as it does itself: give measurement_noise = 0")
-    dt = getattr(plant, "dt", None)
-    if not isinstance(dt, (int, float)) or abs(dt - s.dt) > 1e-12:
-        raise ValueError(f"plant.dt must equal the MPC's delta = {s.dt:g} s, got {dt!r}")
-    if getattr(plant, "n_links", s.n_links) != s.n_links:
-        raise ValueError(f"plant must have the MPC's {s.n_links} links, got "
-                         f"{plant.n_links}")
+    dt = plant.dt
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or \
+            abs(dt - settings.dt) > 1e-12:
+        raise ValueError(f"plant.dt must equal the controller's delta = {settings.dt:g} s, "
+                         f"got {dt!r}")
+    n = settings.n_links
+    if plant.nu != n + 2:
+        raise ValueError(f"plant.nu must be the controller's input size N + 2 = {n + 2}, got "
+                         f"{plant.nu!r}")
     own = getattr(plant, "current", None)
+    constant = not callable(true_current)
     if own is not None and not (own is true_current or (
             constant and not callable(own)
             and np.allclose(np.asarray(own, dtype=float), true_current))):
@@ -795,7 +786,7 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
             raise ValueError(f"estimate must be {accepts}, got {estimate!r}"[:300])
         estimator = check_instance("estimate", estimate, Estimator, accepts)
         estimate_name = str(getattr(estimate, "name", type(estimate).__name__))
-    kinematic = (isinstance(plant, str) and plant == "kinematic") or \
+    kinematic = PLANTS.check(plant).kinematic if isinstance(plant, str) else \
         isinstance(plant, KinematicPlant)
     if isinstance(estimator, KalmanCurrent) and not kinematic:
         shown = plant if isinstance(plant, str) else type(plant).__name__
@@ -806,8 +797,7 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
             "low-level controller realises the plan's reference, so the current is not "
             "observable as the filter models it (on the paper's setting 148 of 150 solves "
             "failed). Use plant='kinematic', or estimate='known', 'stochastic' or 'unknown'.")
-    plant, plant_name = _make_plant(plant, mpc, true_current, measurement_noise=noise,
-                                    seed=seed)
+    plant, plant_name = _plant_of(plant, s, true_current, measurement_noise=noise, seed=seed)
     loop = ClosedLoop(mpc, plant, estimator, q)
 
     def warn(sample):

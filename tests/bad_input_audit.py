@@ -817,6 +817,13 @@ SPECS.update({
     "Registry.build.name": Spec(lambda: "ipopt", aliases=("solver",)),
     "jit": Spec(lambda: False, none_ok=True),
     "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
+    "PlantRegistry.check.name": Spec(lambda: "kinematic", aliases=("plant",)),
+    "PlantRegistry.build.name": Spec(lambda: "kinematic", aliases=("plant",)),
+    "PlantRegistry.build.current": Spec(lambda: (-0.2, 0.1)),
+    "PlantSpec.factory": Spec(lambda: _mod("snaketutor.plants").PLANTS["kinematic"].factory,
+                              category="any"),
+    "PlantSpec.description": Spec(lambda: "a plant"),
+    "PlantSpec.kinematic": Spec(lambda: True),
     "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
     "check_result.name": Spec(lambda: "result"),
     "check_result.dynamic": Spec(lambda: False),
@@ -935,6 +942,7 @@ def _instances():
     return {
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
+        "snaketutor.plants.PlantRegistry": lambda: plants.PLANTS,
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.figures.static_explorer.Control": lambda: _mod(
@@ -1010,10 +1018,14 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.nlpsol.ipopt_options", "snaketutor.solvers.nlpsol.warm_ipopt_options",
         "snaketutor.solvers.nlpsol.ipopt_message",
         "snaketutor.solvers.banded.check_linear_dynamics")},
-    ("snaketutor.solvers.base.Registry.register*", "*", "*"):
-        "skip: registers a back-end in the process-wide registry (an extension point for a "
-        "new solver module, not for input); feeding it would change every later solve",
-    ("snaketutor.loop.Controller*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.solvers.base.Registry.register*|snaketutor.plants.PlantRegistry.register*",
+     "*", "*"):
+        "skip: registers a back-end or a plant in the process-wide registry (an extension "
+        "point for a new solver or plant module, not for input); feeding it would change "
+        "every later solve or run",
+    ("snaketutor.loop.Controller*|snaketutor.loop.CovarianceController*|snaketutor.loop.Plan*|"
+     "snaketutor.loop.ReferencePlan*|snaketutor.loop.Estimator*|snaketutor.plants.TrackingPlant*",
+     "*", "*"): "skip: a protocol, not an implementation",
     ("snaketutor.ocp.problem.*", "*", "*"):
         "skip: a problem's definition (StageOCP, its groups and parameter blocks), built by "
         "shape_ocp or by a new problem's author and verified as a whole by its own checks "
@@ -1043,12 +1055,6 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "a boolean array of the structural nonzeros (documented)",
     ("*", "obstacles", "none"):
         "None means no obstacles (check_obstacles documents it): an empty field",
-    ("snaketutor.loop.Plant*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.loop.Plan*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.loop.ReferencePlan*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.loop.CovarianceController*", "*", "*"):
-        "skip: a protocol, not an implementation",
-    ("snaketutor.loop.Estimator*", "*", "*"): "skip: a protocol, not an implementation",
     ("*", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "
         "(tests/test_jit_cache.py)",
@@ -1071,14 +1077,14 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "(tests/test_jit_cache.py)",
 }
 """(target pattern, parameter, kind) -> why that bad-looking input is valid or not audited
-('*' matches anything; a target pattern may end in '*'; a reason starting with "skip:" means
-the case is not run)."""
+('*' matches anything; a target pattern may end in '*', and may list several patterns
+separated by '|'; a reason starting with "skip:" means the case is not run)."""
 
 
 def exception_for(target: str, param: str, kind: str) -> str:
-    for (t, p, k), why in EXCEPTIONS.items():
-        if (t == "*" or t == target or (t.endswith("*") and target.startswith(t[:-1]))) and \
-                p in ("*", param) and k in ("*", kind):
+    for (patterns, p, k), why in EXCEPTIONS.items():
+        if any(t == "*" or t == target or (t.endswith("*") and target.startswith(t[:-1]))
+               for t in patterns.split("|")) and p in ("*", param) and k in ("*", kind):
             return why
     return ""
 

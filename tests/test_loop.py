@@ -544,3 +544,35 @@ def test_the_loop_sizes_its_inputs_by_the_plant_and_reads_plans_through_the_prot
 
     with pytest.raises(TypeError, match="controller.solve must return a Plan"):
         ClosedLoop(NoPlan(), Drifter(), RecordingEstimator(), np.zeros(8)).step()
+
+
+def test_the_plant_registry_builds_the_named_plants_and_takes_new_ones():
+    from snaketutor.plants import PLANTS, DynamicPlant, PlantRegistry
+
+    assert tuple(PLANTS) == ("kinematic", "dynamic") and len(PLANTS) == 2
+    assert PLANTS["kinematic"].kinematic and not PLANTS["dynamic"].kinematic
+    scenario = {"n_links": 6, "half_length": 0.2, "dt": 0.1, "current": CURRENT}
+    plant = PLANTS.build("kinematic", **scenario, measurement_noise=0.01, seed=4)
+    assert isinstance(plant, KinematicPlant) and (plant.nu, plant.seed) == (8, 4)
+    assert plant.measurement_noise == 0.01
+    assert isinstance(PLANTS.build("dynamic", **scenario), DynamicPlant)
+    with pytest.raises(ValueError, match=r"plant must be one of \('kinematic', 'dynamic'\) or "
+                                         r"a Plant object, got 'rigid'"):
+        PLANTS.build("rigid", **scenario)
+    with pytest.raises(ValueError, match="plant='dynamic' measures its configuration exactly"):
+        PLANTS.build("dynamic", **scenario, measurement_noise=0.01)
+    with pytest.raises(KeyError, match="no plant named 'rigid'"):
+        PLANTS["rigid"]
+    mine = PlantRegistry()
+    mine.register("drifter", lambda **scenario: Drifter(), "u dt plus a drift")
+    assert isinstance(mine.build("drifter", **scenario), Drifter)
+    with pytest.raises(ValueError, match="registered already"):
+        mine.register("drifter", lambda **scenario: Drifter(), "again")
+    with pytest.raises(TypeError, match="factory must be a function"):
+        mine.register("other", Drifter, "a class")
+    mpc = ShapeMPC(Sinusoid(), horizon=0.3)
+    with pytest.raises(ValueError, match="plant must be one of"):
+        simulate(mpc, duration=0.2, plant="rigid")
+    wrong = KinematicPlant(5, 0.1, CURRENT)
+    with pytest.raises(ValueError, match=r"plant.nu must be the controller's input size"):
+        simulate(mpc, duration=0.2, plant=wrong)
