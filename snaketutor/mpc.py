@@ -646,6 +646,20 @@ class ShapeMPC:
         """The settings as a plain (JSON-serialisable) dict."""
         return dataclasses.asdict(self.settings)
 
+    def describe(self) -> dict:
+        """What a run's record says of this controller beyond its :attr:`settings` (the
+        :class:`snaketutor.simulation.PathController` protocol), JSON-serialisable:
+        ``solver``; with obstacles ``obstacle_margin`` [m], ``obstacle_sigmas`` and
+        ``obstacle_subdivisions``; ``link_weights`` when they are not the paper's."""
+        out = {"solver": self.solver_name}
+        if self.obstacles:
+            out.update(obstacle_margin=self.obstacle_margin,
+                       obstacle_sigmas=self.obstacle_sigmas,
+                       obstacle_subdivisions=self.obstacle_subdivisions)
+        if self.link_weights != "paper":
+            out["link_weights"] = self.link_weights
+        return out
+
     # ------------------------------------------------------------------ solving
     def reset(self) -> None:
         """Forget the previous plan: the next solve starts cold."""

@@ -14,6 +14,7 @@ Section 4 and Table 1 of the paper.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import json
 import math
@@ -22,6 +23,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -44,14 +46,16 @@ from .estimators import ESTIMATORS, make_estimator
 from .kalman import KalmanCurrent
 from .kinematics import relative_angles
 from .limits import using
-from .loop import ClosedLoop, Estimator, Plant, input_after_failure
-from .mpc import ShapeMPC
+from .loop import ClosedLoop, Controller, Estimator, Plant, input_after_failure
+from .mpc import MPCSettings
 from .obstacles import check_obstacles, check_start_clear, clearance, interval_clearances
+from .paths import Path, check_path
 from .plants import PLANTS, KinematicPlant
 from .scenario import PAPER_CURRENT, PAPER_DURATION, STOCHASTIC_STD, paper_initial_state
+from .shape_metrics import link_errors as path_link_errors
 
-__all__ = ["simulate", "SimulationResult", "closed_loop_metrics", "dynamic_metrics",
-           "obstacle_metrics", "ESTIMATES",
+__all__ = ["simulate", "PathController", "SimulationResult", "closed_loop_metrics",
+           "dynamic_metrics", "obstacle_metrics", "ESTIMATES",
            "ACTIVE_TOLERANCE", "STOCHASTIC_STD", "PAPER_CURRENT", "paper_initial_state",
            "input_after_failure", "FAILURE_WARNING_FRACTION", "FailedSolvesWarning",
            "check_result"]
@@ -71,6 +75,63 @@ the fallback inputs more than the controller."""
 
 class FailedSolvesWarning(RuntimeWarning):
     """More than :data:`FAILURE_WARNING_FRACTION` of a run's solves failed."""
+
+
+@runtime_checkable
+class PathController(Controller, Protocol):
+    """What :func:`simulate` needs of a controller: the loop's
+    :class:`~snaketutor.loop.Controller` (``reset``, ``solve``), and what the scenario and
+    its metrics read (:class:`snaketutor.mpc.ShapeMPC` is one; a controller of another kind
+    declares the same four members).
+
+    Attributes
+    ----------
+    path : snaketutor.paths.Path
+        The path to follow: the link errors e_p (8a) of Table 1 are measured against it.
+    settings : snaketutor.mpc.MPCSettings
+        The robot (``n_links``, ``half_length``), the sampling interval ``dt`` and the limits
+        the run is measured against (``joint_limit``, ``input_limits``); recorded as the
+        result's ``info["settings"]``. A controller that is no MPC still states them in an
+        ``MPCSettings`` (its horizon and weights unused).
+    obstacles : tuple of snaketutor.obstacles.Disc
+        The obstacle field the controller knows (empty: none): the field the run's clearance
+        is measured in unless :func:`simulate` is given another.
+
+    Methods
+    -------
+    describe() -> dict
+        The rest of the controller's settings for the result's ``info``, JSON-serialisable
+        (:meth:`snaketutor.mpc.ShapeMPC.describe`: its solver, obstacle margin and link
+        weights); may be empty.
+    """
+
+    path: Path
+    settings: MPCSettings
+    obstacles: tuple
+
+    def describe(self) -> dict: ...
+
+
+_PATH_CONTROLLER = ("reset", "solve", "path", "settings", "obstacles", "describe")
+
+
+def _check_controller(mpc) -> None:
+    """``mpc`` when it is a :class:`PathController`; otherwise an error naming ``mpc`` and
+    what it lacks."""
+    accepts = ("a ShapeMPC, or a controller with the PathController protocol of "
+               "snaketutor.simulation (" + ", ".join(_PATH_CONTROLLER) + ")")
+    if inspect.isclass(mpc):
+        raise TypeError(f"mpc must be {accepts}, got the class {mpc.__name__} itself: pass an "
+                        f"instance")
+    if not isinstance(mpc, PathController):
+        missing = [m for m in _PATH_CONTROLLER
+                   if inspect.getattr_static(mpc, m, None) is None]
+        raise TypeError(f"mpc must be {accepts}, got {type(mpc).__name__}"
+                        + (f" without {', '.join(missing)}" if missing else ""))
+    check_instance("mpc.settings", mpc.settings, MPCSettings, "an MPCSettings (the robot, "
+                   "delta and the limits the run is measured against)")
+    check_path(mpc.path)
+    check_obstacles("mpc.obstacles", mpc.obstacles)
 
 
 def closed_loop_metrics(link_errors, joint_angles, u, solve_times, *, joint_limit,
@@ -666,7 +727,8 @@ def _json_safe(value):
     return value
 
 
-def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=PAPER_CURRENT,
+def simulate(mpc: PathController, q0=None, duration: float = PAPER_DURATION,
+             current=PAPER_CURRENT,
              estimate="known", seed: int = 0, progress=None, obstacles=None, *,
              measurement_noise: float = 0.0, plant="kinematic",
              limits=None) -> SimulationResult:
@@ -675,8 +737,12 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
 
     Parameters
     ----------
-    mpc : ShapeMPC
-        The controller (built once; re-solved every sample, warm-started).
+    mpc : ShapeMPC or PathController
+        The controller (built once; re-solved every sample, warm-started): the paper's
+        :class:`snaketutor.mpc.ShapeMPC`, or any controller with the :class:`PathController`
+        protocol (the loop's ``reset`` and ``solve``, and the ``path``, ``settings``,
+        ``obstacles`` and ``describe()`` the scenario reads). Its ``solve`` may raise a
+        :class:`snaketutor.loop.ControllerError`, recorded as a failed solve.
     q0 : array_like, shape (N+2,), optional
         Initial configuration; default the paper's, p = (-1, -1) m and all angles zero.
     duration : float
@@ -764,7 +830,7 @@ def simulate(mpc: ShapeMPC, q0=None, duration: float = PAPER_DURATION, current=P
 
 def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
               measurement_noise, plant) -> SimulationResult:
-    check_instance("mpc", mpc, ShapeMPC, "a ShapeMPC")
+    _check_controller(mpc)
     s = mpc.settings
     n = s.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
@@ -826,7 +892,7 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
     covariances = np.array([np.full((4, 4), np.nan) if smp.covariance is None
                             or np.shape(smp.covariance) != (4, 4) else smp.covariance
                             for smp in samples])
-    link_errors = mpc.link_errors(qs)
+    link_errors = np.asarray(path_link_errors(mpc.path, qs, s.half_length, n), dtype=float)
     joint_angles = relative_angles(qs[:, 2:])
     metrics = closed_loop_metrics(link_errors, joint_angles, us, solve_times,
                                   joint_limit=s.joint_limit, input_limits=s.input_limits)
@@ -842,10 +908,10 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
         ticks = [st.q for st in steps] if steps else None
         metrics.update(obstacle_metrics(qs, field_, s.half_length, ticks=ticks))
     info = {
-        "path": str(mpc.path.expr), "settings": mpc.settings_dict(), "duration": duration,
+        "path": str(mpc.path.expr), "settings": dataclasses.asdict(s), "duration": duration,
         "current": (repr(true_current) if callable(true_current)
                     else true_current.tolist()),
-        "estimate": estimate_name, "seed": seed, "solver": mpc.solver_name,
+        "estimate": estimate_name, "seed": seed, **mpc.describe(),
     }
     if noise > 0:
         info["measurement_noise"] = noise
@@ -868,12 +934,7 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
                                                       "limits", None)))
     if field_:
         info["obstacles"] = [o.to_dict() for o in field_]
-        info["obstacle_margin"] = mpc.obstacle_margin if mpc.obstacles else None
-        if mpc.obstacles:
-            info["obstacle_sigmas"] = mpc.obstacle_sigmas
-            info["obstacle_subdivisions"] = mpc.obstacle_subdivisions
-    if mpc.link_weights != "paper":
-        info["link_weights"] = mpc.link_weights
+        info.setdefault("obstacle_margin", None)      # a controller that knows no obstacles
     info = json.loads(json.dumps(info))   # plain JSON types, so a loaded result compares equal
     return SimulationResult(t=s.dt * np.arange(K + 1), q=qs, u=us, link_errors=link_errors,
                             joint_angles=joint_angles, estimates=estimates,

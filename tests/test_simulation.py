@@ -454,3 +454,93 @@ def test_obstacle_metrics_follow_the_ticks_of_a_plant_that_has_them():
                                                                        0.5).min())
     assert swung["min_clearance"] == pytest.approx(-0.05, abs=1e-9)
     assert swung["collision_intervals"] == 1 and swung["collision_samples"] == 0
+
+
+class _HeldInput:
+    """A plan of one input, held (the loop's Plan protocol and no more)."""
+
+    solve_time, iterations = 0.0, 0
+
+    def __init__(self, u):
+        self.u0 = u
+
+    def input_at(self, k):
+        return self.u0
+
+
+class LinkErrorP:
+    """A proportional controller on the link errors, no MPC: the centre of mass moves at a
+    fixed speed along x against the estimated current, each link turns against its own error
+    e_p,i, the inputs clipped to the limits. It fails (a ControllerError) on request."""
+
+    def __init__(self, path, gain=0.8, speed=0.3, fail_at=()):
+        from snaketutor.mpc import MPCSettings
+
+        self.path, self.settings, self.obstacles = path, MPCSettings(), ()
+        self.gain, self.speed, self.fail_at = gain, speed, set(fail_at)
+
+    def describe(self):
+        return {"controller": "link-error P", "gain": self.gain}
+
+    def reset(self):
+        self.calls = 0
+
+    def law(self, q, current):
+        from snaketutor.shape_metrics import link_errors
+
+        s = self.settings
+        e = np.asarray(link_errors(self.path, q, s.half_length, s.n_links), dtype=float)
+        u = np.r_[self.speed - current[0], -current[1], -self.gain * e]
+        return np.clip(u, -s.input_limits, s.input_limits)
+
+    def solve(self, q, current):
+        from snaketutor.loop import ControllerError
+
+        self.calls += 1
+        if self.calls - 1 in self.fail_at:
+            raise ControllerError(f"planned failure at solve {self.calls - 1}")
+        return _HeldInput(self.law(q, current))
+
+
+def test_simulate_runs_a_controller_that_is_not_a_shape_mpc():
+    from snaketutor.shape_metrics import link_errors
+
+    ctrl = LinkErrorP(Sinusoid(), fail_at={4})
+    with pytest.warns(RuntimeWarning, match="planned failure at solve 4"):
+        r = simulate(ctrl, duration=2.0)
+    current = np.array(PAPER_CURRENT)
+    assert r.q.shape == (21, 8) and r.u.shape == (20, 8)
+    for k in range(20):                        # the law at every state, the plant (3) after it
+        u = r.u[k - 1] if k == 4 else ctrl.law(r.q[k], current)    # the held input on failure
+        np.testing.assert_array_equal(r.u[k], u)
+        np.testing.assert_array_equal(r.q[k + 1], rk4_step(kinematic_model, r.q[k], u, 0.1,
+                                                           current))
+    assert r.failures == [(4, "planned failure at solve 4")] and r.iterations[4] == -1
+    np.testing.assert_array_equal(r.link_errors, np.asarray(
+        link_errors(Sinusoid(), r.q, 0.2, 6), dtype=float))
+    assert r.metrics["avg_link_error"] == pytest.approx(np.abs(r.link_errors).mean())
+    assert r.info["controller"] == "link-error P" and "solver" not in r.info
+    assert r.info["settings"]["half_length"] == 0.2
+    assert np.all(r.solve_times[np.arange(20) != 4] == 0.0)
+    # the dynamic plant tracks a plan without a prediction as its input
+    d = simulate(LinkErrorP(Sinusoid()), duration=0.3, plant="dynamic")
+    assert d.forces.shape[:2] == (3, 10) and d.info["plant"] == "dynamic"
+    np.testing.assert_array_equal(d.u[0], ctrl.law(d.q[0], current))
+
+
+def test_simulate_names_what_a_controller_lacks():
+    class Bare:
+        def reset(self):
+            pass
+
+        def solve(self, q, current):
+            return None
+
+    with pytest.raises(TypeError, match=r"mpc must be a ShapeMPC, or a controller with the "
+                                        r"PathController protocol .* got Bare without path, "
+                                        r"settings, obstacles, describe"):
+        simulate(Bare(), duration=0.2)
+    ctrl = LinkErrorP(Sinusoid())
+    ctrl.settings = {"dt": 0.1}
+    with pytest.raises(TypeError, match="mpc.settings must be an MPCSettings"):
+        simulate(ctrl, duration=0.2)
