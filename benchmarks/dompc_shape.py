@@ -79,7 +79,8 @@ from snaketutor.kinematics import relative_angles
 from snaketutor.model import kinematic_model, rk4_step
 from snaketutor.mpc import MPCSettings, ShapeMPC
 from snaketutor.paths import Path, Sinusoid, check_path
-from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
+from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
+from snaketutor.simulation import closed_loop_metrics
 from snaketutor.solvers import ipopt_succeeded
 
 __all__ = ["DoMPCShape", "check_agreement"]

@@ -74,7 +74,7 @@ __all__ = ["Disc", "OBSTACLE_MARGIN", "OBSTACLE_SIGMAS", "OBSTACLE_SUBDIVISIONS"
            "segment_distance_squared", "link_clearances", "clearance", "clearance_constraints",
            "link_end_weights", "rotation_bound", "motion_constraints",
            "interval_clearance_bound", "interval_clearances", "motion_clearance",
-           "check_start_clear", "load_obstacles", "obstacles_from_json"]
+           "check_start_clear", "obstacle_metrics", "load_obstacles", "obstacles_from_json"]
 
 
 OBSTACLE_MARGIN = 0.05
@@ -808,6 +808,57 @@ def obstacles_from_json(text: str, source: str = "obstacles") -> tuple[Disc, ...
         return check_obstacles(source, data)
     except TypeError as exc:
         raise ValueError(str(exc)) from None
+
+
+def obstacle_metrics(q, obstacles, half_length, *, ticks=None) -> dict:
+    """The clearance of a recorded run from an obstacle field (beyond the paper).
+
+    Between two samples the kinematic plant (3), its input held, moves the configuration on a
+    straight line when the current is constant over the interval (a constant one, or
+    :class:`snaketutor.currents.StepCurrent`, which steps at sample times); along it the
+    clearance is computed by :func:`interval_clearances`, at most
+    :data:`MOTION_TOLERANCE` below the true minimum. For a current that
+    changes within an interval the same straight line between the recorded samples is used.
+
+    Parameters
+    ----------
+    q : ndarray, shape (K+1, N+2)
+        The configurations at the samples.
+    obstacles : sequence of Disc
+    half_length : float
+        l [m].
+    ticks : sequence of ndarray, shape (n_c + 1, N+2), optional
+        Per interval, the configurations at finer times (a dynamic plant's controller ticks):
+        the motion is then taken straight between those.
+
+    Returns
+    -------
+    dict with ``min_clearance`` [m] along the motion, ``min_sample_clearance`` [m] at the
+    samples, ``collision_samples`` (samples with clearance < 0) and ``collision_intervals``
+    (intervals along which some link overlaps a disc).
+    """
+    q = as_finite_array("q", q)
+    if q.ndim != 2 or len(q) < 2:
+        raise ValueError(f"q must have shape (K+1, N+2) with K >= 1 intervals, got {q.shape}")
+    at = clearance(q, obstacles, half_length)
+    if ticks is None:
+        along = interval_clearances(q, obstacles, half_length)
+    else:
+        if not isinstance(ticks, (list, tuple, np.ndarray)) or len(ticks) != len(q) - 1:
+            raise ValueError(f"ticks must be a sequence of {len(q) - 1} arrays (one per "
+                             f"interval, each of shape (n_c + 1, {q.shape[1]})), got "
+                             f"{type(ticks).__name__}")
+        along = np.empty(len(ticks))
+        for k, t in enumerate(ticks):
+            t = as_finite_array(f"ticks[{k}]", t)
+            if t.ndim != 2 or len(t) < 2 or t.shape[1] != q.shape[1]:
+                raise ValueError(f"ticks[{k}] must have shape (n_c + 1, {q.shape[1]}) with "
+                                 f"n_c >= 1 and as many columns as q, got {t.shape}")
+            along[k] = interval_clearances(t, obstacles, half_length).min()
+        along = np.minimum(along, np.minimum(at[:-1], at[1:]))
+    return {"min_clearance": float(along.min()), "min_sample_clearance": float(at.min()),
+            "collision_samples": int(np.sum(at < 0)),
+            "collision_intervals": int(np.sum(along < 0))}
 
 
 def load_obstacles(filename, *, limits=None) -> tuple[Disc, ...]:

@@ -348,11 +348,14 @@ class DynamicPlant:
 class TrackingPlant(Plant, Protocol):
     """A plant under a low-level controller whose every interval is recorded
     (:class:`DynamicPlant` is one): ``last_step``, the :class:`DynamicStep` of the interval
-    just integrated (None before the first), and ``controller.limits``, the generalised
-    forces' limits (shape (N+2,)) of that controller."""
+    just integrated (None before the first); ``controller.limits``, the generalised forces'
+    limits (shape (N+2,)) of that controller; and ``describe()``, its settings as a
+    JSON-serialisable dict."""
 
     last_step: DynamicStep | None
     controller: ComputedTorque
+
+    def describe(self) -> dict: ...
 
 
 @dataclass(frozen=True)

@@ -38,8 +38,9 @@ from .kinematics import head_position, relative_angles
 from .mpc import MPCSettings, ShapeMPC
 from .obstacles import OBSTACLE_MARGIN, Disc
 from .paths import Circle, Line, Path, Sinusoid, path_from_spec
+from .results import SimulationResult
 from .scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
-from .simulation import ESTIMATES, SimulationResult, simulate
+from .simulation import ESTIMATES, simulate
 
 __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output", "kinematics_explorer",
            "guidance_explorer", "GUIDANCE_PATHS", "closed_loop_explorer", "CLOSED_LOOP_PATHS",

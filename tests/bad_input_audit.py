@@ -824,6 +824,8 @@ SPECS.update({
                               category="any"),
     "PlantSpec.description": Spec(lambda: "a plant"),
     "PlantSpec.kinematic": Spec(lambda: True),
+    "StepRecorder.plant": Spec(lambda: INSTANCES.get("snaketutor.plants.DynamicPlant")(),
+                               category="object"),
     "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
     "check_result.name": Spec(lambda: "result"),
     "check_result.dynamic": Spec(lambda: False),
@@ -993,7 +995,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     **{(name, "*", "*"): RECORD for name in (
         "snaketutor.loop.Sample", "snaketutor.mpc.MPCPlan", "snaketutor.mpc.ConstraintReport",
         "snaketutor.plants.DynamicStep", "snaketutor.profiling.SolveProfile",
-        "snaketutor.simulation.SimulationResult", "snaketutor.dynamics.FluidParameters",
+        "snaketutor.results.SimulationResult", "snaketutor.dynamics.FluidParameters",
         "snaketutor.solvers.base.SolveStatus", "snaketutor.solvers.base.SolveRequest",
         "snaketutor.solvers.base.Solution", "snaketutor.solvers.base.NLPMultipliers",
         "snaketutor.solvers.base.LimitMultipliers", "snaketutor.solvers.base.TimingPart",
@@ -1058,7 +1060,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("*", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "
         "(tests/test_jit_cache.py)",
-    ("snaketutor.simulation.SimulationResult.*", "*", "*"):
+    ("snaketutor.results.SimulationResult.*", "*", "*"):
         "skip: result files are checked and tested with their writing and reading "
         "(tests/test_simulation.py)",
     ("snaketutor.simulation.closed_loop_metrics", "solve_times", "nan"):

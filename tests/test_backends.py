@@ -26,7 +26,8 @@ from snaketutor.mpc import MPCSolveError, ShapeMPC
 from snaketutor.obstacles import Disc, link_clearances
 from snaketutor.ocp import Capabilities, StageOCP
 from snaketutor.paths import Circle, Sinusoid
-from snaketutor.simulation import PAPER_CURRENT, closed_loop_metrics, paper_initial_state
+from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
+from snaketutor.simulation import closed_loop_metrics
 from snaketutor.solvers import BACKENDS
 from snaketutor.solvers.banded import BandedOCP
 from snaketutor.solvers.base import LimitMultipliers, NLPMultipliers

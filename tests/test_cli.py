@@ -16,7 +16,8 @@ import pytest
 from snaketutor.cli import build_parser, main
 from snaketutor.mpc import MPCSettings, ShapeMPC, SolverOptions
 from snaketutor.paths import Sinusoid
-from snaketutor.simulation import SimulationResult, simulate
+from snaketutor.results import SimulationResult
+from snaketutor.simulation import simulate
 
 FAST = ["--horizon", "0.3", "--duration", "1", "--quiet"]
 

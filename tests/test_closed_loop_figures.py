@@ -34,7 +34,8 @@ from snaketutor.kinematics import link_ends  # noqa: E402
 from snaketutor.model import kinematic_model  # noqa: E402
 from snaketutor.mpc import ShapeMPC  # noqa: E402
 from snaketutor.paths import Circle, Path, Sinusoid  # noqa: E402
-from snaketutor.simulation import SimulationResult, simulate  # noqa: E402
+from snaketutor.results import SimulationResult  # noqa: E402
+from snaketutor.simulation import simulate  # noqa: E402
 
 
 @pytest.fixture(scope="module")

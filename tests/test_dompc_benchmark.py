@@ -30,7 +30,7 @@ def dompc_shape():
 def test_first_solve_matches_shapempc(dompc_shape):
     from snaketutor.mpc import ShapeMPC
     from snaketutor.paths import Sinusoid
-    from snaketutor.simulation import PAPER_CURRENT, paper_initial_state
+    from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
 
     ref = ShapeMPC(Sinusoid(), horizon=1.0)
     dmpc = dompc_shape.DoMPCShape(Sinusoid(), ref.settings)

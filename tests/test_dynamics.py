@@ -22,8 +22,9 @@ from snaketutor.kinematics import k_matrix, link_positions, link_velocities
 from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Sinusoid
 from snaketutor.plants import DynamicPlant, DynamicStep
+from snaketutor.results import SimulationResult
 from snaketutor.scenario import PAPER_CURRENT
-from snaketutor.simulation import SimulationResult, simulate
+from snaketutor.simulation import simulate
 from snaketutor.symbolic import derive_equations_of_motion
 
 RNG_SEED = 20240

@@ -34,8 +34,9 @@ from snaketutor.kalman import (
 from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Sinusoid
 from snaketutor.plants import KinematicPlant
+from snaketutor.results import SimulationResult
 from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
-from snaketutor.simulation import SimulationResult, simulate
+from snaketutor.simulation import simulate
 
 STEP = StepCurrent(6.0, (0.25, -0.2))
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from snaketutor.cli import FIGURE_FILES
-from snaketutor.simulation import SimulationResult
+from snaketutor.results import SimulationResult
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX signals")
 
@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX s
 SAVER = """
 import resource, sys
 import numpy as np
-from snaketutor.simulation import SimulationResult
+from snaketutor.results import SimulationResult
 
 def result(k, n):
     rng = np.random.default_rng(k)

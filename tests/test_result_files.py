@@ -32,7 +32,8 @@ import pytest
 from snaketutor._files import FileBatch, atomic_write, interrupts_deferred, unwritable_reason
 from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Sinusoid
-from snaketutor.simulation import SimulationResult, simulate
+from snaketutor.results import SimulationResult
+from snaketutor.simulation import simulate
 
 #: [s] a refusal takes milliseconds; this bound only catches a hang or a 2 GB inflation, on a
 #: loaded 2-core machine

@@ -21,15 +21,9 @@ from snaketutor.kinematics import link_positions
 from snaketutor.model import kinematic_model, rk4_step
 from snaketutor.mpc import MPCSolveError, ShapeMPC
 from snaketutor.paths import Circle, Line, Sinusoid
-from snaketutor.simulation import (
-    ACTIVE_TOLERANCE,
-    PAPER_CURRENT,
-    STOCHASTIC_STD,
-    SimulationResult,
-    closed_loop_metrics,
-    paper_initial_state,
-    simulate,
-)
+from snaketutor.results import SimulationResult
+from snaketutor.scenario import PAPER_CURRENT, STOCHASTIC_STD, paper_initial_state
+from snaketutor.simulation import ACTIVE_TOLERANCE, closed_loop_metrics, simulate
 
 # ipopt relaxes every bound by bound_relax_factor * max(1, |bound|) = 1e-8 (its default) and
 # stops at tol = 1e-8 (SolverOptions.tol): a "satisfied" limit may be exceeded by ~1e-8.
@@ -439,8 +433,7 @@ def test_a_result_saved_before_the_clearance_between_samples_loads_with_it(tmp_p
 
 
 def test_obstacle_metrics_follow_the_ticks_of_a_plant_that_has_them():
-    from snaketutor.obstacles import Disc, interval_clearances
-    from snaketutor.simulation import obstacle_metrics
+    from snaketutor.obstacles import Disc, interval_clearances, obstacle_metrics
     disc = [Disc((1.3, 0.0), 0.2)]
     q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
     straight = obstacle_metrics(q, disc, 0.5)

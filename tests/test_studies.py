@@ -19,7 +19,8 @@ from snaketutor.kinematics import link_positions, link_velocities
 from snaketutor.model import kinematic_model
 from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Circle, Line, Path, Sinusoid, path_from_spec
-from snaketutor.simulation import paper_initial_state, simulate
+from snaketutor.scenario import paper_initial_state
+from snaketutor.simulation import simulate
 from snaketutor.studies.bounds import average_error_lower_bound, link_speed_bounds
 from snaketutor.studies.readings import (
     ERROR_DEFINITIONS,

@@ -97,13 +97,13 @@ def _path(name, value):
 
 
 def _result(name, value):
-    from ..simulation import check_result
+    from ..results import check_result
 
     check_result(name, value)
 
 
 def _dynamic_result(name, value):
-    from ..simulation import check_result
+    from ..results import check_result
 
     check_result(name, value, dynamic=True)
 

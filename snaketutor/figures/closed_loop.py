@@ -29,8 +29,8 @@ from ..kinematics import head_position, link_ends
 from ..model import kinematic_model
 from ..paths import Path, check_path
 from ..paths import y as _y
+from ..results import SimulationResult
 from ..scenario import SNAPSHOT_TIMES
-from ..simulation import SimulationResult
 from ._arguments import checked
 from .fields import draw_path, guidance_window
 from .robot import draw_robot, robot_axes

@@ -28,7 +28,7 @@ from .._validation import check_int, check_sequence
 from ..kinematics import head_position, link_ends
 from ..obstacles import check_obstacles, link_clearances
 from ..paths import Sinusoid
-from ..simulation import check_result
+from ..results import check_result
 from ._arguments import KINDS, checked
 from .closed_loop import _check_result
 from .robot import draw_robot, robot_axes

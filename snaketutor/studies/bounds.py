@@ -90,7 +90,7 @@ def average_error_lower_bound(path: Path | None = None, q0=None, *,
     path : Path, optional
         Default the paper's ``Sinusoid()``.
     q0 : array_like, optional
-        Start; default the paper's (:func:`snaketutor.simulation.paper_initial_state`).
+        Start; default the paper's (:func:`snaketutor.scenario.paper_initial_state`).
     half_length, duration, dt : float
         l [m], the run's length [s] and delta [s].
     linear_rate_limit, angular_rate_limit, current

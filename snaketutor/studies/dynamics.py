@@ -34,8 +34,9 @@ from .._validation import (
 from ..dynamics import ComputedTorque, SnakeDynamics
 from ..mpc import ShapeMPC
 from ..plants import DynamicPlant
+from ..results import SimulationResult, check_result
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_path
-from ..simulation import SimulationResult, check_result, simulate
+from ..simulation import simulate
 
 __all__ = ["GAP_PARAMETERS", "GapRow", "dynamic_gap", "holds", "late_metrics",
            "RATIO_TOLERANCE"]

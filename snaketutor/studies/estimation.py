@@ -40,8 +40,9 @@ from ..currents import RandomWalkCurrent, RotatingCurrent, StepCurrent, check_cu
 from ..kalman import DEFAULT_PROCESS_STD, KalmanCurrent, nees
 from ..mpc import ShapeMPC
 from ..plants import KinematicPlant
+from ..results import SimulationResult, check_result
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
-from ..simulation import ESTIMATES, SimulationResult, check_result, simulate
+from ..simulation import ESTIMATES, simulate
 
 __all__ = ["PROFILES", "PROFILE_LABELS", "STEP_TIME", "EstimationRow", "estimation_runs",
            "monte_carlo", "gap_closure", "estimate_error", "nees_runs",

@@ -28,11 +28,12 @@ from .._validation import check_current, check_int, check_limit, check_progress,
 from ..currents import check_current_profile
 from ..kinematics import head_position
 from ..mpc import MPCSolveError, ShapeMPC
-from ..obstacles import Disc, check_obstacles
+from ..obstacles import Disc, check_obstacles, obstacle_metrics
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
+from ..results import check_result
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
-from ..simulation import check_result, obstacle_metrics, simulate
+from ..simulation import simulate
 from ..solvers import BACKENDS
 
 __all__ = ["corridor_field", "PAPER_FIELD", "VARIANTS", "run_variants", "comparison_rows",
@@ -157,7 +158,7 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     dict with the median and 90th percentile of the warm solve times [ms] of each, the ratio
     of the medians, the largest differences between their plans (``max_plan_difference`` [m or
     rad] over all configurations; ``max_cost_difference``, relative), ipm's fallbacks, and the
-    run's :func:`snaketutor.simulation.obstacle_metrics` (``min_clearance`` along the motion,
+    run's :func:`snaketutor.obstacles.obstacle_metrics` (``min_clearance`` along the motion,
     ``min_sample_clearance``, ``collision_samples``, ``collision_intervals``).
     """
     steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))

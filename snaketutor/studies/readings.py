@@ -30,7 +30,8 @@ from .._validation import (
 )
 from ..kinematics import link_positions
 from ..paths import Path, check_path, distance_to_path
-from ..simulation import SimulationResult, closed_loop_metrics
+from ..results import SimulationResult
+from ..simulation import closed_loop_metrics
 from .table1 import PAPER_TABLE1
 
 __all__ = ["window", "ERROR_DEFINITIONS", "error_definitions", "READING_SIGNALS",

@@ -22,8 +22,9 @@ from .._validation import (
     whole_multiple,
 )
 from ..mpc import ShapeMPC
+from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_path
-from ..simulation import SimulationResult, simulate
+from ..simulation import simulate
 from ..solvers import BACKENDS, DEFAULT_SOLVER
 from .realtime import solve_time_stats
 

@@ -31,8 +31,9 @@ from .._validation import (
     whole_multiple,
 )
 from ..mpc import MPCSettings, ShapeMPC
+from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
-from ..simulation import SimulationResult, simulate
+from ..simulation import simulate
 from .readings import error_definitions, window
 from .table1 import check_settings
 

@@ -21,8 +21,9 @@ from dataclasses import dataclass, field
 
 from .._validation import check_int, check_progress, check_real, check_sequence, whole_multiple
 from ..mpc import MPCSettings, ShapeMPC, SolverOptions
+from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
-from ..simulation import SimulationResult, simulate
+from ..simulation import simulate
 
 __all__ = ["Table1Case", "Table1Row", "PAPER_TABLE1", "CASE_KEYS", "table1", "check_settings"]
 
@@ -166,7 +167,7 @@ def table1(progress=None, *, cases=None, duration: float = PAPER_DURATION, seed:
     current : (float, float)
         The true current [m/s].
     keep_results : bool
-        Keep each :class:`~snaketutor.simulation.SimulationResult` in its row.
+        Keep each :class:`~snaketutor.results.SimulationResult` in its row.
     **settings
         Any other field of :class:`snaketutor.mpc.MPCSettings` (not ``horizon``, which each
         case sets), e.g. ``half_length=0.1`` for a sensitivity run.
