@@ -75,10 +75,13 @@ except ImportError as exc:  # pragma: no cover - only without the benchmark requ
         "python3 tasks.py bench sets up the environment)"
     ) from exc
 
+from snaketutor.estimators import KnownCurrent
 from snaketutor.kinematics import relative_angles
-from snaketutor.model import kinematic_model, rk4_step
+from snaketutor.loop import ClosedLoop, run_lockstep
 from snaketutor.mpc import MPCSettings, ShapeMPC
 from snaketutor.paths import Path, Sinusoid, check_path
+from snaketutor.plants import KinematicPlant
+from snaketutor.recorders import TrajectoryRecorder
 from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
 from snaketutor.simulation import closed_loop_metrics
 from snaketutor.solvers import ipopt_succeeded
@@ -238,12 +241,42 @@ class DoMPCShape:
                 int(stats.get("iter_count", -1)), success)
 
 
+@dataclasses.dataclass
+class _DoMPCPlan:
+    """One do-mpc step as a plan of the loop (:class:`snaketutor.loop.Plan`): its first input
+    (held: do-mpc hands back no more), ipopt's time and iterations, whether ipopt converged."""
+
+    u0: np.ndarray
+    solve_time: float
+    iterations: int
+    success: bool
+
+    def input_at(self, k: int) -> np.ndarray:
+        return self.u0
+
+
+class _DoMPCController:
+    """:class:`DoMPCShape` as a controller of :class:`snaketutor.loop.ClosedLoop`; a solve
+    that did not converge is recorded in its plan (``success``), its input applied, as
+    :func:`check_agreement` has always counted it."""
+
+    def __init__(self, dmpc: DoMPCShape):
+        self.dmpc = dmpc
+
+    def reset(self) -> None:
+        pass                                   # do-mpc is initialised at its first step
+
+    def solve(self, q, current) -> _DoMPCPlan:
+        return _DoMPCPlan(*self.dmpc.solve(q, current))
+
+
 def check_agreement(steps: int = 150, tol: float | None = None) -> dict:
     """The same closed loop with do-mpc and with ShapeMPC at the paper's setting.
 
     ``ShapeMPC(Sinusoid())`` (its default back-end) from ``paper_initial_state()`` with
-    the known current ``PAPER_CURRENT``; each controller runs its own closed loop (plant: one
-    RK4 step of (3) over delta, ``rk4_step(kinematic_model, q, u0, delta, current)``).
+    the known current ``PAPER_CURRENT``; each controller runs its own closed loop
+    (:class:`snaketutor.loop.ClosedLoop` with the kinematic plant: one RK4 step of (3) over
+    delta), the two in lock-step (:func:`snaketutor.loop.run_lockstep`).
 
     Parameters
     ----------
@@ -272,31 +305,35 @@ def check_agreement(steps: int = 150, tol: float | None = None) -> dict:
     ref = ShapeMPC(path) if tol is None else ShapeMPC(path, tol=tol)
     dmpc = DoMPCShape(path, ref.settings)
     cold = _reference_mpc(path, ref.settings, solver="opti-mx")   # the yardstick, see below
-    dt, current = ref.settings.dt, np.array(PAPER_CURRENT)
-    q_ref, q_do = [paper_initial_state()], [paper_initial_state()]
-    u_ref, u_do, t_ref, t_do, t_step, it_ref, it_do, failed = [], [], [], [], [], [], [], 0
-    du_backends = 0.0
-    for _ in range(steps):
-        plan = ref.solve(q_ref[-1], current=current)
-        du_backends = max(du_backends, float(np.abs(
-            cold.solve(q_ref[-1], current=current).u[0] - plan.u[0]).max()))
-        u0, t, iters, ok = dmpc.solve(q_do[-1], current)
-        failed += not ok
-        u_ref.append(plan.u[0])
-        u_do.append(u0)
-        t_ref.append(plan.solve_time)
-        t_do.append(t)
-        t_step.append(dmpc.last_step_time)
-        it_ref.append(plan.iterations)
-        it_do.append(iters)
-        q_ref.append(rk4_step(kinematic_model, q_ref[-1], plan.u[0], dt, current))
-        q_do.append(rk4_step(kinematic_model, q_do[-1], u0, dt, current))
-    du = np.abs(np.array(u_do) - np.array(u_ref))
+    dt, current, n = ref.settings.dt, np.array(PAPER_CURRENT), ref.settings.n_links
+    q0 = paper_initial_state()
+    loops = [ClosedLoop(ref, KinematicPlant(n, dt, current), KnownCurrent(current), q0,
+                        failures=()),                 # a failed ShapeMPC solve ends the check
+             ClosedLoop(_DoMPCController(dmpc), KinematicPlant(n, dt, current),
+                        KnownCurrent(current), q0)]
+    records = [TrajectoryRecorder(q0, current) for _ in loops]
+    du_backends, t_step = [0.0], []
+
+    def observe(i, sample):
+        """Record both loops; the yardstick solves from ShapeMPC's states, do-mpc's whole
+        make_step is timed."""
+        records[i](sample)
+        if i == 0:
+            du_backends[0] = max(du_backends[0], float(np.abs(
+                cold.solve(sample.q_estimate, current=current).u[0] - sample.u).max()))
+        else:
+            t_step.append(dmpc.last_step_time)
+
+    _, samples_do = run_lockstep(loops, steps, observers=[observe])
+    failed = sum(not smp.plan.success for smp in samples_do)
+    (q_ref, u_ref, t_ref, it_ref), (q_do, u_do, t_do, it_do) = (
+        (r.q, r.u, r.solve_times, r.iterations) for r in records)
+    du_backends = du_backends[0]
+    du = np.abs(u_do - u_ref)
 
     def metrics(qs, us, ts):
-        qs = np.array(qs)
-        return closed_loop_metrics(ref.link_errors(qs), relative_angles(qs[:, 2:]), np.array(us),
-                                   np.array(ts), joint_limit=ref.settings.joint_limit,
+        return closed_loop_metrics(ref.link_errors(qs), relative_angles(qs[:, 2:]), us, ts,
+                                   joint_limit=ref.settings.joint_limit,
                                    input_limits=ref.settings.input_limits)
 
     m_ref, m_do = metrics(q_ref, u_ref, t_ref), metrics(q_do, u_do, t_do)

@@ -38,8 +38,10 @@ from .._validation import (
 )
 from ..currents import RandomWalkCurrent, RotatingCurrent, StepCurrent, check_current_profile
 from ..kalman import DEFAULT_PROCESS_STD, KalmanCurrent, nees
+from ..loop import ClosedLoop
 from ..mpc import ShapeMPC
 from ..plants import KinematicPlant
+from ..recorders import TrajectoryRecorder
 from ..results import SimulationResult, check_result
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import ESTIMATES, simulate
@@ -257,7 +259,8 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
                          duration: float = 6.0, dt: float = 0.1, seed: int = 0,
                          current: Callable | None = None):
     """The filter alone on a step of the current: the plant (3) driven by a fixed input
-    (no MPC), measured with noise sigma (``noise``), the filter tuned with ``process_std`` and
+    (no MPC: a closed loop, :class:`snaketutor.loop.ClosedLoop`, whose controller always
+    applies it), measured with noise sigma (``noise``), the filter tuned with ``process_std`` and
     ``measurement_std`` (default ``noise``). With ``noise=0`` and ``measurement_std=0.01`` it
     is the filter's deterministic response, the mean over noise realisations (the filter is
     linear).
@@ -281,23 +284,33 @@ def filter_step_response(process_std: float = DEFAULT_PROCESS_STD, noise: float 
     current = StepCurrent(t_step, (0.25, -0.2)) if current is None else \
         check_current_profile("current", current)
     plant = KinematicPlant(2, dt, current, measurement_noise=noise, seed=seed)
-    plant.reset(np.zeros(4))
     kf = KalmanCurrent(process_std=process_std, measurement_noise=noise,
                        measurement_std=measurement_std)
-    kf.reset(None)
-    steps = round(duration / dt)
-    u = np.array([0.3, 0.2, 0.0, 0.0])
-    t, est, truth, stds = [], [], [], []
-    for k in range(steps):
-        tk = k * dt
-        _, v = kf.estimate(tk, plant.measure())
-        t.append(tk)
-        est.append(v)
-        truth.append(plant.true_current(tk))
-        stds.append(np.sqrt(np.diag(kf.covariance)[2:]))
-        kf.applied(u)
-        plant.step(u)
-    return np.array(t), np.array(est), np.array(truth), np.array(stds)
+    loop = ClosedLoop(_FixedInput(np.array([0.3, 0.2, 0.0, 0.0])), plant, kf, np.zeros(4))
+    record = TrajectoryRecorder(loop.state.copy(), current)
+    samples = loop.run(round(duration / dt), observers=[record])
+    t = np.array([smp.t for smp in samples])
+    stds = np.sqrt(np.diagonal(record.covariances, axis1=1, axis2=2)[:, 2:])
+    return t, record.current_estimates, record.true_currents, stds
+
+
+class _FixedInput:
+    """A controller that always applies the same input (the filter's step response needs no
+    MPC): a Controller of :mod:`snaketutor.loop` whose plan is that input, held."""
+
+    solve_time, iterations = 0.0, 0
+
+    def __init__(self, u):
+        self.u0 = u
+
+    def reset(self) -> None:
+        pass
+
+    def solve(self, q, current):
+        return self
+
+    def input_at(self, k: int):
+        return self.u0
 
 
 def rise_time(t, estimates, truth, *, t_step: float, fraction: float = 0.9) -> float:

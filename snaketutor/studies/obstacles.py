@@ -26,11 +26,14 @@ import numpy as np
 
 from .._validation import check_current, check_int, check_limit, check_progress, check_real
 from ..currents import check_current_profile
+from ..estimators import KnownCurrent
 from ..kinematics import head_position
+from ..loop import ClosedLoop
 from ..mpc import MPCSolveError, ShapeMPC
 from ..obstacles import Disc, check_obstacles, obstacle_metrics
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
+from ..recorders import TrajectoryRecorder
 from ..results import check_result
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
 from ..simulation import simulate
@@ -150,8 +153,10 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
                      reference: str = "ipopt") -> dict:
     """The default back-end and ``reference`` on the same states of one closed loop.
 
-    The loop is driven by the default back-end (``ipm``); at every sample ``reference``
-    (warm-started from its own previous plan) solves the OCP from the same measured state.
+    The loop (:class:`snaketutor.loop.ClosedLoop`, the kinematic plant, the known current)
+    is driven by the default back-end (``ipm``); an observer of every sample has
+    ``reference`` (warm-started from its own previous plan) solve the OCP from the same
+    measured state.
 
     Returns
     -------
@@ -168,29 +173,32 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     ipm = ShapeMPC(Sinusoid(), obstacles=field)
     ref = ShapeMPC(Sinusoid(), obstacles=field, solver=reference)
     times = {"ipm": [], reference: []}
-    plan_diff, cost_diff, ref_failures = 0.0, 0.0, 0
-    result_q = []
-    plant = KinematicPlant(ipm.n_links, ipm.settings.dt, np.asarray(current, dtype=float))
-    plant.reset(paper_initial_state(ipm.n_links))
-    for k in range(steps):
-        q = plant.measure()
-        result_q.append(q)
-        plan = ipm.solve(q, current)
+    diffs = {"plan": 0.0, "cost": 0.0, "ref_failures": 0}
+
+    def solve_reference(sample):
+        """``reference`` from the state the loop's ipm solved from; compare the plans."""
         try:
-            other = ref.solve(q, current)
+            other = ref.solve(sample.q_estimate, current)
         except MPCSolveError:
-            ref_failures += 1
+            diffs["ref_failures"] += 1
             other = None
-        if k > 0:                                    # the first solves are cold
-            times["ipm"].append(plan.solve_time)
+        if sample.k > 0:                             # the first solves are cold
+            times["ipm"].append(sample.plan.solve_time)
             if other is not None:
                 times[reference].append(other.solve_time)
         if other is not None:
-            plan_diff = max(plan_diff, float(np.abs(plan.q - other.q).max()))
-            cost_diff = max(cost_diff, abs(plan.cost - other.cost) / max(1.0, abs(other.cost)))
-        plant.step(plan.u[0], plan)
-    result_q.append(plant.state)
-    clear = obstacle_metrics(np.array(result_q), field, ipm.settings.half_length)
+            plan = sample.plan
+            diffs["plan"] = max(diffs["plan"], float(np.abs(plan.q - other.q).max()))
+            diffs["cost"] = max(diffs["cost"],
+                                abs(plan.cost - other.cost) / max(1.0, abs(other.cost)))
+
+    plant = KinematicPlant(ipm.n_links, ipm.settings.dt, np.asarray(current, dtype=float))
+    loop = ClosedLoop(ipm, plant, KnownCurrent(current), paper_initial_state(ipm.n_links),
+                      failures=())                   # a failed ipm solve ends the comparison
+    record = TrajectoryRecorder(loop.state.copy(), current)
+    loop.run(steps, observers=[solve_reference, record])
+    plan_diff, cost_diff, ref_failures = diffs["plan"], diffs["cost"], diffs["ref_failures"]
+    clear = obstacle_metrics(record.q, field, ipm.settings.half_length)
     t_ipm, t_ref = (1e3 * np.array(times[k]) for k in ("ipm", reference))
     return {
         "steps": steps, "reference": reference,
