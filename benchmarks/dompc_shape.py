@@ -241,15 +241,15 @@ class DoMPCShape:
                 int(stats.get("iter_count", -1)), success)
 
 
-@dataclasses.dataclass
 class _DoMPCPlan:
     """One do-mpc step as a plan of the loop (:class:`snaketutor.loop.Plan`): its first input
-    (held: do-mpc hands back no more), ipopt's time and iterations, whether ipopt converged."""
+    (held: do-mpc hands back no more), ipopt's time and iterations, whether ipopt converged.
+    (A plain class: the tests load this file without registering it as a module, which a
+    dataclass needs.)"""
 
-    u0: np.ndarray
-    solve_time: float
-    iterations: int
-    success: bool
+    def __init__(self, u0: np.ndarray, solve_time: float, iterations: int, success: bool):
+        self.u0, self.solve_time, self.iterations, self.success = \
+            u0, solve_time, iterations, success
 
     def input_at(self, k: int) -> np.ndarray:
         return self.u0
