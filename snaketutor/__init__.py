@@ -20,17 +20,20 @@ Modules, in the order data flows through them (nothing lower imports anything hi
   from them, at the samples and along the motion between them (beyond the paper: its Fig. 1)
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
+- :mod:`snaketutor.loop`           -- the closed loop, once: the protocols of a controller, its
+  plan, a plant and an estimator, the loop's failure type, observers
 - :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
 - :mod:`snaketutor.scenario`       -- the paper's scenario (path, current, start, duration)
 - :mod:`snaketutor.currents`       -- currents that change in time (a step, a rotating
   current, a tide, a random walk)
-- :mod:`snaketutor.loop`           -- the closed loop, once: controller, plant, estimator
 - :mod:`snaketutor.kalman`         -- the Kalman filter of the current from noisy positions
 - :mod:`snaketutor.plants`, :mod:`snaketutor.estimators` -- the kinematic plant (3) with its
-  sensors and the dynamic plant tracking the MPC's plan; the paper's current estimates and
-  the filter
-- :mod:`snaketutor.simulation`     -- the closed loop of Section 4 run and recorded, Table 1's
-  metrics
+  sensors and the dynamic plant tracking the MPC's plan, in a registry; the paper's current
+  estimates and the filter
+- :mod:`snaketutor.results`        -- a recorded closed loop and its file (SimulationResult)
+- :mod:`snaketutor.recorders`      -- observers of the loop that collect a result's arrays
+- :mod:`snaketutor.simulation`     -- the closed loop of Section 4 as a scenario: any
+  path-following controller run with the recorders; Table 1's metrics
 - :mod:`snaketutor.studies`        -- Table 1, readings of its error, the sensitivity study,
   bounds, the solvers compared, the paper's conjecture, the obstacle corridor
 - :mod:`snaketutor.profiling`      -- where a solve's time goes

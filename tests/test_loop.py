@@ -576,3 +576,29 @@ def test_the_plant_registry_builds_the_named_plants_and_takes_new_ones():
     wrong = KinematicPlant(5, 0.1, CURRENT)
     with pytest.raises(ValueError, match=r"plant.nu must be the controller's input size"):
         simulate(mpc, duration=0.2, plant=wrong)
+
+
+def test_the_recorders_collect_what_the_samples_say():
+    from snaketutor.recorders import FailureWarner, StepRecorder, TrajectoryRecorder
+
+    loop = ClosedLoop(HoldStill(fail_at={1}), Drifter(), CovarianceEstimator(), np.arange(8.0))
+    record = TrajectoryRecorder(loop.state.copy(), lambda t: (0.1 * t, -0.2))
+    with pytest.warns(RuntimeWarning, match=r"t = 0.50 s: planned failure at call 1; applying "
+                                            r"the previous plan's next input"):
+        samples = loop.run(3, observers=[FailureWarner(), record])
+    assert record.samples == 3
+    np.testing.assert_array_equal(record.q, np.vstack([np.arange(8.0)]
+                                                      + [s.q_next for s in samples]))
+    np.testing.assert_array_equal(record.u, [s.u for s in samples])
+    np.testing.assert_array_equal(record.current_estimates, np.tile([0.3, -0.1], (3, 1)))
+    np.testing.assert_array_equal(record.iterations, [2, -1, 2])
+    assert np.isnan(record.solve_times[1]) and record.solve_times[0] == 1e-3
+    assert record.failures == [(1, "planned failure at call 1")]
+    np.testing.assert_array_equal(record.measurements, [s.measurement[:2] for s in samples])
+    np.testing.assert_allclose(record.position_estimates - record.measurements, [[0.01, 0]] * 3)
+    np.testing.assert_allclose(record.true_currents, [[0.0, -0.2], [0.05, -0.2], [0.1, -0.2]])
+    assert np.all(np.isnan(record.covariances))      # a (2, 2) covariance is not p and V_c's
+    with pytest.raises(TypeError, match="plant must be a TrackingPlant"):
+        StepRecorder(KinematicPlant(6, 0.1, CURRENT))
+    with pytest.raises(TypeError, match="sample must be a Sample"):
+        record("not a sample")
