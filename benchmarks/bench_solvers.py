@@ -59,8 +59,8 @@ RATIOS = ("speedup_vs_baseline", "speedup_vs_dompc", "error_vs_baseline_pct")
 
 class _DoMPCController:
     """do-mpc (benchmarks/dompc_shape.py) as a controller of snaketutor's closed loop
-    (snaketutor.loop.Controller): ``solve`` returns a plan-like object or raises
-    MPCSolveError."""
+    (snaketutor.loop.Controller): ``solve`` returns a plan (snaketutor.loop.Plan: the first
+    input, held) or raises MPCSolveError."""
 
     fallbacks = 0
     solver_name = DOMPC
@@ -76,15 +76,14 @@ class _DoMPCController:
         return self._reference.link_errors(q)
 
     def solve(self, q, current):
-        from types import SimpleNamespace
+        from dompc_shape import DoMPCPlan
 
         from snaketutor.mpc import MPCSolveError
 
         u0, solve_time, iterations, ok = self._dompc.solve(q, current)
         if not ok:
             raise MPCSolveError(f"do-mpc: ipopt stopped with {self._dompc.last_status}")
-        return SimpleNamespace(u=np.asarray(u0, dtype=float)[None, :], solve_time=solve_time,
-                               iterations=iterations)
+        return DoMPCPlan(np.asarray(u0, dtype=float), solve_time, iterations, ok)
 
 
 def main(argv=None):

@@ -86,7 +86,7 @@ from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
 from snaketutor.simulation import closed_loop_metrics
 from snaketutor.solvers import ipopt_succeeded
 
-__all__ = ["DoMPCShape", "check_agreement"]
+__all__ = ["DoMPCShape", "DoMPCPlan", "check_agreement"]
 
 
 @contextlib.contextmanager
@@ -241,7 +241,7 @@ class DoMPCShape:
                 int(stats.get("iter_count", -1)), success)
 
 
-class _DoMPCPlan:
+class DoMPCPlan:
     """One do-mpc step as a plan of the loop (:class:`snaketutor.loop.Plan`): its first input
     (held: do-mpc hands back no more), ipopt's time and iterations, whether ipopt converged.
     (A plain class: the tests load this file without registering it as a module, which a
@@ -266,8 +266,8 @@ class _DoMPCController:
     def reset(self) -> None:
         pass                                   # do-mpc is initialised at its first step
 
-    def solve(self, q, current) -> _DoMPCPlan:
-        return _DoMPCPlan(*self.dmpc.solve(q, current))
+    def solve(self, q, current) -> DoMPCPlan:
+        return DoMPCPlan(*self.dmpc.solve(q, current))
 
 
 def check_agreement(steps: int = 150, tol: float | None = None) -> dict:
