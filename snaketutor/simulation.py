@@ -331,15 +331,16 @@ def simulate(mpc: PathController, q0=None, duration: float = PAPER_DURATION,
         (:class:`snaketutor.plants.KinematicPlant`). The "known", "stochastic" and "unknown"
         estimates hand the MPC the raw measurement.
     plant : {"kinematic", "dynamic"} or Plant
-        The system the MPC acts on: the kinematic model (3), as in the paper; the underwater
-        snake robot's dynamics (:class:`snaketutor.dynamics.SnakeDynamics`, the MPC's N and
-        l, the literature's parameters) under the computed-torque controller that tracks the
-        plan (:class:`snaketutor.plants.DynamicPlant` with its defaults); or any object with
-        the :class:`snaketutor.loop.Plant` protocol and the MPC's delta (a
-        :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or parameters). A
-        plant with a ``current`` must have ``current`` as its true current. A plant with a
-        ``last_step`` (:class:`~snaketutor.plants.DynamicStep`) has its forces and tracking
-        errors recorded. The Kalman filter (``estimate="kalman"`` or a
+        The system the MPC acts on, a name of :data:`snaketutor.plants.PLANTS` built for the
+        controller's robot and delta: the kinematic model (3), as in the paper; the
+        underwater snake robot's dynamics (:class:`snaketutor.dynamics.SnakeDynamics`, the
+        MPC's N and l, the literature's parameters) under the computed-torque controller that
+        tracks the plan (:class:`snaketutor.plants.DynamicPlant` with its defaults); or any
+        object with the :class:`snaketutor.loop.Plant` protocol, the MPC's delta and
+        ``nu = N + 2`` (a :class:`~snaketutor.plants.DynamicPlant` with other gains, limits or
+        parameters). A plant with a ``current`` must have ``current`` as its true current. A
+        :class:`~snaketutor.plants.TrackingPlant` has its forces, tracking errors and settings
+        recorded. The Kalman filter (``estimate="kalman"`` or a
         :class:`~snaketutor.kalman.KalmanCurrent`) needs the kinematic plant: its model is (3),
         and with any other plant it is refused (see Raises).
     limits : snaketutor.limits.Limits, optional
