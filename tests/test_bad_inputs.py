@@ -145,7 +145,8 @@ def test_a_class_instead_of_an_instance_is_named():
         simulate(mpc, duration=0.2, estimate=KalmanCurrent)
     with pytest.raises(TypeError, match="plant must be .* got the class DynamicPlant itself"):
         simulate(mpc, duration=0.2, plant=DynamicPlant)
-    with pytest.raises(TypeError, match="mpc must be a ShapeMPC, got the class ShapeMPC"):
+    with pytest.raises(TypeError, match="mpc must be a ShapeMPC, or a controller with the "
+                                        "PathController protocol .* got the class ShapeMPC"):
         simulate(ShapeMPC, duration=0.2)
 
 
