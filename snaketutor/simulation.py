@@ -101,7 +101,8 @@ class PathController(Controller, Protocol):
     describe() -> dict
         The rest of the controller's settings for the result's ``info``, JSON-serialisable
         (:meth:`snaketutor.mpc.ShapeMPC.describe`: its solver, obstacle margin and link
-        weights); may be empty.
+        weights); may be empty, and names none of the keys ``simulate`` records itself
+        (``path``, ``settings``, ``duration``, ``current``, ``estimate``, ``seed``, ...).
     """
 
     path: Path
@@ -112,6 +113,9 @@ class PathController(Controller, Protocol):
 
 
 _PATH_CONTROLLER = ("reset", "solve", "path", "settings", "obstacles", "describe")
+_SCENARIO_INFO = {"path", "settings", "duration", "current", "estimate", "seed",
+                  "measurement_noise", "current_profile", "estimator", "plant",
+                  "plant_settings", "obstacles"}                  # what simulate records
 
 
 def _check_controller(mpc) -> None:
@@ -384,6 +388,11 @@ def simulate(mpc: PathController, q0=None, duration: float = PAPER_DURATION,
 def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
               measurement_noise, plant) -> SimulationResult:
     _check_controller(mpc)
+    own = mpc.describe()                   # the controller's settings, checked before the run
+    if not isinstance(own, dict) or set(own) & _SCENARIO_INFO:
+        raise TypeError(f"mpc.describe() must return a dict of the controller's own settings, "
+                        f"none of them named as the scenario's {sorted(_SCENARIO_INFO)}, got "
+                        f"{str(own)[:120]}")
     s = mpc.settings
     n = s.n_links
     q = paper_initial_state(n) if q0 is None else check_configuration("q0", q0, n)
@@ -447,8 +456,9 @@ def _simulate(mpc, q0, duration, current, estimate, seed, progress, obstacles,
         "path": str(mpc.path.expr), "settings": dataclasses.asdict(s), "duration": duration,
         "current": (repr(true_current) if callable(true_current)
                     else true_current.tolist()),
-        "estimate": estimate_name, "seed": seed, **mpc.describe(),
+        "estimate": estimate_name, "seed": seed,
     }
+    info.update(own)
     if noise > 0:
         info["measurement_noise"] = noise
     if callable(true_current) and hasattr(true_current, "describe"):

@@ -537,3 +537,8 @@ def test_simulate_names_what_a_controller_lacks():
     ctrl.settings = {"dt": 0.1}
     with pytest.raises(TypeError, match="mpc.settings must be an MPCSettings"):
         simulate(ctrl, duration=0.2)
+    ctrl = LinkErrorP(Sinusoid())
+    ctrl.describe = lambda: {"seed": 3}
+    with pytest.raises(TypeError, match=r"mpc.describe\(\) must return a dict of the "
+                                        r"controller's own settings"):
+        simulate(ctrl, duration=0.2)
