@@ -56,6 +56,7 @@ from ._validation import (
 )
 from .kinematics import relative_angles
 from .limits import using
+from .loop import ControllerError
 from .obstacles import (
     MAX_SUBDIVISIONS,
     OBSTACLE_MARGIN,
@@ -369,6 +370,23 @@ class MPCPlan:
     obstacle_tightening: float = 0.0
 
     @property
+    def u0(self) -> np.ndarray:
+        """The input applied now, ``u[0]`` (the :class:`snaketutor.loop.Plan` protocol)."""
+        return self.u[0]
+
+    def input_at(self, k: int) -> np.ndarray:
+        """The input ``k >= 0`` samples after the solve: ``u[k]``, the last one ``u[M-1]``
+        beyond the horizon (what the closed loop applies while later solves fail)."""
+        k = check_int("k", k, minimum=0)
+        return self.u[min(k, len(self.u) - 1)]
+
+    def state_at(self, j: int) -> np.ndarray:
+        """The predicted configuration ``q[j]``, ``0 <= j <= M`` (the
+        :class:`snaketutor.loop.ReferencePlan` protocol: what a tracking plant follows)."""
+        j = check_int("j", j, minimum=0, maximum=len(self.q) - 1)
+        return self.q[j]
+
+    @property
     def success(self) -> bool:
         """Whether the solve succeeded (``status.success``)."""
         return self.status.success
@@ -384,8 +402,9 @@ class MPCPlan:
         return self.status.solve_time
 
 
-class MPCSolveError(RuntimeError):
-    """A solve of the OCP failed; the message says why in words.
+class MPCSolveError(ControllerError):
+    """A solve of the OCP failed; the message says why in words (the closed loop's
+    :class:`~snaketutor.loop.ControllerError`).
 
     Attributes
     ----------
@@ -480,6 +499,10 @@ class ShapeMPC:
     >>> plan.success, plan.u.shape, plan.q.shape
     (True, (5, 8), (6, 8))
     """
+
+    #: A :class:`snaketutor.loop.CovarianceController`: the closed loop hands ``solve`` the
+    #: estimator's covariance, by which the obstacle margin is tightened.
+    uses_covariance = True
 
     def __init__(self, path: Path, n_links: int = PAPER.n_links,
                  half_length: float = PAPER.half_length, horizon: float = PAPER.horizon,
@@ -623,6 +646,20 @@ class ShapeMPC:
     def settings_dict(self) -> dict:
         """The settings as a plain (JSON-serialisable) dict."""
         return dataclasses.asdict(self.settings)
+
+    def describe(self) -> dict:
+        """What a run's record says of this controller beyond its :attr:`settings` (the
+        :class:`snaketutor.simulation.PathController` protocol), JSON-serialisable:
+        ``solver``; with obstacles ``obstacle_margin`` [m], ``obstacle_sigmas`` and
+        ``obstacle_subdivisions``; ``link_weights`` when they are not the paper's."""
+        out = {"solver": self.solver_name}
+        if self.obstacles:
+            out.update(obstacle_margin=self.obstacle_margin,
+                       obstacle_sigmas=self.obstacle_sigmas,
+                       obstacle_subdivisions=self.obstacle_subdivisions)
+        if self.link_weights != "paper":
+            out["link_weights"] = self.link_weights
+        return out
 
     # ------------------------------------------------------------------ solving
     def reset(self) -> None:

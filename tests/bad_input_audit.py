@@ -505,6 +505,9 @@ SPECS.update({
     "ClosedLoop.run.observers": Spec(lambda: (lambda sample: None,), category="any"),
     "input_after_failure.last_plan": Spec(_plan, none_ok=True),
     "since": Spec(lambda: 1),
+    "input_after_failure.nu": Spec(lambda: 8),
+    "MPCPlan.input_at.k": Spec(lambda: 1),
+    "MPCPlan.state_at.j": Spec(lambda: 1),
     "run_lockstep.loops": Spec(lambda: [_loop()]),
     "run_lockstep.observers": Spec(lambda: (), category="any"),
     # the model
@@ -816,6 +819,15 @@ SPECS.update({
     "Registry.build.name": Spec(lambda: "ipopt", aliases=("solver",)),
     "jit": Spec(lambda: False, none_ok=True),
     "Registry.check.name": Spec(lambda: "ipm", aliases=("solver",)),
+    "PlantRegistry.check.name": Spec(lambda: "kinematic", aliases=("plant",)),
+    "PlantRegistry.build.name": Spec(lambda: "kinematic", aliases=("plant",)),
+    "PlantRegistry.build.current": Spec(lambda: (-0.2, 0.1)),
+    "PlantSpec.factory": Spec(lambda: _mod("snaketutor.plants").PLANTS["kinematic"].factory,
+                              category="any"),
+    "PlantSpec.description": Spec(lambda: "a plant"),
+    "PlantSpec.kinematic": Spec(lambda: True),
+    "StepRecorder.plant": Spec(lambda: INSTANCES.get("snaketutor.plants.DynamicPlant")(),
+                               category="object"),
     "ColdIpopt.nlp": Spec(lambda: None, none_ok=True, category="any"),
     "check_result.name": Spec(lambda: "result"),
     "check_result.dynamic": Spec(lambda: False),
@@ -935,6 +947,7 @@ def _instances():
         "snaketutor.solvers.base.Registry": lambda: BACKENDS,
         "snaketutor.paper.PaperValues": lambda: _mod("snaketutor.paper").PAPER,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
+        "snaketutor.plants.PlantRegistry": lambda: plants.PLANTS,
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.figures.static_explorer.Control": lambda: _mod(
@@ -952,6 +965,7 @@ def _instances():
         "snaketutor.kalman.KalmanCurrent": _kalman,
         "snaketutor.loop.ClosedLoop": _loop,
         "snaketutor.mpc.ShapeMPC": _mpc,
+        "snaketutor.mpc.MPCPlan": _plan,
         "snaketutor.mpc.ShapeMPC.obstacle_multipliers": _obstacle_mpc,
         "snaketutor.mpc.ShapeMPC.shifted_guess": _solved_mpc,
         "snaketutor.paths.Path": _path,
@@ -984,7 +998,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     **{(name, "*", "*"): RECORD for name in (
         "snaketutor.loop.Sample", "snaketutor.mpc.MPCPlan", "snaketutor.mpc.ConstraintReport",
         "snaketutor.plants.DynamicStep", "snaketutor.profiling.SolveProfile",
-        "snaketutor.simulation.SimulationResult", "snaketutor.dynamics.FluidParameters",
+        "snaketutor.results.SimulationResult", "snaketutor.dynamics.FluidParameters",
         "snaketutor.solvers.base.SolveStatus", "snaketutor.solvers.base.SolveRequest",
         "snaketutor.solvers.base.Solution", "snaketutor.solvers.base.NLPMultipliers",
         "snaketutor.solvers.base.LimitMultipliers", "snaketutor.solvers.base.TimingPart",
@@ -1009,10 +1023,14 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.nlpsol.ipopt_options", "snaketutor.solvers.nlpsol.warm_ipopt_options",
         "snaketutor.solvers.nlpsol.ipopt_message",
         "snaketutor.solvers.banded.check_linear_dynamics")},
-    ("snaketutor.solvers.base.Registry.register*", "*", "*"):
-        "skip: registers a back-end in the process-wide registry (an extension point for a "
-        "new solver module, not for input); feeding it would change every later solve",
-    ("snaketutor.loop.Controller*", "*", "*"): "skip: a protocol, not an implementation",
+    ("snaketutor.solvers.base.Registry.register*|snaketutor.plants.PlantRegistry.register*",
+     "*", "*"):
+        "skip: registers a back-end or a plant in the process-wide registry (an extension "
+        "point for a new solver or plant module, not for input); feeding it would change "
+        "every later solve or run",
+    ("snaketutor.loop.Controller*|snaketutor.loop.CovarianceController*|snaketutor.loop.Plan*|"
+     "snaketutor.loop.ReferencePlan*|snaketutor.loop.Estimator*|snaketutor.plants.TrackingPlant*",
+     "*", "*"): "skip: a protocol, not an implementation",
     ("snaketutor.ocp.problem.*", "*", "*"):
         "skip: a problem's definition (StageOCP, its groups and parameter blocks), built by "
         "shape_ocp or by a new problem's author and verified as a whole by its own checks "
@@ -1042,12 +1060,10 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "a boolean array of the structural nonzeros (documented)",
     ("*", "obstacles", "none"):
         "None means no obstacles (check_obstacles documents it): an empty field",
-    ("snaketutor.loop.Plant*", "*", "*"): "skip: a protocol, not an implementation",
-    ("snaketutor.loop.Estimator*", "*", "*"): "skip: a protocol, not an implementation",
     ("*", "jit_cache", "*"):
         "skip: the JIT cache's folder is checked and tested with the cache itself "
         "(tests/test_jit_cache.py)",
-    ("snaketutor.simulation.SimulationResult.*", "*", "*"):
+    ("snaketutor.results.SimulationResult.*", "*", "*"):
         "skip: result files are checked and tested with their writing and reading "
         "(tests/test_simulation.py)",
     ("snaketutor.simulation.closed_loop_metrics", "solve_times", "nan"):
@@ -1066,14 +1082,14 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "(tests/test_jit_cache.py)",
 }
 """(target pattern, parameter, kind) -> why that bad-looking input is valid or not audited
-('*' matches anything; a target pattern may end in '*'; a reason starting with "skip:" means
-the case is not run)."""
+('*' matches anything; a target pattern may end in '*', and may list several patterns
+separated by '|'; a reason starting with "skip:" means the case is not run)."""
 
 
 def exception_for(target: str, param: str, kind: str) -> str:
-    for (t, p, k), why in EXCEPTIONS.items():
-        if (t == "*" or t == target or (t.endswith("*") and target.startswith(t[:-1]))) and \
-                p in ("*", param) and k in ("*", kind):
+    for (patterns, p, k), why in EXCEPTIONS.items():
+        if any(t == "*" or t == target or (t.endswith("*") and target.startswith(t[:-1]))
+               for t in patterns.split("|")) and p in ("*", param) and k in ("*", kind):
             return why
     return ""
 

@@ -22,7 +22,7 @@ import pytest
 from child_processes import ctrl_c, session_child
 
 from snaketutor.cli import FIGURE_FILES
-from snaketutor.simulation import SimulationResult
+from snaketutor.results import SimulationResult
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX signals")
 
@@ -32,7 +32,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX s
 SAVER = """
 import resource, sys
 import numpy as np
-from snaketutor.simulation import SimulationResult
+from snaketutor.results import SimulationResult
 
 def result(k, n):
     rng = np.random.default_rng(k)

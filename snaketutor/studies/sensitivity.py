@@ -32,8 +32,9 @@ from .._validation import (
 )
 from ..mpc import MPCSettings, ShapeMPC
 from ..paper import PAPER
+from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
-from ..simulation import SimulationResult, simulate
+from ..simulation import simulate
 from .readings import error_definitions, window
 from .table1 import check_settings
 
