@@ -35,9 +35,10 @@ Modules, in the order data flows through them (nothing lower imports anything hi
   bounds, the solvers compared, the paper's conjecture, the obstacle corridor
 - :mod:`snaketutor.profiling`      -- where a solve's time goes
 - :mod:`snaketutor.tables`         -- Table 1 beside the paper's, HTML tables
-- :mod:`snaketutor.figures`, :mod:`snaketutor.widgets`, :mod:`snaketutor.progress` -- figures
-  (from recorded results), explorers for instructors, progress bars
-- :mod:`snaketutor.exercises`      -- self-checks for the exercises, one module per topic
+- :mod:`snaketutor.progress`       -- progress bars
+- :mod:`snaketutor.book`           -- the book's code, apart from the library (the ``book``
+  extra): per chapter its figures, static runs and explorers, on a public SVG/explorer
+  toolkit; the self-checks of the exercises (:mod:`snaketutor.book.exercises`)
 - ``python -m snaketutor``         -- the command line (:mod:`snaketutor.cli`)
 
 Private: ``snaketutor._validation`` (the shared argument checks), ``snaketutor._jit`` and

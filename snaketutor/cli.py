@@ -496,7 +496,7 @@ def _plotting():
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    from . import figures
+    from .book.closed_loop import figures
 
     return plt, figures
 

@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import snaketutor
-from snaketutor.exercises import ExerciseError
+from snaketutor.book.exercises import ExerciseError
 
 TIME_BOUND = 20.0
 """[s] a case that runs longer is a hang."""
@@ -735,7 +735,7 @@ SPECS.update({
     "StaticView.images": Spec(lambda: (_SVG,), category="object"),
     "StaticView.alts": Spec(lambda: ("an image",), category="object"),
     "static_explorer.cases": Spec(lambda: None, none_ok=True, category="any"),
-    "static_explorer.controls": Spec(lambda: [_mod("snaketutor.figures.static_explorer").Control(
+    "static_explorer.controls": Spec(lambda: [_mod("snaketutor.book.toolkit.explorer").Control(
                                                   "k", "gain k", (1.0, 2.0))],
                                      category="object"),
     "static_explorer.render": Spec(lambda: (lambda k: (_SVG, "an image")), category="callable"),
@@ -934,8 +934,8 @@ def _instances():
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
-        "snaketutor.figures.static_explorer.Control": lambda: _mod(
-            "snaketutor.figures.static_explorer").Control(
+        "snaketutor.book.toolkit.explorer.Control": lambda: _mod(
+            "snaketutor.book.toolkit.explorer").Control(
                 "k", "gain k", (1.0, 2.0)),
         "snaketutor.studies.readings.Reading": _reading0,
         "snaketutor.studies.realtime.HorizonSweep": _sweep,
@@ -1026,16 +1026,16 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("snaketutor.solvers.options.*", "*", "*"):
         "skip: the declarations the back-ends compose SolverOptions from (Option and its "
         "checks); SolverOptions itself is audited",
-    ("snaketutor.figures.static_explorer.StaticView", "alts", "string"):
+    ("snaketutor.book.toolkit.explorer.StaticView", "alts", "string"):
         "a single alt text for a single image (documented: str or a sequence of them)",
     ("snaketutor.solvers.base.Backend", "*", "*"):
         "skip: an abstract base class (never instantiated); every back-end built on it is "
         "audited",
-    ("snaketutor.figures.fields.guidance_window", "points", "nan"):
+    ("snaketutor.book.draw.fields.guidance_window", "points", "nan"):
         "non-finite points are ignored (documented)",
-    ("snaketutor.figures.fields.guidance_window", "points", "inf"):
+    ("snaketutor.book.draw.fields.guidance_window", "points", "inf"):
         "non-finite points are ignored (documented)",
-    ("snaketutor.figures.mpc_intro.draw_sparsity", "pattern", "bool"):
+    ("snaketutor.book.mpc_intro.draw_sparsity", "pattern", "bool"):
         "a boolean array of the structural nonzeros (documented)",
     ("*", "obstacles", "none"):
         "None means no obstacles (check_obstacles documents it): an empty field",

@@ -12,7 +12,7 @@ API_PAGE = Path(__file__).resolve().parent.parent / "book" / "api.md"
 
 
 def public_modules() -> set[str]:
-    """The public modules of the package, those of its subpackages (snaketutor.figures) included."""
+    """The public modules of the package, those of its subpackages (snaketutor.book) included."""
     return {
         info.name
         for info in pkgutil.walk_packages(snaketutor.__path__, prefix="snaketutor.")
@@ -40,11 +40,11 @@ def test_the_api_page_documents_each_module_once_and_only_real_ones():
 
 
 def test_package_faces_hand_on_exactly_their_modules_names():
-    """``snaketutor.figures`` and ``snaketutor.exercises`` re-export every public name of their
-    modules, bound to the same objects, and nothing else."""
+    """``snaketutor.book.closed_loop`` and ``snaketutor.book.exercises`` re-export every public
+    name of their modules, bound to the same objects, and nothing else."""
     import importlib
 
-    for face in ("snaketutor.figures", "snaketutor.exercises"):
+    for face in ("snaketutor.book.closed_loop", "snaketutor.book.exercises"):
         pkg = importlib.import_module(face)
         names = set()
         for info in pkgutil.iter_modules(pkg.__path__):

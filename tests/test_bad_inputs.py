@@ -352,9 +352,15 @@ def test_the_audit_tells_the_outcomes_apart():
 # ---------------------------------------------------------------------------------------------
 #: the generator leaves out the callables whose accepted inputs run closed loops or build
 #: explorers (the table above feeds them every kind; a random valid value would run minutes)
-SLOW = ("snaketutor.studies", "snaketutor.widgets", "snaketutor.simulation.simulate",
+SLOW = ("snaketutor.studies", "snaketutor.simulation.simulate",
+        "snaketutor.book.kinematics.kinematics_explorer",
+        "snaketutor.book.guidance.guidance_explorer", "snaketutor.book.closed_loop.live",
+        "snaketutor.book.closed_loop.runs", "snaketutor.book.estimation.estimation_explorer",
+        "snaketutor.book.estimation.estimation_static_runs", "snaketutor.book.dynamics.dynamic_",
+        "snaketutor.book.obstacles.crest_field", "snaketutor.book.obstacles.obstacle_explorer",
+        "snaketutor.book.obstacles.obstacle_static_runs", "snaketutor.book.toolkit.live",
         "snaketutor.profiling", "snaketutor.cli", "snaketutor.solvers",
-        "snaketutor.figures.player", "snaketutor.loop", "snaketutor.mpc.ShapeMPC",
+        "snaketutor.book.toolkit.player", "snaketutor.loop", "snaketutor.mpc.ShapeMPC",
         "snaketutor.symbolic")
 
 

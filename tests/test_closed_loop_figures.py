@@ -18,18 +18,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from snaketutor.figures import (  # noqa: E402
-    closed_loop_animation,
+from snaketutor.book.closed_loop import (
     closed_loop_grid,
-    closed_loop_player_html,
     closed_loop_summary,
     figure4_angles_velocities,
     figure5_link_errors,
     figure6_snapshots,
-    sensitivity_figure,
     snapshot_indices,
-    table1_figure,
 )
+from snaketutor.book.table1 import sensitivity_figure, table1_figure
+from snaketutor.book.toolkit.player import closed_loop_animation, closed_loop_player_html
 from snaketutor.kinematics import link_ends  # noqa: E402
 from snaketutor.model import kinematic_model  # noqa: E402
 from snaketutor.mpc import ShapeMPC  # noqa: E402
@@ -160,7 +158,7 @@ def test_table1_and_sensitivity_figures():
 
 
 def test_explorer_runs_and_reports_bad_input(run):
-    from snaketutor.widgets import CLOSED_LOOP_PATHS, closed_loop_explorer
+    from snaketutor.book.closed_loop import CLOSED_LOOP_PATHS, closed_loop_explorer
 
     box = closed_loop_explorer(run)
     assert box.result is run

@@ -379,7 +379,7 @@ def _mass_matrix(q, m, J, l, *, length=1.0, inertia=True, n_factor=True, kt=Fals
     ({"parts": ("S",)}, "C K K^T C"), ({"parts": ("C",)}, "S K K^T S"),
 ])
 def test_the_mass_matrix_check_diagnoses_the_usual_slips(kwargs, words):
-    from snaketutor.exercises import ExerciseError, check_mass_matrix
+    from snaketutor.book.exercises import ExerciseError, check_mass_matrix
 
     assert check_mass_matrix(_mass_matrix).startswith("Correct")
     with pytest.raises(ExerciseError, match=words.replace("^", r"\^")):
@@ -387,7 +387,7 @@ def test_the_mass_matrix_check_diagnoses_the_usual_slips(kwargs, words):
 
 
 def test_the_mass_matrix_check_reports_shapes_and_asymmetry():
-    from snaketutor.exercises import ExerciseError, check_mass_matrix
+    from snaketutor.book.exercises import ExerciseError, check_mass_matrix
 
     with pytest.raises(ExerciseError, match="shape"):
         check_mass_matrix(lambda q, m, J, l: np.eye(3))
@@ -397,8 +397,8 @@ def test_the_mass_matrix_check_reports_shapes_and_asymmetry():
 
 
 def test_the_dynamic_explorer_and_its_static_companion(paper_pair):
-    from snaketutor.figures import closed_loop_static_explorer
-    from snaketutor.widgets import dynamic_explorer, dynamic_static_runs
+    from snaketutor.book.closed_loop import closed_loop_static_explorer
+    from snaketutor.book.dynamics import dynamic_explorer, dynamic_static_runs
 
     kin, dyn = paper_pair
     box = dynamic_explorer(kin, dyn)

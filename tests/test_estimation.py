@@ -540,7 +540,7 @@ def test_older_formats_are_filled_and_new_fields_checked(mpc, tmp_path):
 # --- the exercises' checks --------------------------------------------------------------
 
 def test_scalar_gain_check_names_the_slips():
-    from snaketutor.exercises import ExerciseError, check_scalar_gain
+    from snaketutor.book.exercises import ExerciseError, check_scalar_gain
 
     assert check_scalar_gain(scalar_steady_gain).startswith("Correct")
 
@@ -562,7 +562,7 @@ def test_scalar_gain_check_names_the_slips():
 
 
 def test_tuning_check():
-    from snaketutor.exercises import ExerciseError, check_filter_tuning
+    from snaketutor.book.exercises import ExerciseError, check_filter_tuning
 
     assert check_filter_tuning(0.5).startswith("Tuned")
     with pytest.raises(ExerciseError, match="too slow"):

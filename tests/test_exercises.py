@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from snaketutor.exercises import (
+from snaketutor.book.exercises import (
     CheckPassed,
     ExerciseError,
     check_guidance_vector,

@@ -254,22 +254,22 @@ def test_explorer_reports_refused_and_undefined_expressions(tmp_path, monkeypatc
     import matplotlib
 
     matplotlib.use("Agg")
-    from snaketutor.widgets import GUIDANCE_PATHS, _guidance_figure, guidance_explorer
+    from snaketutor.book.guidance import GUIDANCE_PATHS, guidance_explorer, guidance_figure
 
     shown = []
     monkeypatch.setattr(IPython.display, "display",
                         lambda obj, *a, **k: shown.append(getattr(obj, "data", repr(obj))))
     typed = [label for label, maker in GUIDANCE_PATHS.items() if maker is None][0]
     sentinel = tmp_path / "pwned"
-    result = _guidance_figure(typed, f"__import__('os').system('touch {sentinel}')",
+    result = guidance_figure(typed, f"__import__('os').system('touch {sentinel}')",
                               2.7, -1, -1.0, -1.0, 6.0)
     assert result is None and not sentinel.exists()
     assert "Cannot use this expression" in shown[-1] and "__import__" in shown[-1]
-    assert _guidance_figure(typed, "log(x) + y", 2.7, -1, -1.0, -1.0, 6.0) is None
+    assert guidance_figure(typed, "log(x) + y", 2.7, -1, -1.0, -1.0, 6.0) is None
     assert "could not be computed" in shown[-1]
-    path = _guidance_figure(typed, "y - 0.5*sin(1.5*x)", 2.7, -1, -1.0, -1.0, 2.0)
+    path = guidance_figure(typed, "y - 0.5*sin(1.5*x)", 2.7, -1, -1.0, -1.0, 2.0)
     assert isinstance(path, Path) and path.name == "Φ = y - 0.5*sin(1.5*x)"
-    ready = _guidance_figure(list(GUIDANCE_PATHS)[0], "ignored", 2.7, -1, -1.0, -1.0, 2.0)
+    ready = guidance_figure(list(GUIDANCE_PATHS)[0], "ignored", 2.7, -1, -1.0, -1.0, 2.0)
     assert isinstance(ready, Sinusoid)
     box = guidance_explorer()
     sliders = [w for w in box.children[0].children[1].children]

@@ -20,7 +20,7 @@ from hypothesis import strategies as st  # noqa: E402
 from matplotlib.quiver import Quiver  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 
-from snaketutor.figures import draw_guidance_decomposition  # noqa: E402
+from snaketutor.book.guidance import draw_guidance_decomposition  # noqa: E402
 from snaketutor.guidance import guidance_vector  # noqa: E402
 from snaketutor.paths import Circle, Line, Path, Sinusoid  # noqa: E402
 

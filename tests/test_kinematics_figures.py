@@ -1,8 +1,9 @@
 """Tests of the figure and widget helpers of the foundation chapters.
 
-snaketutor.figures: wave_configuration, robot_gallery, kinematics_grid, draw_link_velocities,
-draw_offsets, draw_corridor, draw_rigid_body, scheme_diagram; snaketutor.widgets:
-kinematics_explorer. The figures are checked for what they draw (values), not only that they run.
+snaketutor.book.draw.robot: wave_configuration, draw_link_velocities, draw_offsets;
+snaketutor.book.kinematics: robot_gallery, kinematics_grid, kinematics_explorer;
+snaketutor.book.intro: draw_corridor, draw_rigid_body, scheme_diagram. The figures are checked
+for what they draw (values), not only that they run.
 """
 
 from __future__ import annotations
@@ -18,23 +19,16 @@ import pytest  # noqa: E402
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from snaketutor.figures import (  # noqa: E402
-    draw_corridor,
-    draw_link_velocities,
-    draw_offsets,
-    draw_rigid_body,
+from snaketutor.book.draw.robot import draw_link_velocities, draw_offsets, wave_configuration
+from snaketutor.book.intro import draw_corridor, draw_rigid_body, scheme_diagram
+from snaketutor.book.kinematics import (
+    draw_wave_robot,
+    kinematics_explorer,
     kinematics_grid,
     robot_gallery,
-    scheme_diagram,
-    wave_configuration,
 )
+from snaketutor.book.toolkit.live import JOINT_LIMIT_DEG, render_into
 from snaketutor.kinematics import link_positions, link_velocities, relative_angles  # noqa: E402
-from snaketutor.widgets import (  # noqa: E402
-    JOINT_LIMIT_DEG,
-    _draw_wave_robot,
-    kinematics_explorer,
-    render_into,
-)
 
 
 @pytest.fixture(autouse=True)
@@ -150,7 +144,7 @@ def test_kinematics_explorer_sliders_and_figure():
     assert all(s.continuous_update is False for s in sliders)
     assert sliders[0].value == 7 and sliders[1].value == pytest.approx(0.3)
     sliders[2].value = 40.0                         # moving a slider redraws without error
-    q = _draw_wave_robot(6, 0.2, 20.0, 90.0, 0.0, 30.0)
+    q = draw_wave_robot(6, 0.2, 20.0, 90.0, 0.0, 30.0)
     np.testing.assert_allclose(np.rad2deg(relative_angles(q[2:])), 20.0)
     assert np.rad2deg(q[2:].mean()) == pytest.approx(30.0)
     assert JOINT_LIMIT_DEG == 25.0
@@ -174,11 +168,11 @@ def test_explorer_figures_carry_their_alt_text(monkeypatch):
     kw = dict(n_links=7, l=0.3, amplitude_deg=10.0, phase_deg=0.0, phase_step_deg=60.0,
               heading_deg=0.0)
     out = widgets.Output()
-    render_into(out, _draw_wave_robot, **kw)
+    render_into(out, draw_wave_robot, **kw)
     meta = out.outputs[0]["metadata"]["image/png"]
     assert meta["width"] == 700 and meta["alt"].startswith(
         "The robot of 7 links of half-length 0.30 m") and "gold star" in meta["alt"]
-    render_into(out, _draw_wave_robot, alt=lambda **k: f"{k['n_links']} links", **kw)
+    render_into(out, draw_wave_robot, alt=lambda **k: f"{k['n_links']} links", **kw)
     assert out.outputs[0]["metadata"]["image/png"]["alt"] == "7 links"
     render_into(out, lambda: None)                    # no alt known: none stored
     assert "alt" not in out.outputs[0]["metadata"]["image/png"]

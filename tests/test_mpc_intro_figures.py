@@ -1,4 +1,4 @@
-"""Tests of snaketutor.figures.mpc_intro: the receding-horizon figure, the sparsity pattern, the
+"""Tests of snaketutor.book.mpc_intro: the receding-horizon figure, the sparsity pattern, the
 limits with their multipliers, and the snake's trade-off. The figures are checked for what they
 draw (the data of their lines, bars and images), not only that they run.
 """
@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from snaketutor.figures import (  # noqa: E402
+from snaketutor.book.mpc_intro import (
     draw_limit_multipliers,
     draw_receding_horizon,
     draw_shape_tradeoff,

@@ -13,13 +13,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from snaketutor.figures import (  # noqa: E402
+from snaketutor.book.obstacles import (  # noqa: E402
     clearance_over_time,
-    closed_loop_player_html,
     corridor_snapshots,
+    crest_field,
     multiplier_map,
+    obstacle_explorer,
     obstacle_static_explorer,
 )
+from snaketutor.book.toolkit.player import closed_loop_player_html
 from snaketutor.mpc import ShapeMPC  # noqa: E402
 from snaketutor.obstacles import Disc, clearance, link_clearances  # noqa: E402
 from snaketutor.paths import Sinusoid  # noqa: E402
@@ -30,7 +32,6 @@ from snaketutor.studies.obstacles import (  # noqa: E402
     compare_backends,
     corridor_field,
 )
-from snaketutor.widgets import crest_field, obstacle_explorer  # noqa: E402
 
 FIELD = crest_field(x=math.pi / 2, gap=0.1, radius=0.25)
 

@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
+from snaketutor.book.obstacles import crest_field
 from snaketutor.kalman import KalmanCurrent
 from snaketutor.loop import ClosedLoop
 from snaketutor.mpc import MPCSolveError, ShapeMPC
@@ -23,7 +24,6 @@ from snaketutor.plants import KinematicPlant
 from snaketutor.scenario import paper_initial_state
 from snaketutor.simulation import simulate
 from snaketutor.studies.obstacles import PAPER_FIELD, comparison_rows, run_variants
-from snaketutor.widgets import crest_field
 
 CURRENT = (-0.2, 0.1)
 

@@ -165,7 +165,7 @@ def test_obstacle_files(tmp_path):
 
 
 def test_segment_distance_self_check_recognises_the_usual_slips():
-    from snaketutor.exercises import ExerciseError, check_segment_distance
+    from snaketutor.book.exercises import ExerciseError, check_segment_distance
 
     def right(a, b, c):
         t = np.clip((c - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)

@@ -407,7 +407,7 @@ def test_a_solver_error_is_a_recorded_failed_solve(monkeypatch):
 
 
 def test_bad_seeds_and_starts_are_named():
-    from snaketutor.widgets import check_start
+    from snaketutor.book.guidance import check_start
 
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):
         simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=0.2, seed=-1)

@@ -1,4 +1,4 @@
-"""Tests of snaketutor.figures.sketches: the sketches carry the labels they promise, at fonts
+"""Tests of snaketutor.book.draw.sketches: the sketches carry the labels they promise, at fonts
 of at least 9 pt, in a figure no wider than the book's column, and their geometry is the
 kinematics': the ends at the half-length from the centre, the centres from (4)."""
 
@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from snaketutor.figures import chain_sketch, link_sketch  # noqa: E402
+from snaketutor.book.draw.sketches import chain_sketch, link_sketch  # noqa: E402
 from snaketutor.kinematics import link_positions  # noqa: E402
 
 LINK_LABELS = (

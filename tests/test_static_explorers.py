@@ -1,4 +1,4 @@
-"""Tests of the explorers for the static page (snaketutor.figures.static_explorer).
+"""Tests of the explorers for the static page (snaketutor.book.toolkit.explorer and its users).
 
 What is embedded: one image per case and nothing from the network; each case's images are
 exactly what the drawing functions produce for its parameters, and what they draw is the
@@ -21,26 +21,26 @@ import subprocess
 import numpy as np
 import pytest
 
-from snaketutor.figures import (
-    Control,
-    StaticView,
+from snaketutor.book.closed_loop import (
     closed_loop_errors_svg,
     closed_loop_plane_svg,
     closed_loop_static_explorer,
+    closed_loop_static_runs,
+)
+from snaketutor.book.draw.fields import guidance_window
+from snaketutor.book.draw.robot import wave_configuration
+from snaketutor.book.guidance import (
+    guidance_curves,
     guidance_error_svg,
     guidance_plane_svg,
     guidance_static_explorer,
-    guidance_window,
-    kinematics_static_explorer,
-    robot_svg,
-    static_explorer,
-    wave_configuration,
 )
-from snaketutor.figures.static_explorer import _explorer_js, _guidance_curves
+from snaketutor.book.kinematics import kinematics_static_explorer
+from snaketutor.book.toolkit.explorer import Control, StaticView, explorer_script, static_explorer
+from snaketutor.book.toolkit.svg import robot_svg
 from snaketutor.guidance import integral_curve
 from snaketutor.kinematics import link_ends, link_positions
 from snaketutor.paths import Circle, Path, Sinusoid
-from snaketutor.widgets import closed_loop_static_runs
 
 SVG_NS = "http://www.w3.org/2000/svg"
 
@@ -157,7 +157,7 @@ def test_sparse_cases_png_images_and_refused_input():
 @pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed")
 def test_the_script_parses(tmp_path):
     script = tmp_path / "explorer.js"
-    script.write_text(_explorer_js() % {"uid": "some-id"})
+    script.write_text(explorer_script() % {"uid": "some-id"})
     result = subprocess.run(["node", "--check", str(script)], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
 
@@ -237,7 +237,7 @@ def guidance_markup():
 
 def test_batched_integral_curves_are_those_of_integral_curve():
     cases = list(itertools.product(GUI_K, (-1, 1), GUI_STARTS))
-    curves = _guidance_curves(Sinusoid(), cases, 3.0, 0.01)
+    curves = guidance_curves(Sinusoid(), cases, 3.0, 0.01)
     for k, h, start in cases:
         t, xi = integral_curve(Sinusoid(), start, k, h, 3.0, 0.01)
         np.testing.assert_array_equal(curves[k, h, start][0], t)
@@ -469,7 +469,7 @@ def estimation_runs():
 
 
 def test_the_estimation_explorer_embeds_every_case(estimation_runs):
-    from snaketutor.figures import current_estimate_svg, estimation_static_explorer
+    from snaketutor.book.estimation import current_estimate_svg, estimation_static_explorer
 
     runs = {k: v for k, v in estimation_runs.items() if k[2] == "constant"}
     markup = estimation_static_explorer(runs, (0.0, 0.01), (0.2, 1.0), ("constant",),
@@ -485,7 +485,7 @@ def test_the_estimation_explorer_embeds_every_case(estimation_runs):
 
 
 def test_the_estimation_explorer_in_the_browser(browser, tmp_path, estimation_runs):
-    from snaketutor.figures import estimation_static_explorer
+    from snaketutor.book.estimation import estimation_static_explorer
 
     markup = estimation_static_explorer(estimation_runs, (0.0, 0.01), (0.2, 1.0),
                                         ("constant", "step"), uid="est",

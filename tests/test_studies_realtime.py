@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from snaketutor.figures import (  # noqa: E402
+from snaketutor.book.realtime import (
     hessian_structure_figure,
     horizon_sweep_figure,
     ladder_figure,

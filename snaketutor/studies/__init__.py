@@ -16,5 +16,5 @@
   threaded by head-only following, the shape MPC, and the shape MPC with obstacle constraints.
 
 Their tables (text, CSV, HTML) are in :mod:`snaketutor.tables`, their figures in
-:mod:`snaketutor.figures`.
+the book's modules (:mod:`snaketutor.book`).
 """
