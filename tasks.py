@@ -93,7 +93,7 @@ def ensure_env() -> None:
     _run(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
          "-r", "requirements.txt")
     _run(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "--no-deps", "-e", ".")
+         "--no-deps", "-e", ".[book]")
     STAMP.write_text(fingerprint)
 
 

@@ -17,8 +17,10 @@ from the baseline's, solves handed to the fallback, and the speed-ups of the med
 paper-faithful baseline (``opti-mx``) and against do-mpc. Timings are never asserted in the
 tests; the tests assert the optimum and the closed-loop errors.
 
-``--json FILE`` also writes the rows as JSON, in the schema of ``benchmarks/record.py`` (the
-appendix "the solver benchmark", book/benchmark.md, reads ``benchmarks/results.json``).
+The rows are written as JSON (``--json FILE``; by default the package's record,
+``snaketutor/book/records/solvers.json``, which the appendix "the solver benchmark",
+book/benchmark.md, and the chapter on real time read; ``--no-json`` writes none), in the schema
+of :mod:`snaketutor.book.records`, checked before it is written.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ import tempfile
 import time
 
 import numpy as np
-from record import ROW_KEYS, benchmark_results, check_targets
+
+from snaketutor.book.records import RECORDS_DIR, ROW_KEYS, benchmark_results, check_targets
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -94,7 +97,10 @@ def main(argv=None):
                     help="start with an empty JIT cache (build times include compiling)")
     ap.add_argument("--only", default="", help="comma-separated labels to run (default: all)")
     ap.add_argument("--out", help="also write the table (Markdown) to this file")
-    ap.add_argument("--json", help="also write the rows (JSON) to this file")
+    ap.add_argument("--json", default=str(RECORDS_DIR / "solvers.json"),
+                    help="write the rows (JSON) to this file (default: the package's record, "
+                         "%(default)s)")
+    ap.add_argument("--no-json", action="store_true", help="write no JSON record")
     args = ap.parse_args(argv)
     if args.steps < 2:
         ap.error("--steps must be at least 2")
@@ -168,14 +174,15 @@ def main(argv=None):
     if args.out:
         with open(args.out, "w") as fh:
             fh.write(text + "\n")
-    if args.json:
+    if args.json and not args.no_json:
+        benchmark_results(record, args.json)            # the schema the book reads
         with open(args.json, "w") as fh:
             json.dump(record, fh, indent=1)
             fh.write("\n")
 
 
 def targets_table(record: dict) -> str:
-    """The targets beside this run's values (record.check_targets)."""
+    """The targets beside this run's values (snaketutor.book.records.check_targets)."""
     checked = check_targets(benchmark_results(record, "this run"))
     words = {True: "yes", False: "NO", None: "not measured"}
     lines = ["Targets (never asserted in the tests; machines are noisy):", "",

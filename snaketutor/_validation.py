@@ -327,16 +327,6 @@ def check_figsize(name: str, value):
     return float(arr[0]), float(arr[1])
 
 
-def check_axes(name: str, ax, *, optional: bool = True):
-    """None (when ``optional``) or a matplotlib Axes."""
-    if ax is None and optional:
-        return None
-    from matplotlib.axes import Axes
-
-    return check_instance(name, ax, Axes, "a matplotlib Axes" + (" or None" if optional
-                                                                  else ""))
-
-
 def check_sequence(name: str, value, check=None, *, minimum: int = 1,
                    item: str = "item") -> list:
     """``value`` as a list (a list, a tuple, a range or another iterable that is not text or

@@ -370,7 +370,10 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
         _degrees(sim_parser, "--current-rotate", args.current_rotate)
     limits = _limits_from(args, sim_parser)
     if args.plot is not None:
-        _plotting()                        # before the run: a broken matplotlib shows now
+        try:
+            _plotting()                    # before the run: a broken matplotlib shows now
+        except ImportError as exc:
+            sim_parser.error(f"argument --plot: {exc}")
     try:
         path = path_from_spec(args.path)
     except (ValueError, TypeError) as exc:
@@ -490,13 +493,24 @@ def _current_and_estimate(args, sim_parser):
 
 
 def _plotting():
-    """matplotlib (without a display) and the figures of ``--plot``."""
-    import matplotlib
+    """matplotlib (without a display) and the figures of ``--plot``: the book's, imported here
+    only (``pip install snaketutor`` runs everything else without them).
 
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    Raises
+    ------
+    ImportError
+        Saying which extra to install, when the book's stack is missing.
+    """
+    try:
+        import matplotlib
 
-    from .book.closed_loop import figures
+        matplotlib.use("Agg", force=True)
+        import matplotlib.pyplot as plt
+
+        from .book.closed_loop import figures
+    except ImportError as exc:
+        raise ImportError(f"drawing the figures needs the book's extra ({exc}): pip install "
+                          "snaketutor[book]") from exc
 
     return plt, figures
 

@@ -1,4 +1,4 @@
-"""Progress bars for long closed-loop runs: one for a terminal, one for a notebook page.
+"""Progress bars for long closed-loop runs: the text bar of a terminal, and their base.
 
 Both are callables ``progress(done, total)``, the signature :func:`snaketutor.simulation.simulate`
 and :func:`snaketutor.studies.table1.table1` call after every closed-loop sample. They redraw only
@@ -7,14 +7,13 @@ next to the solves.
 
 - :class:`TextProgress` writes a one-line bar to a stream (the command line uses ``sys.stderr``,
   so the results on ``stdout`` stay clean for pipes).
-- :class:`DisplayProgress` shows the bar in a Jupyter output and updates it in place
-  (a display handle); the executed notebook keeps the final state, so the rendered book shows the
-  finished bar with the elapsed time, without any JavaScript.
+- ``Progress`` is what every bar shares (the label, the width, when to redraw); the book's
+  bar in a notebook page, :class:`snaketutor.book.toolkit.progress.DisplayProgress`, is one
+  too.
 """
 
 from __future__ import annotations
 
-import html
 import sys
 import time
 
@@ -23,7 +22,7 @@ from ._validation import check_int, check_real, check_text
 MAX_WIDTH = 1000
 """The widest bar [characters]."""
 
-__all__ = ["TextProgress", "DisplayProgress", "bar_text"]
+__all__ = ["TextProgress", "bar_text"]
 
 
 def bar_text(done: int, total: int, *, width: int = 30, label: str = "",
@@ -51,7 +50,10 @@ def bar_text(done: int, total: int, *, width: int = 30, label: str = "",
     return text
 
 
-class _Progress:
+class Progress:
+    """What every bar shares: its label, its width, and a redraw only when the whole
+    percentage changes; a bar draws itself in ``_draw`` (and ends in ``_finish``)."""
+
     def __init__(self, label: str = "", width: int = 30):
         if not isinstance(label, str):
             raise TypeError(f"label must be a string, got {type(label).__name__}")
@@ -89,7 +91,7 @@ class _Progress:
         pass
 
 
-class TextProgress(_Progress):
+class TextProgress(Progress):
     """A one-line text bar on ``stream`` (default ``sys.stderr``), redrawn with ``\\r``.
 
     Parameters
@@ -127,30 +129,3 @@ class TextProgress(_Progress):
     def _finish(self, done, total):
         self.stream.write("\n")
         self.stream.flush()
-
-
-class DisplayProgress(_Progress):
-    """A bar in a Jupyter output, updated in place; the final state stays in the notebook.
-
-    The bar is an HTML ``<progress>`` element with a text fallback (``text/plain``), shown
-    through an IPython display handle, so it needs no widget JavaScript in the rendered book.
-    """
-
-    def __init__(self, label: str = "", width: int = 30):
-        super().__init__(label, width)
-        from IPython.display import display
-
-        self._handle = display(self._bundle(0, 1), raw=True, display_id=True)
-
-    def _bundle(self, done, total):
-        text = bar_text(done, total, width=self.width, label=self.label, elapsed=self.elapsed)
-        label = html.escape(self.label)
-        tail = html.escape(text.split("]", 1)[1].strip())
-        markup = (f'<div class="snaketutor-progress" style="font-family: monospace">{label} '
-                  f'<progress value="{done}" max="{total}" style="width: 16em"></progress> '
-                  f"{tail}</div>")
-        return {"text/plain": text, "text/html": markup}
-
-    def _draw(self, done, total):
-        if self._handle is not None:
-            self._handle.update(self._bundle(done, total), raw=True)

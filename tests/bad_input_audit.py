@@ -789,6 +789,8 @@ SPECS.update({
     "obstacle_static_runs.radius": Spec(lambda: (0.25,)),
     "obstacle_static_runs.margin": Spec(lambda: (0.02,)),
     "obstacle_static_runs.duration": Spec(lambda: 0.2),
+    # the book's records
+    "load_record.name": Spec(lambda: "solvers"),
     # exercises (a student's function is the input)
     "check_mass_matrix.mass_matrix": Spec(lambda: _right_mass_matrix, arity=4,
                                           aliases=("your function", "your mass matrix")),

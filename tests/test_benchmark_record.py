@@ -1,25 +1,22 @@
-"""Tests of the benchmark's record (benchmarks/record.py): read, checked against its schema and
+"""Tests of the benchmark's record (snaketutor.book.records): read, checked against its schema and
 its targets with the right arithmetic; the recorded closed loops agree."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
+from snaketutor.book.records import (
+    OBSTACLE_KEYS,
+    TARGETS,
+    BenchmarkResults,
+    check_targets,
+    load_benchmark,
+    load_record,
+    record_file,
+)
 from snaketutor.studies.realtime import converged_variants, error_spread
-
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("bench_record", ROOT / "benchmarks" / "record.py")
-record_mod = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = record_mod          # dataclasses look their module up
-_spec.loader.exec_module(record_mod)
-BenchmarkResults, TARGETS = record_mod.BenchmarkResults, record_mod.TARGETS
-DEFAULT_RESULTS = record_mod.DEFAULT_RESULTS
-check_targets, load_benchmark = record_mod.check_targets, record_mod.load_benchmark
 
 
 @pytest.fixture()
@@ -95,7 +92,6 @@ def test_load_benchmark_refuses_bad_records(tmp_path, bench_row):
         load_benchmark(bad)
 
 
-@pytest.mark.skipif(not DEFAULT_RESULTS.is_file(), reason="no benchmarks/results.json recorded")
 def test_the_recorded_benchmark_agrees_on_the_closed_loop():
     bench = load_benchmark()
     assert bench.has("ipm")
@@ -103,3 +99,26 @@ def test_the_recorded_benchmark_agrees_on_the_closed_loop():
     rti = [v for v in bench.variants if v not in converged_variants(bench)]
     assert rti and error_spread(bench, rti) < 2.0
     assert all(r["failures"] == 0 for r in bench.rows)
+
+
+def test_the_package_ships_its_records_read_through_importlib_resources():
+    """Both records are package data (read wherever the package is installed), and checked
+    against their schemas when read."""
+    assert record_file("solvers").is_file() and record_file("obstacles").is_file()
+    solvers = load_record("solvers")
+    assert solvers["steps"] == 150 and load_benchmark().rows == solvers["rows"]
+    obstacles = load_record("obstacles")
+    assert set(OBSTACLE_KEYS) <= set(obstacles) and obstacles["collision_samples"] == 0
+    with pytest.raises(ValueError, match="name must be one of"):
+        load_record("results")
+    with pytest.raises(TypeError, match="name must be text"):
+        load_record(3)
+
+
+def test_the_obstacle_schema_names_what_is_missing():
+    from snaketutor.book.records import obstacle_record
+
+    data = dict(load_record("obstacles"))
+    del data["speed_ratio"]
+    with pytest.raises(ValueError, match="speed_ratio"):
+        obstacle_record(data, "a run")

@@ -38,10 +38,13 @@ def test_a_short_benchmark_run_writes_table_and_record(tmp_path):
 
 
 def test_the_recorded_benchmark_is_complete():
-    """benchmarks/results.json (the appendix's source) has every variant of the benchmark."""
+    """The package's solvers record (the appendix's source) has every variant."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from bench_solvers import VARIANTS
-    record = json.loads((ROOT / "benchmarks" / "results.json").read_text())
+
+    from snaketutor.book.records import load_record
+
+    record = load_record("solvers")
     labels = [r["variant"] for r in record["rows"]]
     assert labels == [v[0] for v in VARIANTS] + ["do-mpc"]
     assert record["steps"] == 150

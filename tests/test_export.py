@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 import export_notebooks  # noqa: E402
 
 CHAPTERS = export_notebooks.toc_chapters()
-QUICK = ["kinematics"]  # a chapter with an explorer, exported in about 20 s
+QUICK = ["kinematics", "benchmark"]  # an explorer; a page that shows a record the package ships
 ALL = os.environ.get("SNAKETUTOR_EXPORT_ALL") == "1"
 WIDGET_STATE, WIDGET_VIEW = export_notebooks.WIDGET_STATE, export_notebooks.WIDGET_VIEW
 
@@ -100,26 +100,15 @@ def test_an_exported_notebook_runs_alone(name, exported, tmp_path):
 
 
 LEAVES_ITS_FOLDER = re.compile(r"""["'](\.\./[^"']*)["']""")
-# Pages that read a file of the repository on purpose, and what each does without it.
-READS_THE_REPOSITORY = {
-    "benchmark": ("../benchmarks/results.json", "No benchmark record found"),
-    "obstacles": ("../benchmarks/obstacles.json", "No benchmark record found"),
-}
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[c.stem for c in CHAPTERS])
 def test_no_chapter_reads_files_of_the_repository(chapter):
+    """A page reads nothing outside its folder: the benchmark records it shows are the
+    package's data (snaketutor.book.records), found wherever the package is installed."""
     nb = jupytext.read(chapter, fmt="md:myst")
     paths = [(i, m.group(1)) for i, cell in enumerate(nb.cells) if cell.cell_type == "code"
              for m in LEAVES_ITS_FOLDER.finditer(cell.source)]
-    if chapter.stem in READS_THE_REPOSITORY:
-        # the page reads its one file only, and says so in words when the file is absent
-        allowed, absent = READS_THE_REPOSITORY[chapter.stem]
-        assert {p for _, p in paths} == {allowed}, f"{chapter.name} reads {paths}"
-        code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-        assert ".is_file()" in code and absent in code, (
-            f"{chapter.name} does not say what it does when {allowed} is absent")
-        return
     assert not paths, (
         f"{chapter.name} reads {', '.join(p for _, p in paths)} (cells "
         f"{', '.join(str(i) for i, _ in paths)}): its exported notebook cannot run alone on a "

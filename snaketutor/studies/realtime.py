@@ -7,7 +7,8 @@ the default, and the OCP in the banded form the default solver works on.
 - :func:`horizon_sweep`: the same for several horizons T, the paper's column
   (:func:`paper_solve_times`) beside it;
 - :data:`LADDER`, :func:`ladder`, :func:`error_spread`, :func:`converged_variants`: rows (a
-  comparison, or the benchmark's record ``benchmarks/results.json``) read as the ladder;
+  comparison, or the benchmark's record of :mod:`snaketutor.book.records`) read as the
+  ladder;
 - :func:`banded_ocp`, :func:`build_time`: the structure, and what building a back-end costs.
 
 Timings are wall times on whatever machine runs the code; nothing here asserts them.

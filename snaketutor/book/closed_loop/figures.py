@@ -295,8 +295,8 @@ def label_rows(anchors, widths, height: float, gap: float = 0.0) -> list[int]:
     [0, 1, 0, 0]
     """
     if len(widths) != len(anchors):
-        raise ValueError(f"widths must have one entry per anchor ({len(anchors)}), got "
-                         f"{len(widths)}")
+        raise ValueError(f"anchors and widths must have one entry per label each, got "
+                         f"{len(anchors)} anchors and {len(widths)} widths")
     placed, rows = [], []
     for (x, y), w in zip(anchors, widths, strict=True):
         row = 0

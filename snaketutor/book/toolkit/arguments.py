@@ -17,7 +17,6 @@ from collections.abc import Mapping
 
 from ..._validation import (
     as_finite_array,
-    check_axes,
     check_callable,
     check_chain,
     check_figsize,
@@ -32,6 +31,16 @@ from ..._validation import (
     check_times,
     check_window,
 )
+
+
+def check_axes(name: str, ax, *, optional: bool = True):
+    """None (when ``optional``) or a matplotlib Axes."""
+    if ax is None and optional:
+        return None
+    from matplotlib.axes import Axes
+
+    return check_instance(name, ax, Axes, "a matplotlib Axes" + (" or None" if optional
+                                                                  else ""))
 
 
 def _real(name, value):

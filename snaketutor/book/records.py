@@ -1,8 +1,18 @@
-"""The benchmark's record (``benchmarks/results.json``): its schema, and the speed targets the
-benchmark prints beside its results.
+"""The benchmark records the chapters read: package data, their schemas and the speed targets.
 
-``bench_solvers.py --json FILE`` writes the record; :func:`load_benchmark` reads and checks it.
-The book's appendix "the solver benchmark" (book/benchmark.md) reads the JSON itself.
+Two records ship with the package, in ``snaketutor/book/records/``, and are read through
+:mod:`importlib.resources`, so a chapter exported as a notebook finds them wherever the
+package is installed:
+
+- ``solvers.json``, the solver benchmark (the appendix *the solver benchmark* and the chapter
+  *Making it real-time*), written by ``benchmarks/bench_solvers.py`` (``python3 tasks.py
+  bench``) and read as :class:`BenchmarkResults` by :func:`load_benchmark`;
+- ``obstacles.json``, the obstacle back-ends side by side (the chapter *Threading a cluttered
+  corridor*), written by ``benchmarks/bench_obstacles.py``.
+
+:func:`load_record` reads either by name, checked against its schema. The benchmark scripts
+write into :data:`RECORDS_DIR` by default and check what they write with the functions here:
+the benchmarks import the package, never the reverse.
 """
 
 from __future__ import annotations
@@ -10,24 +20,103 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
+from importlib.resources import files
 from pathlib import Path
 
-__all__ = ["BenchmarkResults", "load_benchmark", "benchmark_results", "Target", "TARGETS",
-           "check_targets", "DEFAULT_RESULTS", "ROW_KEYS"]
+from .._validation import check_text
 
-DEFAULT_RESULTS = Path(__file__).resolve().parent / "results.json"
-"""The record in this repository."""
+__all__ = ["RECORD_NAMES", "load_record"]
+
+RECORD_NAMES = {"solvers": "benchmarks/bench_solvers.py",
+                "obstacles": "benchmarks/bench_obstacles.py"}
+"""The records the package ships, and the script that writes each."""
+
+RECORDS_DIR = Path(__file__).resolve().parent / "records"
+"""Where the benchmark scripts write the records by default (the package's data folder)."""
 
 _TOP_KEYS = ("machine", "date", "steps", "cold_cache", "rows")
 ROW_KEYS = ("variant", "jit", "cold_ms", "median_ms", "mean_ms", "p99_ms", "max_ms",
             "iterations", "build_s", "loop_s", "avg_link_error", "fallbacks", "failures",
             "speedup_vs_baseline", "speedup_vs_dompc", "error_vs_baseline_pct")
-"""The keys of a row of the record."""
+"""The keys of a row of the solver benchmark's record."""
+
+OBSTACLE_KEYS = ("steps", "reference", "ipm_median_ms", "ipm_p90_ms", "ref_median_ms",
+                 "ref_p90_ms", "speed_ratio", "max_plan_difference", "max_cost_difference",
+                 "ipm_fallbacks", "ref_failures", "min_clearance", "min_sample_clearance",
+                 "collision_samples", "collision_intervals", "machine")
+"""The keys of the obstacle record (what ``bench_obstacles.py`` writes)."""
+
+
+def record_file(name: str):
+    """The package's record ``name`` (a key of :data:`RECORD_NAMES`), as a resource of
+    :mod:`importlib.resources`."""
+    check_text("name", name)
+    if name not in RECORD_NAMES:
+        raise ValueError(f"name must be one of {sorted(RECORD_NAMES)}, got {name!r}")
+    return files("snaketutor.book").joinpath("records", f"{name}.json")
+
+
+def load_record(name: str) -> dict:
+    """The package's record ``name``, read and checked against its schema.
+
+    Parameters
+    ----------
+    name : {"solvers", "obstacles"}
+
+    Returns
+    -------
+    dict
+        The record's JSON: for ``"solvers"`` the keys ``machine``, ``date``, ``steps``,
+        ``cold_cache`` and ``rows`` (see :data:`ROW_KEYS`); for ``"obstacles"`` those of
+        :data:`OBSTACLE_KEYS`.
+
+    Raises
+    ------
+    FileNotFoundError
+        With the command that writes the record.
+    ValueError
+        When a key of the schema is missing; the message names it.
+
+    Examples
+    --------
+    >>> load_record("solvers")["steps"]
+    150
+    """
+    resource = record_file(name)
+    if not resource.is_file():
+        raise FileNotFoundError(f"the package has no {name} record; write one with "
+                                f"`python {RECORD_NAMES[name]}`")
+    data = json.loads(resource.read_text(encoding="utf-8"))
+    source = f"the package's {name} record"
+    if name == "solvers":
+        benchmark_results(data, source)
+    else:
+        obstacle_record(data, source)
+    return data
+
+
+def obstacle_record(data, source: str = "") -> dict:
+    """The obstacle record from its JSON data (what :func:`load_record` reads, or what
+    ``bench_obstacles.py`` is about to write), checked against :data:`OBSTACLE_KEYS`.
+
+    Raises
+    ------
+    ValueError
+        When a key is missing; the message names it.
+    """
+    path = source or "the record"
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: the record must be a JSON object with keys "
+                         f"{list(OBSTACLE_KEYS)}")
+    missing = [k for k in OBSTACLE_KEYS if k not in data]
+    if missing:
+        raise ValueError(f"{path}: the record lacks the key(s) {missing}")
+    return data
 
 
 @dataclass
 class BenchmarkResults:
-    """The recorded benchmark, ``benchmarks/results.json`` (:func:`load_benchmark`).
+    """The recorded solver benchmark (:func:`load_benchmark`).
 
     Attributes
     ----------
@@ -69,12 +158,12 @@ class BenchmarkResults:
 
 
 def load_benchmark(path=None) -> BenchmarkResults:
-    """Read the benchmark's JSON record (``bench_solvers.py --json``).
+    """Read the solver benchmark's record (``bench_solvers.py --json``).
 
     Parameters
     ----------
     path : str or pathlib.Path, optional
-        Default :data:`DEFAULT_RESULTS`, this repository's ``benchmarks/results.json``.
+        A record written elsewhere; default the package's own (:func:`load_record`).
 
     Returns
     -------
@@ -87,7 +176,8 @@ def load_benchmark(path=None) -> BenchmarkResults:
     ValueError
         When a key of the schema is missing; the message names it.
     """
-    path = DEFAULT_RESULTS if path is None else path
+    if path is None:
+        return benchmark_results(load_record("solvers"), "the package's solvers record")
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a file name, got {type(path).__name__}")
     path = Path(path)
