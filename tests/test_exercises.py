@@ -65,10 +65,11 @@ def test_k_right_function_passes_for_every_n():
 
 def test_k_wrong_shape():
     D = difference_matrix(6)
-    with fails_with(re.escape("wrong shape: expected (6, 6) for N = 6, got (5, 6)")
+    given = " for N = 6 (check_k_matrix's n)"
+    with fails_with(re.escape(f"wrong shape: expected (6, 6){given}, got (5, 6)")
                     + ".*shape of A and D"):
         check_k_matrix(D)
-    with fails_with(re.escape("wrong shape: expected (6, 6) for N = 6, got (5, 5)")):
+    with fails_with(re.escape(f"wrong shape: expected (6, 6){given}, got (5, 5)")):
         check_k_matrix(D @ D.T)
 
 

@@ -47,11 +47,15 @@ def _k_mistakes(n: int) -> dict[str, np.ndarray]:
     }
 
 
-def _diagnose_k(answer, n: int) -> None:
+def _diagnose_k(answer, n: int, *, given: bool = False) -> None:
+    """Raise an ExerciseError saying what is wrong with the K ``answer`` for N = ``n``;
+    ``given``: N is the check's argument ``n`` (a matrix answer), which a shape error names."""
     K = k_matrix(n)
     where = f" for N = {n}"
     Ks = as_float_array(answer, f"your K{where}")
     if Ks.shape != (n, n):
+        if given:
+            where = f" for N = {n} (check_k_matrix's n)"
         hint = ""
         if Ks.shape == (n - 1, n):
             hint = " ((N-1) x N is the shape of A and D; K = A^T (D D^T)^{-1} D is N x N)"
@@ -132,7 +136,7 @@ def check_k_matrix(K_or_function, n: int = 6) -> CheckPassed:
         listed = ", ".join(str(m) for m in sizes)
         return CheckPassed(f"Correct: your function gives K = A^T (D D^T)^{{-1}} D "
                            f"for N = {listed}.")
-    _diagnose_k(K_or_function, n)
+    _diagnose_k(K_or_function, n, given=True)
     return CheckPassed(f"Correct: your K equals A^T (D D^T)^{{-1}} D for N = {n}.")
 
 
