@@ -7,7 +7,7 @@ next to the solves.
 
 - :class:`TextProgress` writes a one-line bar to a stream (the command line uses ``sys.stderr``,
   so the results on ``stdout`` stay clean for pipes).
-- ``Progress`` is what every bar shares (the label, the width, when to redraw); the book's
+- :class:`Progress` is what every bar shares (the label, the width, when to redraw); the book's
   bar in a notebook page, :class:`snaketutor.book.toolkit.progress.DisplayProgress`, is one
   too.
 """
@@ -22,7 +22,7 @@ from ._validation import check_int, check_real, check_text
 MAX_WIDTH = 1000
 """The widest bar [characters]."""
 
-__all__ = ["TextProgress", "bar_text"]
+__all__ = ["Progress", "TextProgress", "bar_text"]
 
 
 def bar_text(done: int, total: int, *, width: int = 30, label: str = "",

@@ -164,8 +164,8 @@ def hessian_structure_figure(hessian, band, kd: int, *, figsize=(7.0, 3.4)):
     if H.ndim != 2 or H.shape[0] != H.shape[1]:
         raise ValueError(f"hessian must be a square matrix, got shape {H.shape}")
     if B.shape != (kd + 1, H.shape[0]):
-        raise ValueError(f"band must have shape (kd + 1, n) = {(kd + 1, H.shape[0])}, "
-                         f"got {B.shape}")
+        raise ValueError(f"band must have shape (kd + 1, n) = {(kd + 1, H.shape[0])} (n the "
+                         f"size of hessian), got {B.shape}")
     n = H.shape[0]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=figsize, layout="constrained",
                                  gridspec_kw={"width_ratios": [1.0, 1.6]})

@@ -1,12 +1,12 @@
 """The benchmark records the chapters read: package data, their schemas and the speed targets.
 
 Two records ship with the package, in ``snaketutor/book/records/``, and are read through
-:mod:`importlib.resources`, so a chapter exported as a notebook finds them wherever the
+``importlib.resources``, so a chapter exported as a notebook finds them wherever the
 package is installed:
 
 - ``solvers.json``, the solver benchmark (the appendix *the solver benchmark* and the chapter
   *Making it real-time*), written by ``benchmarks/bench_solvers.py`` (``python3 tasks.py
-  bench``) and read as :class:`BenchmarkResults` by :func:`load_benchmark`;
+  bench``) and read as ``BenchmarkResults`` by :func:`load_benchmark`;
 - ``obstacles.json``, the obstacle back-ends side by side (the chapter *Threading a cluttered
   corridor*), written by ``benchmarks/bench_obstacles.py``.
 
@@ -25,7 +25,8 @@ from pathlib import Path
 
 from .._validation import check_text
 
-__all__ = ["RECORD_NAMES", "load_record"]
+__all__ = ["RECORD_NAMES", "RECORDS_DIR", "ROW_KEYS", "OBSTACLE_KEYS", "load_record",
+           "load_benchmark"]
 
 RECORD_NAMES = {"solvers": "benchmarks/bench_solvers.py",
                 "obstacles": "benchmarks/bench_obstacles.py"}
@@ -49,7 +50,7 @@ OBSTACLE_KEYS = ("steps", "reference", "ipm_median_ms", "ipm_p90_ms", "ref_media
 
 def record_file(name: str):
     """The package's record ``name`` (a key of :data:`RECORD_NAMES`), as a resource of
-    :mod:`importlib.resources`."""
+    ``importlib.resources``."""
     check_text("name", name)
     if name not in RECORD_NAMES:
         raise ValueError(f"name must be one of {sorted(RECORD_NAMES)}, got {name!r}")
