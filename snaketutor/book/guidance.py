@@ -2,9 +2,9 @@
 
 - :func:`draw_guidance_decomposition`, :func:`draw_guidance_case`, :func:`guidance_grid`: the
   field's parts at points, one integral curve and its error, a grid of cases (matplotlib);
-- :func:`guidance_plane_svg`, :func:`guidance_error_svg`, :func:`guidance_curves`,
+- :func:`guidance_plane_svg`, :func:`guidance_error_svg`, ``guidance_curves``,
   :func:`guidance_static_explorer`: the kernel-free explorer (SVG);
-- :func:`guidance_explorer`, :func:`guidance_figure`: the live explorer (ipywidgets) and its
+- :func:`guidance_explorer`, ``guidance_figure``: the live explorer (ipywidgets) and its
   drawing.
 
 References
@@ -202,9 +202,8 @@ def draw_guidance_case(ax_plane, ax_error, path: Path, k: float, h: float, start
     -------
     t, xi : the integral curve (:func:`snaketutor.guidance.integral_curve`).
 
-    Notes
-    -----
-    ``window="auto"`` follows the path and the curve: :func:`guidance_window` of the curve.
+    Notes ----- ``window="auto"`` follows the path and the curve:
+    :func:`~snaketutor.book.draw.fields.guidance_window` of the curve.
     """
     t, xi = integral_curve(path, start, k, h, duration, dt)
     if isinstance(window, str):
@@ -531,7 +530,7 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
     Returns
     -------
     str
-        HTML (:func:`static_explorer`).
+        HTML (:func:`~snaketutor.book.toolkit.explorer.static_explorer`).
     """
     paths = dict(_GUIDANCE_PATHS if paths is None else paths)
     for p in paths.values():

@@ -2,7 +2,7 @@
 
 - :func:`robot_gallery`, :func:`kinematics_grid`: shapes of the robot (4) side by side;
 - :func:`kinematics_static_explorer`: the kernel-free explorer of the shapes (SVG);
-- :func:`kinematics_explorer`, :func:`draw_wave_robot`: the live explorer (ipywidgets) and its
+- :func:`kinematics_explorer`, ``draw_wave_robot``: the live explorer (ipywidgets) and its
   drawing.
 
 References
@@ -97,8 +97,9 @@ def kinematics_grid(n: int = 6, l: float = 0.2, amplitudes_deg=(10.0, 25.0),
                     heading_deg: float = 0.0):
     """Static companion of :func:`snaketutor.book.kinematics.kinematics_explorer`: a grid of shapes.
 
-    One panel per (amplitude, phase step) pair of :func:`wave_configuration` (rows: amplitudes,
-    columns: phase steps), each with the centre of mass (cross) and the head (star) marked.
+    One panel per (amplitude, phase step) pair of
+    :func:`~snaketutor.book.draw.robot.wave_configuration` (rows: amplitudes, columns: phase
+    steps), each with the centre of mass (cross) and the head (star) marked.
 
     Returns
     -------
@@ -141,12 +142,13 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                                uid: str | None = None) -> str:
     """Static companion of :func:`snaketutor.book.kinematics.kinematics_explorer`, interactive.
 
-    Every combination of the values given is drawn with :func:`robot_svg` (one fixed window
-    for all, so that sizes compare): the robot of ``n_links`` links of half-length ``l`` whose
-    joint angles follow the wave ``φ_i = a sin(ψ + (i - 1) δ)`` (amplitude, phase, phase
-    step; :func:`snaketutor.book.draw.robot.wave_configuration`) with the mean link angle
-    ``heading``. The note gives the head's position and the largest joint angle, flagged
-    beyond the 25° limit (11c). The default grid has 1440 cases (about 1 MB of HTML).
+    Every combination of the values given is drawn with
+    :func:`~snaketutor.book.toolkit.svg.robot_svg` (one fixed window for all, so that sizes
+    compare): the robot of ``n_links`` links of half-length ``l`` whose joint angles follow the
+    wave ``φ_i = a sin(ψ + (i - 1) δ)`` (amplitude, phase, phase step;
+    :func:`snaketutor.book.draw.robot.wave_configuration`) with the mean link angle ``heading``.
+    The note gives the head's position and the largest joint angle, flagged beyond the 25° limit
+    (11c). The default grid has 1440 cases (about 1 MB of HTML).
 
     Parameters
     ----------
@@ -164,7 +166,7 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
     Returns
     -------
     str
-        HTML (:func:`static_explorer`).
+        HTML (:func:`~snaketutor.book.toolkit.explorer.static_explorer`).
     """
     def control(name, label, values, preferred, unit="°", kind=float):
         values = tuple(kind(v) for v in values)

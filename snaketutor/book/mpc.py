@@ -1,6 +1,7 @@
 """One MPC plan drawn: the predicted robots on the path, and the plan's signals against limits.
 
-- :func:`draw_link_ends`: both ends of every link (the joints and the two free ends) as dots.
+- :func:`~snaketutor.book.draw.robot.draw_link_ends`: both ends of every link (the joints and the
+  two free ends) as dots.
 - :func:`draw_prediction`: a recorded plan on the path, the predicted robots fading with time,
   the head's predicted trajectory and the guidance field (9) at the head.
 - :func:`draw_plan_signals`: the plan's joint angles and inputs against their limits (11c),

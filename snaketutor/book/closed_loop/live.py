@@ -45,7 +45,7 @@ def closed_loop_explorer(initial=None, *, duration: float = PAPER_DURATION):
     rendered book are :func:`snaketutor.book.closed_loop.figures.closed_loop_grid` and,
     interactive without a kernel,
     :func:`snaketutor.book.closed_loop.static.closed_loop_static_explorer` (of the runs of
-    :func:`closed_loop_static_runs`).
+    :func:`~snaketutor.book.closed_loop.runs.closed_loop_static_runs`).
 
     Parameters
     ----------

@@ -51,7 +51,7 @@ def closed_loop_plane_svg(result, *, window=None, times=None, path=None,
     would overlap are put on separate rows.
 
     The robots are drawn in data coordinates [m] inside a transformed group (as in
-    :func:`robot_svg`), one ``<g class='robot'>`` per snapshot.
+    :func:`~snaketutor.book.toolkit.svg.robot_svg`), one ``<g class='robot'>`` per snapshot.
 
     Parameters
     ----------
@@ -226,7 +226,7 @@ def closed_loop_static_explorer(results: Iterable, controls: Sequence[str] = ("h
     Returns
     -------
     str
-        HTML (:func:`static_explorer`).
+        HTML (:func:`~snaketutor.book.toolkit.explorer.static_explorer`).
     """
     results = [checked_result(r) for r in results]
     if not results:

@@ -5,10 +5,12 @@
 - :func:`draw_potential`: filled contours of the potential ``Phi`` with the path, its zero level
   set (6).
 - :func:`draw_guidance_field`: streamlines or arrows of the guidance field (9).
-- :func:`draw_guidance_decomposition`: the guidance vector (9) at a few points, split into its
-  tangential part ``h R(pi/2) grad Phi`` and its normal part ``-k e grad Phi``.
-- :func:`draw_guidance_case`, :func:`guidance_grid`: integral curves of (9) and their error
-  ``|Phi|`` against the Lyapunov prediction (the static companion of
+- :func:`~snaketutor.book.guidance.draw_guidance_decomposition`: the guidance vector (9) at a few
+  points, split into its tangential part ``h R(pi/2) grad Phi`` and its normal part ``-k e grad
+  Phi``.
+- :func:`~snaketutor.book.guidance.draw_guidance_case`,
+  :func:`~snaketutor.book.guidance.guidance_grid`: integral curves of (9) and their error ``|Phi|``
+  against the Lyapunov prediction (the static companion of
   :func:`snaketutor.book.guidance.guidance_explorer`).
 - :func:`draw_path`: the path alone as a curve, for the figures of the robot on it.
 - :func:`guidance_window`: a window that follows the path and a curve near it (the explorers'

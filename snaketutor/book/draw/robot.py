@@ -3,13 +3,14 @@
 - :data:`LINK_COLOR`, :data:`CENTRE_COLOR`, :func:`robot_axes`, :func:`draw_robot`: an
   equal-aspect axes in metres and the robot in a configuration ``q`` as in the paper's Fig. 6
   (links red, link centres blue).
-- :func:`wave_configuration`, :func:`robot_gallery`, :func:`kinematics_grid`: shapes whose joint
-  angles follow a sine wave along the body, one panel each (the static companion of
+- :func:`wave_configuration`, :func:`~snaketutor.book.kinematics.robot_gallery`,
+  :func:`~snaketutor.book.kinematics.kinematics_grid`: shapes whose joint angles follow a sine wave
+  along the body, one panel each (the static companion of
   :func:`snaketutor.book.kinematics.kinematics_explorer`).
 - :func:`draw_link_velocities`, :func:`draw_offsets`: arrows of the link-centre velocities (5)
   and of the link centres' offsets from the centre of mass (4).
-- :func:`draw_corridor`, :func:`draw_rigid_body`: the corridor of the paper's Fig. 1 and a rigid
-  body of the robot's length in it.
+- :func:`~snaketutor.book.intro.draw_corridor`, :func:`~snaketutor.book.intro.draw_rigid_body`: the
+  corridor of the paper's Fig. 1 and a rigid body of the robot's length in it.
 
 Figures read configurations; they never solve. All lengths are in metres; axes are labelled
 with units.

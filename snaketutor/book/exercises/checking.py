@@ -14,7 +14,7 @@ import numpy as np
 
 from ..._validation import check_callable
 
-__all__ = ["ExerciseError", "CheckPassed"]
+__all__ = []   # ExerciseError and CheckPassed are documented where they are shown: the package
 
 RTOL = 1e-8   # relative tolerance of every comparison (answers are exact formulas)
 ATOL = 1e-10  # absolute tolerance, for entries that are zero
