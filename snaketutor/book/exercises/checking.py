@@ -1,6 +1,7 @@
 """What every self-check shares: the error, the success message, tolerances and helpers.
 
-:class:`ExerciseError` and :class:`CheckPassed` are handed on by
+:class:`~snaketutor.book.exercises.ExerciseError` and
+:class:`~snaketutor.book.exercises.CheckPassed` are handed on by
 :mod:`snaketutor.book.exercises`; the rest is what the checks of its modules share: the
 tolerances of every comparison (``RTOL``, ``ATOL``), numbers in messages (``num``,
 ``vec``), comparing (``close``), and a student's answer checked (``check_answer``,
