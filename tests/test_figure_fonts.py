@@ -355,7 +355,9 @@ NOT_MATPLOTLIB = {"closed_loop_player_html", "closed_loop_animation_html", "wave
                   "render_into", "live_output", "kinematics_explorer", "guidance_explorer",
                   "closed_loop_explorer", "closed_loop_static_runs", "estimation_explorer",
                   "estimation_static_runs", "dynamic_explorer", "dynamic_static_runs",
-                  "crest_field", "obstacle_explorer", "obstacle_static_runs"}
+                  "crest_field", "obstacle_explorer", "obstacle_static_runs",
+                  # a notebook's progress bar (HTML) and the records the chapters read
+                  "DisplayProgress", "load_record", "load_benchmark"}
 
 
 def test_every_figure_function_is_measured():
