@@ -26,6 +26,7 @@ from matplotlib.lines import Line2D
 
 from .._validation import as_finite_array, check_real
 from ..mpc import ShapeMPC
+from ..paper import PAPER
 from ..paths import Sinusoid
 from ..simulation import ESTIMATES, simulate
 from .toolkit.arguments import checked
@@ -355,7 +356,7 @@ def estimation_figure(noise_cm, process_std, profile, estimate, seed, *, mpc=Non
 
 
 @checked(noise_cm="nonneg", process_std="nonneg")
-def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = 0.2):
+def estimation_explorer(*, noise_cm: float = 1.0, process_std: float = PAPER.process_std):
     """Position noise, the filter's process noise, the current and the estimate -> a fresh
     closed loop (about half a second), redrawn when a control is released
     (``continuous_update=False``): the current estimate against the truth

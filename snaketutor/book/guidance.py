@@ -30,6 +30,7 @@ from .._validation import (
     check_real,
 )
 from ..guidance import check_direction, check_gain, guidance_vector, integral_curve
+from ..paper import PAPER
 from ..paths import Circle, Line, Path, Sinusoid, check_path
 from .draw.fields import PATH_WINDOW, draw_guidance_field, guidance_window, path_axes, plane_grid
 from .toolkit.arguments import checked
@@ -649,7 +650,8 @@ def check_start(start) -> np.ndarray:
 
 
 @checked()
-def guidance_explorer(k: float = 2.7, h: int = -1, start=(-1.0, -1.0), duration: float = 6.0):
+def guidance_explorer(k: float = PAPER.k, h: int = PAPER.h, start=PAPER.start,
+                      duration: float = 6.0):
     """Path (ready-made or typed), gain k, direction h, start -> integral curve of (9), ``|Φ(t)|``.
 
     The typed potential is parsed safely (:meth:`snaketutor.paths.Path.from_expression`:

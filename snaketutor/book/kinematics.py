@@ -32,6 +32,7 @@ from ..kinematics import (
     relative_angles,
 )
 from ..mpc import MPCSettings
+from ..paper import PAPER
 from .draw.robot import draw_robot, robot_axes, wave_configuration
 from .toolkit.arguments import checked
 from .toolkit.explorer import Control, StaticView, static_explorer
@@ -92,7 +93,8 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), l
 
 
 @checked(amplitudes_deg="reals", phase_steps_deg="reals", phase_deg="real", heading_deg="real")
-def kinematics_grid(n: int = 6, l: float = 0.2, amplitudes_deg=(10.0, 25.0),
+def kinematics_grid(n: int = PAPER.n_links, l: float = PAPER.half_length,
+                    amplitudes_deg=(10.0, 25.0),
                     phase_steps_deg=(0.0, 60.0, 120.0), phase_deg: float = 90.0,
                     heading_deg: float = 0.0):
     """Static companion of :func:`snaketutor.book.kinematics.kinematics_explorer`: a grid of shapes.
@@ -249,7 +251,7 @@ draw_wave_robot.alt_text = _wave_robot_alt
 
 
 @checked(n_links="own")
-def kinematics_explorer(n_links: int = 6, l: float = 0.2):
+def kinematics_explorer(n_links: int = PAPER.n_links, l: float = PAPER.half_length):
     """Number of links, link half-length and a joint-angle wave -> the drawn robot.
 
     The joint angles are ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` and the

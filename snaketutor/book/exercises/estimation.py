@@ -19,6 +19,7 @@ import math
 
 from ..._validation import check_real
 from ...kalman import scalar_steady_gain, steady_noise_std
+from ...paper import PAPER
 from .checking import CheckPassed, ExerciseError, ask, check_answer, num
 
 __all__ = ["check_scalar_gain", "check_filter_tuning"]
@@ -92,7 +93,8 @@ def check_scalar_gain(gain) -> CheckPassed:
                        f"P- = (q + sqrt(q^2 + 4 q r)) / 2 at {len(_POINTS)} (q, r) pairs.")
 
 
-def _rise_time(process_std: float, measurement_std: float = 0.01, dt: float = 0.1) -> float:
+def _rise_time(process_std: float, measurement_std: float = 0.01,
+               dt: float = PAPER.dt) -> float:
     """[s] the deterministic step response of the steady-state filter to 90 % (the mean over
     noise realisations: the filter is linear)."""
     from ...studies.estimation import filter_step_response, rise_time

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..._validation import check_int
 from ...guidance import check_direction, check_gain, guidance_vector, lyapunov_rate
+from ...paper import PAPER
 from ...paths import Path, check_path
 from .checking import (
     ATOL,
@@ -132,7 +133,8 @@ def _field_caller(fn, path: Path):
     )
 
 
-def check_guidance_vector(fn, path: Path, k: float = 2.7, h: int = -1, *, samples: int = 6,
+def check_guidance_vector(fn, path: Path, k: float = PAPER.k, h: int = PAPER.h, *,
+                          samples: int = 6,
                           seed: int = 0) -> CheckPassed:
     """Check your guidance field ``chi = h R(pi/2) grad Phi - k e grad Phi`` ((9) in the paper).
 
@@ -287,7 +289,7 @@ def _check_field(call, path, k, h, on, off, takes_gains) -> None:
         )
 
 
-def check_lyapunov_rate(fn, path: Path, k: float = 2.7, *, samples: int = 8,
+def check_lyapunov_rate(fn, path: Path, k: float = PAPER.k, *, samples: int = 8,
                         seed: int = 0) -> CheckPassed:
     """Check your ``Vdot = -k ||grad Phi||^2 e^2`` ((10b) in the paper) along the field (9).
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..._validation import check_chain, check_int, check_length
 from ...kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
+from ...paper import PAPER
 from .checking import (
     ATOL,
     MAX_SAMPLES,
@@ -84,7 +85,7 @@ def _diagnose_k(answer, n: int, *, given: bool = False) -> None:
     )
 
 
-def check_k_matrix(K_or_function, n: int = 6) -> CheckPassed:
+def check_k_matrix(K_or_function, n: int = PAPER.n_links) -> CheckPassed:
     """Check a matrix ``K = A^T (D D^T)^{-1} D``, or a function ``n -> K``.
 
     Parameters
@@ -169,7 +170,8 @@ def _fk_variants(q: np.ndarray, l: float) -> dict[str, tuple[np.ndarray, np.ndar
     }
 
 
-def check_link_positions(fn, n: int = 6, l: float = 0.2, *, samples: int = 5,
+def check_link_positions(fn, n: int = PAPER.n_links, l: float = PAPER.half_length, *,
+                         samples: int = 5,
                          seed: int = 0) -> CheckPassed:
     """Check your forward kinematics ``fn(q, l) -> (X, Y)`` against (4) in the paper.
 
