@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import casadi as ca
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 from snaketutor.kinematics import link_ends
+from snaketutor.limits import Limits, override
 from snaketutor.obstacles import (
     MOTION_TOLERANCE,
     Disc,
@@ -570,3 +572,96 @@ def test_segment_distance_takes_a_casadi_symbol_in_any_end_coordinate(point):
         assert isinstance(expr, ca.SX)
         value = float(ca.Function("f", [s], [expr])(ends[i]))
         assert value == pytest.approx(want, rel=1e-13)
+
+
+# ------------------------------------------------------------------ refusals, word for word
+
+PASS = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])    # two links, l = 0.5
+WORDS = [["a", "b", "c", "d"]] * 2
+SHORT = r"q must have length n_links \+ 2 = 5 \(p_x, p_y and 3 link angles\), got length 4$"
+
+
+@pytest.mark.parametrize("call, error, match", [
+    (lambda: interval_clearances(PASS, [Disc((1.3, 0.0), 0.2)], -0.5), ValueError,
+     r"half_length must be > 0, got -0\.5$"),
+    (lambda: interval_clearances(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, max_pieces=1),
+     ValueError, r"max_pieces must be an integer >= 2, got 1$"),
+    (lambda: interval_clearances(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, max_pieces=2.0),
+     TypeError, r"max_pieces must be an integer, got 2\.0"),
+    (lambda: interval_clearances(WORDS, [Disc((1.3, 0.0), 0.2)], 0.5), TypeError,
+     r"q must be an array of real numbers, got \[\['a'"),
+    (lambda: interval_clearances(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, n_links=3), ValueError,
+     SHORT),
+    (lambda: motion_clearance(WORDS, [Disc((1.3, 0.0), 0.2)], 0.5), TypeError,
+     r"q must be an array of real numbers, got \[\['a'"),
+    (lambda: motion_clearance(PASS[:1], [Disc((1.3, 0.0), 0.2)], 0.5, n_links=3), ValueError,
+     SHORT),
+    (lambda: motion_clearance(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, n_links=3), ValueError,
+     SHORT),
+    (lambda: motion_clearance(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, tol=0.0), ValueError,
+     r"tol must be > 0, got 0\.0$"),
+    (lambda: check_start_clear(3, PASS[0], [Disc((1.3, 0.0), 0.2)], 0.5), TypeError,
+     r"name must be text \(a str\), got 3 \(int\)$"),
+])
+def test_the_motion_clearances_refuse_bad_input_word_for_word(call, error, match):
+    with pytest.raises(error, match="^" + match):
+        call()
+
+
+def test_two_pieces_an_interval_are_enough_to_bound_it():
+    """max_pieces = 2 (the least) still gives a lower bound of the motion's minimum."""
+    got = interval_clearances(PASS, [Disc((1.3, 0.0), 0.2)], 0.5, max_pieces=2)
+    assert got[0] <= 0.1 + 1e-15 and got[0] > 0.0
+
+
+def test_obstacle_text_refusals_name_the_argument_and_the_source():
+    with pytest.raises(TypeError, match=r"^text must be text \(a str\), got 3 \(int\)$"):
+        obstacles_from_json(3)
+    with pytest.raises(TypeError, match=r"^source must be text \(a str\), got 3 \(int\)$"):
+        obstacles_from_json("[]", 3)
+    # empty text is JSON's business, not a refusal of the argument
+    with pytest.raises(ValueError, match=r"^obstacles: not valid JSON \(Expecting value"):
+        obstacles_from_json("")
+    with override(max_obstacle_file_bytes=10):
+        with pytest.raises(ValueError, match=r"^f\.json: text size \[characters\] = 22 is "
+                                             r"beyond the limit max_obstacle_file_bytes = 10 "):
+            obstacles_from_json("[" + " " * 20 + "]", "f.json")
+        assert obstacles_from_json("[" + " " * 8 + "]", "f.json") == ()
+    deep = "[" * 100_000 + "]" * 100_000
+    with pytest.raises(ValueError, match=r"^obstacles: not an obstacle list \(JSON nested too "
+                                         r"deeply\)$"):
+        obstacles_from_json(deep)
+
+
+def test_obstacle_file_refusals_name_the_file_and_the_limit(tmp_path):
+    with pytest.raises(TypeError, match=r"^filename must be a file name \(str or path\), got "
+                                        r"int$"):
+        load_obstacles(3)
+    with pytest.raises(ValueError, match="^filename must not be empty$"):
+        load_obstacles("")
+    with pytest.raises(ValueError, match="^" + re.escape(f"{tmp_path}: not a regular file (an "
+                                                         "obstacle file is a JSON list of "
+                                                         "discs)") + "$"):
+        load_obstacles(tmp_path)
+    big = tmp_path / "big.json"
+    big.write_text("[" + " " * 20 + "]")
+    small = Limits(max_obstacle_file_bytes=10)
+    with pytest.raises(ValueError, match="^" + re.escape(f"{big}: file size [bytes] = 22 is "
+                                                         "beyond the limit "
+                                                         "max_obstacle_file_bytes = 10 ")):
+        load_obstacles(big, limits=small)
+    assert load_obstacles(str(big)) == ()                         # the limit was for one call
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(b"[\xff]")
+    with pytest.raises(ValueError, match="^" + re.escape(f"{bad}: not UTF-8 text (invalid "
+                                                         "start byte at byte 1)") + "$"):
+        load_obstacles(bad)
+
+
+@pytest.mark.skipif(not os.path.isfile("/proc/self/status"), reason="needs Linux's /proc")
+def test_a_file_larger_than_its_size_says_is_read_no_further_than_the_limit():
+    """/proc files are regular and report size 0: the read stops at the limit + 1 bytes and
+    the count of what was read is refused."""
+    with pytest.raises(ValueError, match=r"^/proc/self/status: file size \[bytes\] = 11 is "
+                                         r"beyond the limit max_obstacle_file_bytes = 10 "):
+        load_obstacles("/proc/self/status", limits=Limits(max_obstacle_file_bytes=10))
