@@ -30,12 +30,15 @@ RNG_SEED = 20240
 N = 6
 
 
-@pytest.fixture(scope="module")
+# Built for every test (0.15 s): a robot built once would be built inside the first test
+# only, and a change to the derivation would be checked by that test alone (mutation testing
+# runs, for a changed function, the tests that called it).
+@pytest.fixture
 def robot():
     return SnakeDynamics()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def vacuum():
     return SnakeDynamics(fluid=False)
 
@@ -538,3 +541,280 @@ def test_a_diverging_low_level_loop_is_reported_not_carried_on(robot):
                 plant.step(np.ones(N + 2))
     np.testing.assert_array_equal(plant.state, last)              # not carried on
     assert np.all(np.isfinite(plant.state))
+
+
+# ------------------------------------------------------------------ the physics, term by term
+
+
+def test_the_parameters_follow_kelasidis_formulas_for_any_cross_section():
+    """Coefficients away from 1 and 2 (where a product and a quotient agree): (10) of
+    Kelasidi et al. (2014) as FluidParameters documents it."""
+    l, a, b, rho, C_f, C_D, C_A, C_M = 0.15, 0.04, 0.025, 1025.0, 0.05, 1.5, 0.6, 0.7
+    p = fluid_parameters(l, a, b, density=rho, C_f=C_f, C_D=C_D, C_A=C_A, C_M=C_M)
+    m = rho * np.pi * a * b * 2 * l
+    assert p.mass == pytest.approx(m, rel=1e-14)
+    assert p.inertia == pytest.approx(m * l ** 2 / 3, rel=1e-14)
+    assert p.added_mass == pytest.approx(rho * np.pi * C_A * a ** 2 * 2 * l, rel=1e-14)
+    assert p.added_inertia == pytest.approx(rho * np.pi * C_M * (a ** 2 - b ** 2) ** 2 * l ** 3
+                                            / 12, rel=1e-14)
+    assert p.drag == pytest.approx((rho * np.pi * C_f * (a + b) * 2 * l / 4,
+                                    rho * C_D * a * 2 * l), rel=1e-14)
+    assert p.rotational_drag == pytest.approx((rho * np.pi * C_f * (a + b) * l ** 3 / 6,
+                                               rho * np.pi * C_f * (a + b) * l ** 4 / 8),
+                                              rel=1e-14)
+    still = fluid_parameters(0.2, C_f=0.0, C_D=0.0, C_A=0.0, C_M=0.0)   # zero is allowed
+    assert (still.added_mass, still.added_inertia, still.drag, still.rotational_drag) == (
+        0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"half_length": 0.0}, ValueError, r"half_length must be > 0, got 0\.0$"),
+    ({"a": 0.0}, ValueError, r"a must be > 0, got 0\.0$"),
+    ({"b": -1.0}, ValueError, r"b must be > 0, got -1\.0$"),
+    ({"density": 0.0}, ValueError, r"density must be > 0, got 0\.0$"),
+    ({"C_f": -1.0}, ValueError, r"C_f must be >= 0, got -1\.0$"),
+    ({"C_D": -1.0}, ValueError, r"C_D must be >= 0, got -1\.0$"),
+    ({"C_A": -1.0}, ValueError, r"C_A must be >= 0, got -1\.0$"),
+    ({"C_M": -1.0}, ValueError, r"C_M must be >= 0, got -1\.0$"),
+    ({"a": "0.03"}, TypeError, r"a must be a real number"),
+])
+def test_bad_cross_sections_are_refused_word_for_word(kwargs, error, match):
+    with pytest.raises(error, match="^" + match):
+        fluid_parameters(**{"half_length": 0.2, **kwargs})
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"n_links": 1}, ValueError, r"n_links must be an integer >= 2, got 1$"),
+    ({"half_length": -1.0}, ValueError, r"half_length must be > 0, got -1\.0$"),
+    ({"fluid": 1}, TypeError, r"fluid must be True or False, got 1 \(int\)$"),
+    ({"mass": 0.0}, ValueError, r"mass must be > 0, got 0\.0$"),
+    ({"inertia": -1.0}, ValueError, r"inertia must be > 0, got -1\.0$"),
+    ({"added_mass": -1.0}, ValueError, r"added_mass must be >= 0, got -1\.0$"),
+    ({"added_inertia": -1.0}, ValueError, r"added_inertia must be >= 0, got -1\.0$"),
+    ({"linear_drag": (1.0,)}, ValueError, r"linear_drag must be a pair of coefficients >= 0 "
+                                          r"\(tangential, normal\), got \(1\.0,\)$"),
+    ({"quadratic_drag": (1.0, -2.0)}, ValueError,
+     r"quadratic_drag must be a pair of coefficients >= 0 \(tangential, normal\), got "
+     r"\(1\.0, -2\.0\)$"),
+    ({"rotational_drag": (-1.0, 0.0)}, ValueError, r"rotational_drag must be a pair"),
+    ({"rotational_drag": "big"}, TypeError, r"rotational_drag must be an array of real "
+                                            r"numbers, got str$"),
+])
+def test_bad_robots_are_refused_word_for_word(kwargs, error, match):
+    with pytest.raises(error, match="^" + match):
+        SnakeDynamics(**kwargs)
+
+
+def test_the_least_robot_and_zero_coefficients_are_accepted_and_kept_in_order():
+    two = SnakeDynamics(n_links=2, added_mass=0.0, added_inertia=0.0, linear_drag=(0.0, 1.5),
+                        quadratic_drag=(2.5, 0.0), rotational_drag=(0.0, 0.25))
+    assert two.n_links == 2 and two.mass_matrix(np.zeros(4)).shape == (4, 4)
+    assert (two.added_mass, two.added_inertia) == (0.0, 0.0)
+    assert (two.linear_drag, two.quadratic_drag, two.rotational_drag) == (
+        (0.0, 1.5), (2.5, 0.0), (0.0, 0.25))
+    assert two.describe() == {
+        "n_links": 2, "half_length": 0.2, "mass": two.mass, "inertia": two.inertia,
+        "added_mass": 0.0, "added_inertia": 0.0, "linear_drag": [0.0, 1.5],
+        "quadratic_drag": [2.5, 0.0], "rotational_drag": [0.0, 0.25], "fluid": True}
+
+
+def test_the_robot_describes_itself_and_names_its_functions(robot):
+    ref = fluid_parameters(0.2)
+    assert robot.describe() == {
+        "n_links": 6, "half_length": 0.2, "mass": ref.mass, "inertia": ref.inertia,
+        "added_mass": ref.added_mass, "added_inertia": ref.added_inertia,
+        "linear_drag": list(ref.drag), "quadratic_drag": list(ref.drag),
+        "rotational_drag": list(ref.rotational_drag), "fluid": True}
+    assert repr(robot) == ("SnakeDynamics(n_links=6, half_length=0.2, mass=1.885, "
+                           "added_mass=1.131, fluid=True)")
+    assert {key: f.name() for key, f in robot.functions.items()} == {
+        key: key for key in ("M", "M_rb", "bias", "qddot", "fluid", "drag", "T", "rk4")}
+    assert [robot.functions[k].n_in() for k in ("M", "bias", "qddot", "fluid", "T")] == [
+        1, 3, 4, 4, 2]
+
+
+ARRAYS = {"q": np.zeros(8), "qdot": np.zeros(8), "qddot": np.zeros(8), "forces": np.zeros(8)}
+METHODS = {
+    "mass_matrix": ("q",), "accelerations": ("q", "qdot", "forces"),
+    "inverse_dynamics": ("q", "qdot", "qddot"), "fluid_forces": ("q", "qdot", "qddot"),
+    "drag_forces": ("q", "qdot"), "step": ("q", "qdot", "forces"),
+}
+ARGUMENT_CASES = [(m, a) for m, args in METHODS.items() for a in args]
+
+
+def _call(robot, method, **changes):
+    args = [changes.get(a, ARRAYS[a]) for a in METHODS[method]]
+    extra = {"dt": changes.get("dt", 0.1)} if method == "step" else {}
+    for key in ("current", "substeps"):
+        if key in changes:
+            extra[key] = changes[key]
+    return getattr(robot, method)(*args, **extra)
+
+
+@pytest.mark.parametrize("method, argument", ARGUMENT_CASES)
+def test_every_state_argument_is_refused_by_its_name(robot, method, argument):
+    with pytest.raises(ValueError, match="^" + argument + r" must have length N \+ 2 = 8, got "
+                                                          r"shape \(3,\)$"):
+        _call(robot, method, **{argument: np.zeros(3)})
+    with pytest.raises(TypeError, match="^" + argument + " must be an array of real numbers"):
+        _call(robot, method, **{argument: ["a"] * 8})
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m != "mass_matrix"])
+def test_every_current_is_refused_by_its_name(robot, method):
+    with pytest.raises(ValueError, match=r"^current must be \(V_cx, V_cy\) in m/s, got shape "
+                                         r"\(1,\)$"):
+        _call(robot, method, current=(1.0,))
+
+
+def test_the_integrators_settings_are_refused_word_for_word(robot):
+    for dt in (0.0, -0.1):
+        with pytest.raises(ValueError, match=f"^dt must be > 0, got {dt}$"):
+            _call(robot, "step", dt=dt)
+    with pytest.raises(TypeError, match="^dt must be a real number"):
+        _call(robot, "step", dt="0.1")
+    with pytest.raises(ValueError, match="^substeps must be an integer >= 1, got 0$"):
+        _call(robot, "step", substeps=0)
+    with pytest.raises(ValueError, match=r"^substeps = 1000000000 is beyond the limit "
+                                         r"max_integration_steps = 1000000 "):
+        _call(robot, "step", substeps=10 ** 9)
+
+
+def test_the_kinetic_energy_takes_batches_and_names_its_arguments(robot):
+    q, qd = random_states(5)
+    batch = robot.kinetic_energy(q, qd)
+    assert batch.shape == (5,)
+    singles = [robot.kinetic_energy(qi, qdi) for qi, qdi in zip(q, qd, strict=True)]
+    assert all(type(s) is float for s in singles)
+    np.testing.assert_allclose(batch, singles, rtol=1e-14)
+    assert robot.kinetic_energy(q[:1], qd[:1]).shape == (1,)
+    for args, name in (((np.zeros(3), np.zeros(8)), "q"), ((np.zeros(8), np.zeros(3)), "qdot")):
+        with pytest.raises(ValueError, match=f"^{name} must have length 8 along its last axis, "
+                                             r"got shape \(3,\)$"):
+            robot.kinetic_energy(*args)
+    for args, name in (((["a"] * 8, np.zeros(8)), "q"), ((np.zeros(8), ["a"] * 8), "qdot")):
+        with pytest.raises(TypeError, match=f"^{name} must be an array of real numbers"):
+            robot.kinetic_energy(*args)
+
+
+def test_the_added_mass_is_the_kinetic_energy_of_the_water_moved_with_the_links(robot):
+    """0.5 qdot^T M_A qdot = sum_i mu_n/2 (n_i . v_i)^2 + lambda_1/2 thetadot_i^2, with the
+    link velocities (5) and the normals n_i = (-sin theta_i, cos theta_i)."""
+    q, qd = random_states(20, seed=31)
+    for qi, qdi in zip(q, qd, strict=True):
+        Xd, Yd = link_velocities(qi, qdi, robot.half_length)
+        normal = -np.sin(qi[2:]) * Xd + np.cos(qi[2:]) * Yd
+        water = 0.5 * robot.added_mass * (normal ** 2).sum() + \
+            0.5 * robot.added_inertia * (qdi[2:] ** 2).sum()
+        M_A = robot.mass_matrix(qi) - robot.mass_matrix(qi, include_added=False)
+        assert 0.5 * qdi @ M_A @ qdi == pytest.approx(water, rel=1e-10)
+        np.testing.assert_allclose(M_A, M_A.T, atol=1e-13)
+        assert np.linalg.eigvalsh(M_A).min() > -1e-12          # positive semidefinite
+
+
+def test_the_fluid_forces_are_all_that_the_robot_in_vacuum_lacks(robot):
+    """tau = M_rb qdd + c_rb(q, qdot) - Q_fluid(q, qdot, qdd, V_c): the robot in water needs
+    the vacuum robot's forces minus what the water does."""
+    rigid = SnakeDynamics(mass=robot.mass, inertia=robot.inertia, fluid=False)
+    q, qd = random_states(10, seed=41)
+    rng = np.random.default_rng(42)
+    vc = np.array([0.3, -0.45])
+    for qi, qdi in zip(q, qd, strict=True):
+        qdd = rng.normal(size=N + 2)
+        np.testing.assert_allclose(
+            robot.inverse_dynamics(qi, qdi, qdd, vc),
+            rigid.inverse_dynamics(qi, qdi, qdd) - robot.fluid_forces(qi, qdi, qdd, vc),
+            rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(rigid.fluid_forces(qi, qdi, qdd, vc), 0.0)
+
+
+def test_the_power_balance_holds_with_every_term_on(robot):
+    """dT_rb/dt = qdot . (tau + Q_fluid): the rigid links' energy changes by the power of the
+    actuators and of the water (added mass, added inertia, drag, rotational drag, the
+    current), with qddot from the forward dynamics (central differences in time)."""
+    q, qd = random_states(10, seed=51)
+    rng = np.random.default_rng(52)
+    vc, eps = np.array([0.25, 0.4]), 1e-6
+    for qi, qdi in zip(q, qd, strict=True):
+        tau = rng.normal(0, 3, N + 2)
+        qdd = robot.accelerations(qi, qdi, tau, vc)
+        dT = (robot.kinetic_energy(qi + eps * qdi, qdi + eps * qdd)
+              - robot.kinetic_energy(qi - eps * qdi, qdi - eps * qdd)) / (2 * eps)
+        power = qdi @ (tau + robot.fluid_forces(qi, qdi, qdd, vc))
+        assert dT == pytest.approx(power, rel=1e-6, abs=1e-6)
+
+
+def test_the_drag_opposes_the_motion_through_the_water_term_by_term():
+    """A straight robot along a heading alpha, moving with velocity w along and across its
+    links (relative to the water): each link feels -(c w + c2 |w| w) in each direction, and a
+    turning link -lambda_2 thetadot - lambda_3 |thetadot| thetadot."""
+    coeffs = dict(linear_drag=(0.7, 9.0), quadratic_drag=(1.3, 5.0), rotational_drag=(0.0, 0.0))
+    robot = SnakeDynamics(**coeffs)
+    alpha, vc = 0.6, np.array([0.2, -0.1])
+    t, n = np.array([np.cos(alpha), np.sin(alpha)]), np.array([-np.sin(alpha), np.cos(alpha)])
+    q = np.r_[0.3, -0.2, np.full(N, alpha)]
+    for wt, wn in ((0.4, 0.0), (0.0, -0.3), (-0.5, 0.2)):
+        qd = np.r_[vc + wt * t + wn * n, np.zeros(N)]
+        f = robot.drag_forces(q, qd, vc)
+        ft = -(0.7 * wt + 1.3 * abs(wt) * wt) * N
+        fn = -(9.0 * wn + 5.0 * abs(wn) * wn) * N
+        np.testing.assert_allclose(f[:2], ft * t + fn * n, rtol=1e-12, atol=1e-14)
+    # drifting with the water: no drag at all
+    np.testing.assert_allclose(robot.drag_forces(q, np.r_[vc, np.zeros(N)], vc), 0.0,
+                               atol=1e-15)
+    spin = SnakeDynamics(linear_drag=(0.0, 0.0), quadratic_drag=(0.0, 0.0),
+                         rotational_drag=(0.3, 0.8))
+    _, qd = random_states(1, seed=61)
+    torques = -0.3 * qd[0, 2:] - 0.8 * np.abs(qd[0, 2:]) * qd[0, 2:]
+    np.testing.assert_allclose(spin.drag_forces(q, qd[0], vc), np.r_[0.0, 0.0, torques],
+                               rtol=1e-12, atol=1e-14)
+
+
+def test_one_integration_step_is_classical_rk4(robot):
+    """step over h with one substep against RK4 written out with accelerations()."""
+    q, qd = random_states(3, seed=71)
+    rng = np.random.default_rng(72)
+    vc, h = np.array([0.2, 0.1]), 0.02
+    for qi, qdi in zip(q, qd, strict=True):
+        tau = rng.normal(0, 2, N + 2)
+
+        def f(x, tau=tau):
+            return np.r_[x[N + 2:], robot.accelerations(x[:N + 2], x[N + 2:], tau, vc)]
+
+        x = np.r_[qi, qdi]
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        expected = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        got = np.r_[robot.step(qi, qdi, tau, h, vc)]
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+        two = np.r_[robot.step(qi, qdi, tau, h, vc, substeps=2)]
+        half = np.r_[robot.step(*robot.step(qi, qdi, tau, h / 2, vc), tau, h / 2, vc)]
+        np.testing.assert_allclose(two, half, rtol=1e-12, atol=1e-14)
+
+
+# ------------------------------------------------------------------ the controller's settings
+
+
+def test_the_controllers_defaults_gains_and_limits(robot):
+    ctrl = ComputedTorque(robot)
+    assert ctrl.describe() == {"bandwidth": 20.0, "damping": 1.0, "force_limit": 100.0,
+                               "torque_limit": 20.0}
+    np.testing.assert_array_equal(ctrl.limits, np.r_[100.0, 100.0, np.full(N, 20.0)])
+    soft = ComputedTorque(robot, bandwidth=8.0, damping=0.5)
+    assert (soft.Kp, soft.Kd) == (64.0, 8.0)                  # omega^2, 2 zeta omega
+    assert ctrl.function.name() == "computed_torque" and ctrl.function.n_in() == 6
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"model": "robot"}, TypeError, r"model must be a SnakeDynamics, got str$"),
+    ({"bandwidth": 0.0}, ValueError, r"bandwidth must be > 0, got 0\.0$"),
+    ({"damping": -1.0}, ValueError, r"damping must be > 0, got -1\.0$"),
+    ({"force_limit": 0.0}, ValueError, r"force_limit must be > 0, got 0\.0$"),
+    ({"torque_limit": 0.0}, ValueError, r"torque_limit must be > 0, got 0\.0$"),
+    ({"torque_limit": -2.0}, ValueError, r"torque_limit must be > 0, got -2\.0$"),
+])
+def test_bad_controllers_are_refused_word_for_word(robot, kwargs, error, match):
+    with pytest.raises(error, match="^" + match):
+        ComputedTorque(**{"model": robot, **kwargs})
