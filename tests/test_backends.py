@@ -709,3 +709,48 @@ def test_ipms_fallback_names_the_attempt_and_jit_is_reported():
         assert ShapeMPC(Sinusoid(), horizon=0.5, jit=True).backend.jit is True
     with pytest.raises(TypeError, match="^multipliers must be Multipliers, got float$"):
         limit_multipliers(mpc.backend.view, 3.0)
+
+
+def test_the_ipm_backend_starts_from_the_requests_shifted_multipliers_and_plan():
+    """IpmBackend.solve is solve_ipm from the shifted guess and the shifted multipliers of
+    the request; stopped at its iteration limit it still returns the whole plan (q and u)."""
+    from snaketutor.solvers.base import SolveRequest
+
+    mpc = ShapeMPC(Sinusoid(), solver="ipm", horizon=1.0, ipm_max_iter=0)
+    q0 = paper_initial_state()
+    plan = mpc.solve(q0, current=CURRENT)                     # cold (ipopt): its multipliers
+    backend = IpmBackend(mpc.ocp, mpc.settings.solver_options)
+    ocp = backend.view
+    z = 0.3 + np.arange(ocp.n_limits) / ocp.n_limits            # well above every floor
+    guess = mpc.initial_guess(q0, CURRENT)
+    sol = backend.solve(SolveRequest(q0, CURRENT, plan.q, plan.u, LimitMultipliers(z), guess))
+    st = sol.status
+    assert (st.success, st.code, st.iterations) == (False, "iteration limit", 0)
+    assert st.message == ("the structured interior point stopped (iteration limit after 0 "
+                          "iterations)")
+    want = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT, ocp.shift_duals(z), max_iter=0)
+    np.testing.assert_array_equal(sol.multipliers.z, want.z)
+    qs, us = ocp.to_plan(want.x, q0, CURRENT)
+    np.testing.assert_array_equal(sol.x, qs)
+    np.testing.assert_array_equal(sol.u, us)
+    assert sol.u.shape == plan.u.shape
+    with pytest.raises(TypeError, match=r"^ocp must be a BandedOCP \(the ipm back-end's "
+                                        r"view\), got 3\.0 \(float\)$"):
+        limit_multipliers(3.0, LimitMultipliers(z))
+
+
+def test_ipm_holds_the_obstacle_margin_tightened_by_its_row_parameter(obstacle_problem):
+    """p_rows, the margin's tightening [m]: 0 is the default; 0.03 keeps every link 0.08 m
+    from the disc where the plain margin (0.05 m) is active."""
+    mpc, disc, q0, plan = obstacle_problem
+    ocp = mpc.backend.view
+    start = _perturbed(ocp, plan, scale=0.02)
+    plain = solve_ipm(ocp, start, q0, CURRENT, tol=1e-10, max_iter=80)
+    zero = solve_ipm(ocp, start, q0, CURRENT, tol=1e-10, max_iter=80, p_rows=[0])
+    np.testing.assert_array_equal(zero.x, plain.x)
+    tight = solve_ipm(ocp, start, q0, CURRENT, tol=1e-10, max_iter=80, p_rows=0.03)
+    assert tight.converged
+    qs, _ = ocp.to_plan(tight.x, q0, CURRENT)
+    d = link_clearances(qs[1:], [disc], 0.2)
+    assert d.min() >= 0.08 - 1e-7 and d.min() <= 0.08 + 1e-6   # active at the new margin
+    assert tight.cost > plain.cost
