@@ -818,3 +818,25 @@ def test_the_controllers_defaults_gains_and_limits(robot):
 def test_bad_controllers_are_refused_word_for_word(robot, kwargs, error, match):
     with pytest.raises(error, match="^" + match):
         ComputedTorque(**{"model": robot, **kwargs})
+
+
+def test_the_dynamic_plant_refuses_a_plan_it_cannot_follow_and_stays_put(robot):
+    from types import SimpleNamespace
+
+    from snaketutor.mpc import MPCPlan
+
+    plant = DynamicPlant(robot, 0.1, PAPER_CURRENT)
+    plant.reset(np.zeros(N + 2))
+    words = (r"^plan must be None or a plan with q \(shape \(M\+1, 8\)\) and current "
+             r"\(V_cx, V_cy\), e\.g\. an MPCPlan; got ")
+    for plan, kind in [(MPCPlan, "type"), (3.0, "float"),
+                       (SimpleNamespace(q=np.zeros((1, 8)), current=np.zeros(2)),
+                        "SimpleNamespace"),
+                       (SimpleNamespace(q=np.zeros((3, 6)), current=np.zeros(2)),
+                        "SimpleNamespace"),
+                       (SimpleNamespace(q=np.zeros((3, 8)), current=np.zeros(3)),
+                        "SimpleNamespace"),
+                       (SimpleNamespace(q=np.zeros((3, 8))), "SimpleNamespace")]:
+        with pytest.raises(TypeError, match=words + kind + "$"):
+            plant.step(np.zeros(N + 2), plan)
+    assert plant.last_step is None and np.array_equal(plant.state, np.zeros(N + 2))

@@ -61,6 +61,7 @@ MUTATION_TESTS = {
         "the_dynamic_plant_is_its_controller_and_robot_tick_by_tick",
         "the_dynamic_plants_default_controller_and_its_refusals",
         "a_diverging_low_level_loop_is_reported_not_carried_on",
+        "the_dynamic_plant_refuses_a_plan_it_cannot_follow_and_stays_put",
         "bad_plant_settings_are_named", "the_dynamic_plant_refuses_what_it_does_not_model",
         "a_stiff_low_level_loop_makes_the_plant_kinematic"))],
     # the dynamics: test_dynamics without its closed loops, study and explorer (plants',
