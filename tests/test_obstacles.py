@@ -665,3 +665,20 @@ def test_a_file_larger_than_its_size_says_is_read_no_further_than_the_limit():
     with pytest.raises(ValueError, match=r"^/proc/self/status: file size \[bytes\] = 11 is "
                                          r"beyond the limit max_obstacle_file_bytes = 10 "):
         load_obstacles("/proc/self/status", limits=Limits(max_obstacle_file_bytes=10))
+
+
+@pytest.mark.parametrize("call, error, match", [
+    (lambda: motion_constraints(["a"] * 8, np.zeros(8), FIELD, L), TypeError,
+     r"qa must be an array of real numbers, got \['a'"),
+    (lambda: rotation_bound(["a"] * 8, np.zeros(8), L), TypeError,
+     r"qa must be an array of real numbers, got \['a'"),
+    (lambda: motion_constraints(np.zeros(8), np.zeros(8), FIELD, -1.0), ValueError,
+     r"half_length must be > 0, got -1\.0$"),
+    (lambda: motion_constraints(ca.SX.sym("qa", 8), ca.SX.sym("qb", 6), FIELD, L), ValueError,
+     r"qb must have length n_links \+ 2 = 8 \(p_x, p_y and 6 link angles\), got length 6$"),
+    (lambda: clearance_constraints(np.zeros(8), FIELD, L, margin=ca.SX.sym("m")), TypeError,
+     r"margin may be a CasADi expression only with a CasADi q$"),
+])
+def test_the_motion_rows_refuse_bad_input_word_for_word(call, error, match):
+    with pytest.raises(error, match="^" + match):
+        call()
