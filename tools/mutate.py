@@ -189,6 +189,11 @@ def _prepare_mutation_run(module: str, *, fresh: bool) -> Path:
         dest = copy / rel
         if dest.exists() and dest.read_bytes() != source.read_bytes():
             shutil.copy2(source, dest)      # a changed module that is not being mutated
+    # mutmut learns which tests call which function once per test and keeps it: a test whose
+    # fixture changed (a robot built once per module, then once per test) would keep running
+    # for the functions it called then. Forgotten here, so every run maps the tests afresh
+    # (one run of the selection; the verdicts are kept).
+    (copy / "mutmut-stats.json").unlink(missing_ok=True)
     meta = copy / (target + ".meta")
     if meta.exists():
         data = json.loads(meta.read_text())
