@@ -840,3 +840,43 @@ def test_the_dynamic_plant_refuses_a_plan_it_cannot_follow_and_stays_put(robot):
         with pytest.raises(TypeError, match=words + kind + "$"):
             plant.step(np.zeros(N + 2), plan)
     assert plant.last_step is None and np.array_equal(plant.state, np.zeros(N + 2))
+
+
+_TH, _V = np.zeros(3), np.zeros((2, 3))
+
+
+@pytest.mark.parametrize("changes, error, match", [
+    ({"theta": ["a"] * 3}, TypeError, r"theta must be an array of real numbers"),
+    ({"theta": np.zeros((2, 2))}, ValueError,
+     r"theta must be the N link angles, shape \(N,\), got \(2, 2\)$"),
+    ({"theta": np.zeros(0)}, ValueError, r"theta must be the N link angles, shape \(N,\), got "
+                                         r"\(0,\)$"),
+    ({"link_velocity": ["a"] * 3}, TypeError, r"link_velocity must be an array of real"),
+    ({"link_acceleration": ["a"] * 3}, TypeError, r"link_acceleration must be an array of real"),
+    ({"theta_dot": ["a"] * 3}, TypeError, r"theta_dot must be an array of real numbers"),
+    ({"theta_dot": np.zeros(2)}, ValueError,
+     r"theta_dot must have shape \(3,\), as theta has 3 links, got \(2,\)$"),
+    ({"link_velocity": np.zeros((3, 3))}, ValueError,
+     r"link_velocity must have shape \(2, 3\), as theta has 3 links, got \(3, 3\)$"),
+    ({"link_acceleration": np.zeros((2, 2))}, ValueError,
+     r"link_acceleration must have shape \(2, 3\), as theta has 3 links, got \(2, 2\)$"),
+    ({"current": (0.0,)}, ValueError, r"current must be \(V_cx, V_cy\) in m/s, got shape "
+                                      r"\(1,\)$"),
+    ({"added_mass": -1.0}, ValueError, r"added_mass must be >= 0, got -1\.0$"),
+    ({"linear_drag": (1.0,)}, ValueError, r"linear_drag must be a pair of coefficients"),
+    ({"quadratic_drag": None}, TypeError, r"quadratic_drag must be an array of real numbers, "
+                                          r"got NoneType$"),
+])
+def test_the_published_form_refuses_bad_input_by_name(changes, error, match):
+    args = {"theta": _TH, "link_velocity": _V, "link_acceleration": _V, "theta_dot": _TH,
+            "current": (0.0, 0.0), "added_mass": 1.0, "linear_drag": (1.0, 2.0),
+            "quadratic_drag": (1.0, 2.0), **changes}
+    with pytest.raises(error, match="^" + match):
+        link_fluid_forces(**args)
+
+
+def test_the_default_link_is_the_books():
+    """fluid_parameters() is the link of the book's robot, l = 0.2 m (SnakeDynamics's)."""
+    assert fluid_parameters() == fluid_parameters(0.2)
+    assert fluid_parameters().mass == pytest.approx(SnakeDynamics().mass, rel=1e-15)
+    assert fluid_parameters() != fluid_parameters(0.07)
