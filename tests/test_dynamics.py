@@ -21,7 +21,7 @@ from snaketutor.dynamics import (
 from snaketutor.kinematics import k_matrix, link_positions, link_velocities
 from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Sinusoid
-from snaketutor.plants import DynamicPlant, DynamicStep
+from snaketutor.plants import MAX_SUBSTEPS, DynamicPlant, DynamicStep
 from snaketutor.scenario import PAPER_CURRENT
 from snaketutor.simulation import SimulationResult, simulate
 from snaketutor.symbolic import derive_equations_of_motion
@@ -515,7 +515,12 @@ def test_the_dynamic_plants_default_controller_and_its_refusals(robot):
             (dict(control_rate=5.0), ValueError, r".*\(0\.5 ticks\)$"),
             (dict(control_rate=1000.0001), ValueError, r".*\(100 ticks\)$"),
             (dict(substeps=0), ValueError, "substeps must be an integer >= 1, got 0$"),
-            (dict(substeps=2.0), TypeError, "substeps must be an integer")]:
+            (dict(substeps=2.0), TypeError, "substeps must be an integer"),
+            (dict(substeps=MAX_SUBSTEPS + 1), ValueError,
+             f"substeps must be an integer <= {MAX_SUBSTEPS}, got {MAX_SUBSTEPS + 1}$"),
+            (dict(control_rate=2e7), ValueError,
+             r"control_rate: dt \* control_rate ticks = 2000000 is beyond the limit "
+             r"max_integration_steps = 1000000 ")]:
         with pytest.raises(error, match="^" + match):
             DynamicPlant(**{"robot": robot, "dt": 0.1, "current": PAPER_CURRENT, **kwargs})
     for args, match in [((np.zeros(3),), r"^q0 must have length n_links \+ 2 = 8"),

@@ -57,7 +57,8 @@ MUTATION_TESTS = {
     "kalman": ["tests/test_estimation.py"],
     # the plants: test_loop (the kinematic plant) and test_dynamics' tests of the dynamic
     # plant (not its closed loops and studies)
-    "plants": ["tests/test_loop.py", *(f"tests/test_dynamics.py::test_{name}" for name in (
+    "plants": ["tests/test_loop.py", "tests/test_plants.py",
+               *(f"tests/test_dynamics.py::test_{name}" for name in (
         "the_dynamic_plant_is_its_controller_and_robot_tick_by_tick",
         "the_dynamic_plants_default_controller_and_its_refusals",
         "a_diverging_low_level_loop_is_reported_not_carried_on",
