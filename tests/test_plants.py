@@ -28,3 +28,39 @@ def test_the_kinematic_plant_tells_its_true_current_at_any_time_and_names_a_bad_
         step.true_current("x")
     with pytest.raises(ValueError, match=r"^t must be finite, got nan$"):
         constant.true_current(float("nan"))
+
+
+def test_a_dynamic_plant_never_reset_starts_at_rest_at_the_origin_without_an_estimate():
+    from snaketutor.dynamics import SnakeDynamics
+    from snaketutor.plants import DynamicPlant
+
+    robot = SnakeDynamics()
+    fresh = DynamicPlant(robot, 0.1, (-0.2, 0.1), control_rate=20.0)
+    np.testing.assert_array_equal(fresh.velocity, np.zeros(8))
+    reset = DynamicPlant(robot, 0.1, (-0.2, 0.1), control_rate=20.0)
+    reset.reset(np.zeros(8))
+    u = np.r_[0.1, 0.0, 0.05 * np.ones(6)]
+    np.testing.assert_array_equal(fresh.step(u), reset.step(u))
+    np.testing.assert_array_equal(fresh.last_step.forces, reset.last_step.forces)
+
+
+def test_the_dynamic_plants_ticks_are_whole_up_to_a_relative_1e_9():
+    from types import SimpleNamespace
+
+    from snaketutor.dynamics import SnakeDynamics
+    from snaketutor.plants import DynamicPlant
+
+    robot = SnakeDynamics()
+    # 100 ticks off by 1e-9: within 1e-9 of the ticks' number, relative
+    assert DynamicPlant(robot, 0.1, (0.0, 0.0), control_rate=1000.00000001).n_control == 100
+    # one tick off by 1.5e-9: beyond 1e-9 (relative to at least one tick)
+    with pytest.raises(ValueError, match=r"^control_rate must make dt \* control_rate a whole "
+                                         r"number of controller ticks per sample"):
+        DynamicPlant(robot, 0.1, (0.0, 0.0), control_rate=10.000000015)
+    # a plan of one interval (two configurations) is a plan
+    plant = DynamicPlant(robot, 0.1, (0.0, 0.0), control_rate=20.0)
+    plant.reset(np.zeros(8))
+    q1 = np.r_[0.01, 0.0, np.zeros(6)]
+    plant.step(np.zeros(8), SimpleNamespace(q=np.array([np.zeros(8), q1]),
+                                            current=np.zeros(2)))
+    np.testing.assert_allclose(plant.last_step.qdot_ref[0], q1 / 0.1, rtol=1e-12)
