@@ -857,21 +857,24 @@ def test_bad_controllers_are_refused_word_for_word(robot, kwargs, error, match):
 def test_the_dynamic_plant_refuses_a_plan_it_cannot_follow_and_stays_put(robot):
     from types import SimpleNamespace
 
+    from test_plants import StatesPlan
+
     from snaketutor.mpc import MPCPlan
 
     plant = DynamicPlant(robot, 0.1, PAPER_CURRENT)
     plant.reset(np.zeros(N + 2))
-    words = (r"^plan must be None or a plan with q \(shape \(M\+1, 8\)\) and current "
-             r"\(V_cx, V_cy\), e\.g\. an MPCPlan; got ")
+    not_a_plan = (r"^plan must be None or a Plan of snaketutor\.loop \(e\.g\. an MPCPlan\), "
+                  r"got ")
     for plan, kind in [(MPCPlan, "type"), (3.0, "float"),
-                       (SimpleNamespace(q=np.zeros((1, 8)), current=np.zeros(2)),
-                        "SimpleNamespace"),
-                       (SimpleNamespace(q=np.zeros((3, 6)), current=np.zeros(2)),
-                        "SimpleNamespace"),
-                       (SimpleNamespace(q=np.zeros((3, 8)), current=np.zeros(3)),
-                        "SimpleNamespace"),
-                       (SimpleNamespace(q=np.zeros((3, 8))), "SimpleNamespace")]:
-        with pytest.raises(TypeError, match=words + kind + "$"):
+                       (SimpleNamespace(q=np.zeros((3, 8)), current=np.zeros(2)),
+                        "SimpleNamespace")]:
+        with pytest.raises(TypeError, match=not_a_plan + kind + "$"):
+            plant.step(np.zeros(N + 2), plan)
+    cannot = (r"^plan must predict configurations of shape \(8,\) \(state_at\) and a current "
+              r"\(V_cx, V_cy\), got shapes ")
+    for plan, shapes in [(StatesPlan(np.zeros((3, 6)), np.zeros(2)), r"\(6,\) and \(2,\)"),
+                         (StatesPlan(np.zeros((3, 8)), np.zeros(3)), r"\(8,\) and \(3,\)")]:
+        with pytest.raises(TypeError, match=cannot + shapes + "$"):
             plant.step(np.zeros(N + 2), plan)
     assert plant.last_step is None and np.array_equal(plant.state, np.zeros(N + 2))
 

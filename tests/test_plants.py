@@ -7,7 +7,32 @@ import numpy as np
 import pytest
 
 from snaketutor.currents import StepCurrent
+from snaketutor.loop import ReferencePlan
 from snaketutor.plants import KinematicPlant
+
+
+class StatesPlan:
+    """A reference plan that is only its predicted states and current (a loop.ReferencePlan
+    by its members, not an MPCPlan)."""
+
+    solve_time, iterations = 0.0, 0
+
+    def __init__(self, q, current):
+        self.q, self._current = np.asarray(q, dtype=float), np.asarray(current, dtype=float)
+
+    @property
+    def u0(self):
+        return np.zeros(self.q.shape[1])
+
+    def input_at(self, k):
+        return self.u0
+
+    @property
+    def current(self):
+        return self._current
+
+    def state_at(self, j):
+        return self.q[j]
 
 
 def test_the_kinematic_plant_tells_its_true_current_at_any_time_and_names_a_bad_time():
@@ -45,8 +70,6 @@ def test_a_dynamic_plant_never_reset_starts_at_rest_at_the_origin_without_an_est
 
 
 def test_the_dynamic_plants_ticks_are_whole_up_to_a_relative_1e_9():
-    from types import SimpleNamespace
-
     from snaketutor.dynamics import SnakeDynamics
     from snaketutor.plants import DynamicPlant
 
@@ -61,6 +84,7 @@ def test_the_dynamic_plants_ticks_are_whole_up_to_a_relative_1e_9():
     plant = DynamicPlant(robot, 0.1, (0.0, 0.0), control_rate=20.0)
     plant.reset(np.zeros(8))
     q1 = np.r_[0.01, 0.0, np.zeros(6)]
-    plant.step(np.zeros(8), SimpleNamespace(q=np.array([np.zeros(8), q1]),
-                                            current=np.zeros(2)))
+    plan = StatesPlan([np.zeros(8), q1], np.zeros(2))
+    assert isinstance(plan, ReferencePlan)
+    plant.step(np.zeros(8), plan)
     np.testing.assert_allclose(plant.last_step.qdot_ref[0], q1 / 0.1, rtol=1e-12)
