@@ -648,7 +648,7 @@ class ShapeMPC:
         return dataclasses.asdict(self.settings)
 
     def describe(self) -> dict:
-        """What a run's record says of this controller beyond its :attr:`settings` (the
+        """What a run's record says of this controller beyond its ``settings`` (the
         :class:`snaketutor.simulation.PathController` protocol), JSON-serialisable:
         ``solver``; with obstacles ``obstacle_margin`` [m], ``obstacle_sigmas`` and
         ``obstacle_subdivisions``; ``link_weights`` when they are not the paper's."""

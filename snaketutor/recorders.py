@@ -186,7 +186,7 @@ class FailureWarner:
     Parameters
     ----------
     stacklevel : int
-        Of :func:`warnings.warn`, counted from this observer's call (default 2: the loop's
+        Of ``warnings.warn``, counted from this observer's call (default 2: the loop's
         ``run``); :func:`snaketutor.simulation.simulate` points it at its caller.
     """
 

@@ -95,21 +95,17 @@ class PathController(Controller, Protocol):
     obstacles : tuple of snaketutor.obstacles.Disc
         The obstacle field the controller knows (empty: none): the field the run's clearance
         is measured in unless :func:`simulate` is given another.
-
-    Methods
-    -------
-    describe() -> dict
-        The rest of the controller's settings for the result's ``info``, JSON-serialisable
-        (:meth:`snaketutor.mpc.ShapeMPC.describe`: its solver, obstacle margin and link
-        weights); may be empty, and names none of the keys ``simulate`` records itself
-        (``path``, ``settings``, ``duration``, ``current``, ``estimate``, ``seed``, ...).
     """
 
     path: Path
     settings: MPCSettings
     obstacles: tuple
 
-    def describe(self) -> dict: ...
+    def describe(self) -> dict:
+        """The rest of the controller's settings for the result's ``info``, JSON-serialisable
+        (:meth:`snaketutor.mpc.ShapeMPC.describe`: its solver, obstacle margin and link
+        weights); may be empty, and names none of the keys ``simulate`` records itself
+        (``path``, ``settings``, ``duration``, ``current``, ``estimate``, ``seed``, ...)."""
 
 
 _PATH_CONTROLLER = ("reset", "solve", "path", "settings", "obstacles", "describe")

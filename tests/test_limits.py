@@ -76,7 +76,7 @@ def test_links_are_refused_before_anything_is_built():
     msg = refused(lambda: MPCSettings(n_links=100000), "n_links = 100000", "max_links = 20")
     assert msg.startswith("n_links")
     refused(lambda: ShapeMPC(Sinusoid(), n_links=100000), "n_links = 100000")
-    refused(lambda: k_matrix(100000), "n: n x n matrix entries = 10000000000",
+    refused(lambda: k_matrix(100000), "n_links: n_links x n_links matrix entries = 10000000000",
             "max_grid_points = 1000000")
 
 
@@ -186,3 +186,12 @@ def test_the_command_line_raises_a_limit_with_the_limit_flag():
                           "--limit", "max_samples=3", "--json"])
     assert code == 0, err
     assert json.loads(out)["failures"] == 0
+
+
+def test_the_guidance_explorer_bounds_the_steps_of_all_its_curves():
+    """The kernel-free guidance explorer integrates every case (4 paths x 4 gains x 2
+    directions x 3 starts): its steps together are bounded, before any is taken."""
+    from snaketutor.book.guidance import guidance_static_explorer
+
+    refused(lambda: guidance_static_explorer(duration=847),
+            "duration: duration / dt steps x 96 cases = 8131200", "max_integration_steps")

@@ -27,6 +27,7 @@ from matplotlib.ticker import MaxNLocator
 
 from .._validation import (
     as_finite_array,
+    check_limit,
     check_real,
 )
 from ..guidance import check_direction, check_gain, guidance_vector, integral_curve
@@ -545,6 +546,9 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
     dt = check_real("dt", dt, positive=True)
     ks = tuple(float(v) for v in k)
     hs = tuple(int(v) for v in h)
+    cases = len(paths) * len(ks) * len(hs) * len(starts)      # every curve is integrated
+    check_limit("max_integration_steps", "duration", cases * math.ceil(duration / dt - 1e-9),
+                what=f"duration / dt steps x {cases} cases")
     curves, windows = {}, {}
     for label, p in paths.items():
         batch = guidance_curves(p, list(itertools.product(ks, hs, starts)), duration, dt)
