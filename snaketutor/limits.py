@@ -98,6 +98,13 @@ class Limits:
     :func:`snaketutor.guidance.integral_curve` and of the figures that draw one): 10^6 RK4
     steps of the guidance field take about a minute."""
 
+    max_explorer_steps: int = 20_000
+    """RK4 steps of a kernel-free explorer's curves, all its paths together
+    (:func:`snaketutor.book.guidance.guidance_static_explorer`; a step advances every case of
+    a path at once, and a curve RK4 is not stable for is integrated again at shorter steps,
+    which count too). One step took about a millisecond here (4 ms on a machine shared by
+    three processes), so 20 000 take about 20 s; the book's explorer takes 2 400."""
+
     max_solver_iterations: int = 10_000
     """The iteration limits of :class:`snaketutor.solvers.SolverOptions` (``max_iter``,
     ``ipm_max_iter``, ``qp_max_iter``): ipopt's own default is 3 000; one iteration at the

@@ -194,4 +194,12 @@ def test_the_guidance_explorer_bounds_the_steps_of_all_its_curves():
     from snaketutor.book.guidance import guidance_static_explorer
 
     refused(lambda: guidance_static_explorer(duration=847),
-            "duration: duration / dt steps x 96 cases = 8131200", "max_integration_steps")
+            "duration: duration / dt steps x 4 paths = 338800", "max_explorer_steps = 20000")
+    # the steps of curves integrated together add up, and are refused past the limit
+    from snaketutor.book.guidance import StepBudget
+
+    budget = StepBudget()
+    budget.take(15_000, "steps")
+    refused(lambda: budget.take(5_001, "steps of all the curves"),
+            "duration: steps of all the curves = 20001", "max_explorer_steps = 20000")
+    assert budget.used == 15_000

@@ -435,10 +435,27 @@ _GUIDANCE_PATHS = {
 _GUIDANCE_STARTS = ((-1.0, -1.0), (2.0, 2.5), (-3.0, 0.5))
 
 
-def _stable_curve(path, start, k, h, duration, dt):
+class StepBudget:
+    """The RK4 steps that curves integrated together may still take: all of them (a step of
+    all cases at once counts one), retries at shorter steps included, count against
+    ``max_explorer_steps`` (:mod:`snaketutor.limits`), and a step count beyond it is refused
+    before it is taken."""
+
+    def __init__(self):
+        self.used = 0
+
+    def take(self, steps: int, what: str) -> None:
+        check_limit("max_explorer_steps", "duration", self.used + steps, what=what)
+        self.used += steps
+
+
+def _stable_curve(path, start, k, h, duration, dt, budget):
     """The integral curve of (9) from ``start``, its step cut (down to dt / 64) until RK4 is
     stable: far from a circle the field is stiff (``k ||grad Phi||^2 dt`` must stay small)."""
     for _ in range(7):
+        budget.take(math.ceil(duration / dt - 1e-9),
+                    "duration / dt steps of all the curves, with the shorter steps of those "
+                    "RK4 was not stable for")
         try:
             t, xi = integral_curve(path, start, k, h, duration, dt)
         except FloatingPointError:
@@ -459,13 +476,14 @@ def _decreasing(path, xi) -> bool:
     return e1 <= e0 + 1e-9
 
 
-def guidance_curves(path, cases, duration, dt):
+def guidance_curves(path, cases, duration, dt, budget: StepBudget | None = None):
     """Integral curves of (9) for several ``(k, h, start)`` at once.
 
     The same RK4 steps as :func:`snaketutor.guidance.integral_curve` (``ceil(duration / dt)``
     equal steps, the field evaluated as in :func:`snaketutor.guidance.guidance_vector`),
     taken for all cases together; a case whose curve is not stable at this step is computed
-    again, alone, with shorter steps (:func:`_stable_curve`).
+    again, alone, with shorter steps (:func:`_stable_curve`). Every step, of every case and
+    retry, counts against ``budget`` (a fresh :class:`StepBudget` when None).
 
     Returns
     -------
@@ -478,6 +496,8 @@ def guidance_curves(path, cases, duration, dt):
     xi0 = np.array([c[2] for c in cases], dtype=float)
     n = max(1, math.ceil(duration / dt - 1e-9))
     step = duration / n
+    budget = StepBudget() if budget is None else budget
+    budget.take(n, "duration / dt steps of all the paths' curves")
 
     def field(xi, _u):
         ok = np.all(np.isfinite(xi), axis=1) & (np.abs(xi).max(axis=1) < 1e6)
@@ -500,7 +520,8 @@ def guidance_curves(path, cases, duration, dt):
         if _decreasing(path, xi[:, j]):
             curves[case] = (t, xi[:, j].copy())
         else:
-            curves[case] = _stable_curve(path, case[2], case[0], case[1], duration, dt / 2)
+            curves[case] = _stable_curve(path, case[2], case[0], case[1], duration, dt / 2,
+                                         budget)
     return curves
 
 
@@ -546,12 +567,14 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
     dt = check_real("dt", dt, positive=True)
     ks = tuple(float(v) for v in k)
     hs = tuple(int(v) for v in h)
-    cases = len(paths) * len(ks) * len(hs) * len(starts)      # every curve is integrated
-    check_limit("max_integration_steps", "duration", cases * math.ceil(duration / dt - 1e-9),
-                what=f"duration / dt steps x {cases} cases")
+    # all the paths' steps are refused at once, before any is taken; retries count later
+    check_limit("max_explorer_steps", "duration", len(paths) * math.ceil(duration / dt - 1e-9),
+                what=f"duration / dt steps x {len(paths)} paths")
+    budget = StepBudget()                    # all the paths' curves and retries together
     curves, windows = {}, {}
     for label, p in paths.items():
-        batch = guidance_curves(p, list(itertools.product(ks, hs, starts)), duration, dt)
+        batch = guidance_curves(p, list(itertools.product(ks, hs, starts)), duration, dt,
+                                budget)
         curves.update({(label, *case): c for case, c in batch.items()})
         # one window for all gains, so that moving the gain slider keeps the axes
         for hh, s in itertools.product(hs, starts):
