@@ -345,10 +345,11 @@ def check_resolution(name: str, value, *, minimum: int = 2, dims: int = 2) -> in
 
 
 def check_figsize(name: str, value):
-    """A figure size ``(width, height)`` in inches, each in (0, 100]."""
+    """A figure size ``(width, height)`` in inches, each in [0.5, 100] (a smaller figure holds
+    no axes: matplotlib's layout then divides by almost nothing)."""
     arr = as_finite_array(name, value)
-    if arr.shape != (2,) or not np.all(arr > 0) or np.any(arr > 100):
-        raise ValueError(f"{name} must be (width, height) in inches, each > 0 and <= 100, "
+    if arr.shape != (2,) or not np.all(arr >= 0.5) or np.any(arr > 100):
+        raise ValueError(f"{name} must be (width, height) in inches, each >= 0.5 and <= 100, "
                          f"got {_shown(value)}")
     return float(arr[0]), float(arr[1])
 

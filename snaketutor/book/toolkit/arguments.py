@@ -22,6 +22,7 @@ from ..._validation import (
     check_figsize,
     check_instance,
     check_int,
+    check_length,
     check_links,
     check_progress,
     check_real,
@@ -49,6 +50,10 @@ def _real(name, value):
 
 def _positive(name, value):
     check_real(name, value, positive=True)
+
+
+def _length(name, value):
+    check_length(name, value)
 
 
 def _nonneg(name, value):
@@ -339,7 +344,8 @@ def _anything(name, value):
 
 
 KINDS = {
-    "real": _real, "positive": _positive, "nonneg": _nonneg, "count": _count,
+    "real": _real, "positive": _positive, "length": _length, "nonneg": _nonneg,
+    "count": _count,
     "index": _index, "text": _text, "word": _word, "color": _color, "cmap": _cmap,
     "axes": _axes, "axes_list": _axes_list, "path": _path, "result": _result,
     "dynamic_result": _dynamic_result, "results": _results, "result_map": _result_map,
@@ -391,7 +397,7 @@ ARGUMENTS = {
     "h": "direction", "half_width": "positive", "head_only": "flag", "heading": "real",
     "height": "positive", "height_px": "pixels", "hessian": "matrix", "interval": "positive",
     "joint_limit": "positive", "k": "gain", "kd": "index", "kind": "word",
-    "kinematic": "result", "l": "positive", "label": "text", "labels": "texts",
+    "kinematic": "result", "l": "length", "label": "text", "labels": "texts",
     "lam_label": "text", "lam_lower": "vector", "lam_upper": "vector", "legend": "flag",
     "legend_loc": "loc", "length": "positive", "levels": "levels", "limit": "positive",
     "linear_rate_limit": "positive", "linewidth": "linewidth", "live": "rows",
