@@ -78,7 +78,8 @@ except ImportError as exc:  # pragma: no cover - only without the benchmark requ
 from snaketutor.estimators import KnownCurrent
 from snaketutor.kinematics import relative_angles
 from snaketutor.loop import ClosedLoop, run_lockstep
-from snaketutor.mpc import MPCSettings, ShapeMPC
+from snaketutor.mpc import ShapeMPC
+from snaketutor.mpc_settings import MPCSettings
 from snaketutor.paths import Path, Sinusoid, check_path
 from snaketutor.plants import KinematicPlant
 from snaketutor.recorders import TrajectoryRecorder
@@ -129,7 +130,7 @@ class DoMPCShape:
     ----------
     path : snaketutor.paths.Path
         The path, as for :class:`~snaketutor.mpc.ShapeMPC`.
-    settings : snaketutor.mpc.MPCSettings
+    settings : snaketutor.mpc_settings.MPCSettings
         Every setting of the problem (weights, limits, horizon, delta, ipopt's tol, max_iter).
 
     Attributes
@@ -148,7 +149,7 @@ class DoMPCShape:
     def __init__(self, path: Path, settings: MPCSettings):
         check_path(path)
         if not isinstance(settings, MPCSettings):
-            raise TypeError(f"settings must be a snaketutor.mpc.MPCSettings, got "
+            raise TypeError(f"settings must be a snaketutor.mpc_settings.MPCSettings, got "
                             f"{type(settings).__name__}")
         self.path, self.settings = path, settings
         f = _reference_mpc(path, settings).functions    # (11b), (12a), (12b), D theta

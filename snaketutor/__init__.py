@@ -16,13 +16,18 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - :mod:`snaketutor.dynamics`       -- beyond (3): the underwater snake robot's dynamics
   (Kelasidi et al.) in the coordinates (2), and the computed-torque low-level controller
 - :mod:`snaketutor.shape_metrics`  -- link errors e_p and Remark 1's alternatives
-- :mod:`snaketutor.obstacles`      -- obstacles (discs) and the exact clearance of the links
-  from them, at the samples and along the motion between them (beyond the paper: its Fig. 1)
+- :mod:`snaketutor.obstacles`      -- obstacles (discs), their files and the exact clearance
+  of the links from them at a sample (beyond the paper: its Fig. 1)
+- :mod:`snaketutor.obstacle_motion` -- the clearance along the motion between two samples:
+  its bound, the MPC's rows that guarantee the margin, a recorded run's clearance
 - :mod:`snaketutor.solvers`        -- the back-ends of the OCP behind one protocol (nlpsol,
   Opti, the banded interior point, the real-time iteration) and their registry
 - :mod:`snaketutor.loop`           -- the closed loop, once: the protocols of a controller, its
   plan, a plant and an estimator, the loop's failure type, observers
-- :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC, its settings and plans
+- :mod:`snaketutor.mpc_settings`   -- the MPC's settings with the paper's values (13) as
+  defaults, the named link weights
+- :mod:`snaketutor.mpc_plans`      -- what a solve returns: the plan and its constraint report
+- :mod:`snaketutor.mpc`            -- the OCP (11)-(13): ShapeMPC and its failure, explained
 - :mod:`snaketutor.scenario`       -- the paper's scenario (path, current, start, duration)
 - :mod:`snaketutor.currents`       -- currents that change in time (a step, a rotating
   current, a tide, a random walk)

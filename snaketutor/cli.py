@@ -1,7 +1,7 @@
 """The command line: ``python -m snaketutor simulate`` and ``python -m snaketutor table1``.
 
 ``simulate`` runs one closed loop (Section 4 of the paper) with every setting of
-:class:`snaketutor.mpc.MPCSettings` as a flag, writes the result (``--out run.npz`` or
+:class:`snaketutor.mpc_settings.MPCSettings` as a flag, writes the result (``--out run.npz`` or
 ``run.json``) and the figures (``--plot DIR``: Figs. 4, 5 and 6 of the paper as PNG files).
 ``table1`` runs the eight cases of Table 1 and prints ours beside the paper's numbers
 (``--csv FILE`` writes them). A progress bar goes to stderr (``--quiet`` turns it off); results
@@ -52,7 +52,7 @@ _DEFAULTS = None
 def _defaults():
     global _DEFAULTS
     if _DEFAULTS is None:
-        from .mpc import MPCSettings
+        from .mpc_settings import MPCSettings
 
         _DEFAULTS = MPCSettings()
     return _DEFAULTS
@@ -290,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _settings_from(args) -> dict:
-    from .mpc import MPCSettings
+    from .mpc_settings import MPCSettings
 
     names = {f.name for f in dataclasses.fields(MPCSettings)} - {"solver_options"}
     settings = {n: getattr(args, n) for n in names}

@@ -60,7 +60,7 @@ class ControllerError(RuntimeError):
 
 @runtime_checkable
 class Plan(Protocol):
-    """What a controller's solve returns (:class:`snaketutor.mpc.MPCPlan` is one).
+    """What a controller's solve returns (:class:`snaketutor.mpc_plans.MPCPlan` is one).
 
     ``u0`` is the input applied now; ``input_at(k)`` the input the plan foresees ``k >= 0``
     samples after it was made (``input_at(0)`` is ``u0``; beyond the plan's end its last
@@ -84,7 +84,7 @@ class Plan(Protocol):
 class ReferencePlan(Plan, Protocol):
     """A plan that also predicts the state: what a plant whose low-level controller tracks
     the plan needs (:class:`snaketutor.plants.DynamicPlant`; an
-    :class:`~snaketutor.mpc.MPCPlan` is one).
+    :class:`~snaketutor.mpc_plans.MPCPlan` is one).
 
     ``state_at(j)`` is the predicted state ``j`` samples after the plan was made
     (``state_at(0)`` the state it started from), for ``j`` from 0 to at least 1; ``current``

@@ -16,7 +16,7 @@ the head.
 Beyond the paper, ``ShapeMPC(path, obstacles=[Disc(...), ...])`` adds for every interval
 j = 0..M-1, link and disc the constraints that the link's segment clears the disc by
 ``obstacle_margin`` at the sample q_{j+1} and along the whole motion from q_j to q_{j+1}
-(:func:`snaketutor.obstacles.motion_constraints`); handed the covariance of the estimated
+(:func:`snaketutor.obstacle_motion.motion_constraints`); handed the covariance of the estimated
 position, a solve tightens that margin by ``obstacle_sigmas`` standard deviations
 (:meth:`ShapeMPC.obstacle_tightening`). ``link_weights="head"`` is the head-only baseline
 (only the head's error and velocity in the cost).
@@ -26,6 +26,10 @@ horizon), handed to one of the back-ends of :mod:`snaketutor.solvers` (by defaul
 structure-exploiting interior-point method of :mod:`snaketutor.solvers.ipm`; ipopt, fatrop,
 SQP, the real-time iteration, or CasADi Opti as in the paper on request), and re-solved with
 new parameter values; consecutive solves are warm-started from the shifted previous plan.
+Its settings (the paper's values as defaults) are :class:`snaketutor.mpc_settings.MPCSettings`;
+a solve returns a :class:`snaketutor.mpc_plans.MPCPlan`, checked against every constraint by
+:meth:`ShapeMPC.constraint_report` (a :class:`snaketutor.mpc_plans.ConstraintReport`), and a
+failed one raises :class:`MPCSolveError`, which says why in words.
 
 References
 ----------
@@ -38,7 +42,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,23 +51,25 @@ from ._validation import (
     check_current,
     check_instance,
     check_int,
-    check_length,
     check_limit,
     check_links,
     check_real,
-    whole_multiple,
 )
 from .kinematics import relative_angles
 from .limits import using
 from .loop import ControllerError
-from .obstacles import (
+from .mpc_plans import ConstraintReport, MPCPlan, input_names
+from .mpc_settings import LINK_WEIGHTS, MPCSettings
+from .obstacle_motion import (
     MAX_SUBDIVISIONS,
+    OBSTACLE_SUBDIVISIONS,
+    motion_constraints,
+)
+from .obstacles import (
     OBSTACLE_MARGIN,
     OBSTACLE_SIGMAS,
-    OBSTACLE_SUBDIVISIONS,
     check_obstacles,
     link_clearances,
-    motion_constraints,
 )
 from .ocp.shape import shape_ocp
 from .paper import PAPER
@@ -75,331 +80,10 @@ from .solvers import (
     DEFAULT_SOLVER,
     Multipliers,
     SolveRequest,
-    SolverOptions,
     SolveStatus,
 )
 
-__all__ = ["MPCSettings", "SolverOptions", "ShapeMPC", "MPCPlan", "MPCSolveError",
-           "ConstraintReport", "SolveStatus", "MAX_WEIGHT"]
-
-
-def _paper_weights(n_links: int) -> tuple[float, ...]:
-    """(13a)/(13b): ones for the body links and 15 for the head (the last link)."""
-    return PAPER.link_weights(n_links)
-
-
-def _head_weights(n_links: int) -> tuple[float, ...]:
-    """The head-only baseline (beyond the paper): the paper's head weight of (13a)/(13b), zero
-    for every body link, so only the head's error and velocity are in the cost."""
-    return (0.0,) * (n_links - 1) + _paper_weights(n_links)[-1:]
-
-
-LINK_WEIGHTS = {"paper": _paper_weights, "head": _head_weights}
-"""The named choices of ``ShapeMPC(..., link_weights=...)``: the diagonals of Q (12a) and
-F (12b)."""
-
-MAX_WEIGHT = 1e6
-"""The largest weight of the cost (an entry of Q, F, R, or w_N): larger ones are refused.
-
-The back-ends stop when the KKT error, a sum of gradient terms of the size of the weights,
-falls below the tolerance (``SolverOptions.tol``, 1e-8 by default). The round-off of those
-terms is about ``w eps`` (``eps`` = 2.2e-16): from ``w`` ~ 5e7 on it exceeds the tolerance,
-and no solve can converge. 1e6 keeps a factor of 50 (``w eps`` ~ 2e-10). Measured on the
-paper's setting (T = 1 s, 30 samples): Q and F scaled by 1e6 (head weight 1.5e7), every solve
-converged; by 1e8, 13 of 30 failed; at 1e300 every solve fails ("singular KKT system")."""
-
-
-@dataclass(frozen=True)
-class MPCSettings:
-    """Settings of :class:`ShapeMPC`, with the paper's values ((13) and Section 4) as defaults.
-
-    Where the paper is silent (``half_length``, the numerical ``solver_options``) the default
-    is ours and the book says so. Every field is validated at construction; a wrong value raises
-    an error naming the field.
-    """
-
-    n_links: int = PAPER.n_links
-    """N, the number of links (the paper's Q and F have six entries)."""
-    half_length: float = PAPER.half_length
-    """l [m], half the length of one link (Liljebaeck's convention). Not stated in the paper."""
-    horizon: float = PAPER.horizon
-    """T [s], the prediction horizon T_mpc (Section 4: 2 s)."""
-    dt: float = PAPER.dt
-    """delta [s], the sampling interval delta_mpc (Section 4: 0.1 s); T must be a multiple of it."""
-    Q: tuple | None = None
-    """Diagonal of Q (12a), one weight per link, tail first. None: (13a), (1, ..., 1, 15)."""
-    F: tuple | None = None
-    """Diagonal of the terminal weight F (12b), one per link. None: (13b), (1, ..., 1, 15)."""
-    R: tuple | None = None
-    """Diagonal of R (12a), N + 2 entries. None: (13c) read as diag(0.01 I_2, 30 pi/180 I_N)."""
-    w_N: float = PAPER.w_N
-    """w_N, the weight of the head-velocity term (13a)."""
-    k: float = PAPER.k
-    """k, the guidance gain of (9) (Section 4: 2.7)."""
-    h: int = PAPER.h
-    """h = +-1, the direction of travel in (9); -1 travels y - sin x towards +x."""
-    joint_limit: float = PAPER.joint_limit
-    """phi_max [rad], the joint-angle limit of (11c) (Section 4: 25 deg)."""
-    angular_rate_limit: float = PAPER.angular_rate_limit
-    """[rad/s], the limit on each link-angle rate in (11d) (Section 4: 40 deg/s)."""
-    linear_rate_limit: float = PAPER.linear_rate_limit
-    """[m/s], the limit on each of u_px, u_py in (11d) (Section 4: 1 m/s each)."""
-    solver_options: SolverOptions = field(default_factory=SolverOptions)
-    """The back-ends' numerical settings (tolerance, iteration limits, warm-start barrier):
-    :class:`snaketutor.solvers.SolverOptions`. Not stated in the paper."""
-
-    def __post_init__(self):
-        n = check_links("n_links", self.n_links)
-        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
-        set_("n_links", n)
-        set_("half_length", check_length("half_length", self.half_length))
-        horizon = check_real("horizon", self.horizon, positive=True)
-        dt = check_real("dt", self.dt, positive=True)
-        check_limit("max_horizon_steps", "horizon", whole_multiple("horizon", horizon, dt),
-                    what="horizon / dt steps")
-        set_("horizon", horizon)
-        set_("dt", dt)
-        set_("Q", self._weights("Q", self.Q, n, _paper_weights(n)))
-        set_("F", self._weights("F", self.F, n, _paper_weights(n)))
-        set_("R", self._weights("R", self.R, n + 2, PAPER.input_weights(n)))
-        set_("w_N", check_real("w_N", self.w_N, nonnegative=True, maximum=MAX_WEIGHT))
-        set_("k", check_real("k", self.k, positive=True))
-        if isinstance(self.h, bool) or self.h not in (1, -1):
-            raise ValueError(f"h must be +1 or -1 (the direction of travel in (9)), got {self.h!r}")
-        set_("h", int(self.h))
-        for name in ("joint_limit", "angular_rate_limit", "linear_rate_limit"):
-            set_(name, check_real(name, getattr(self, name), positive=True))
-        if self.joint_limit >= math.pi:
-            raise ValueError(f"joint_limit is in radians and must be < pi, got {self.joint_limit}")
-        options = self.solver_options
-        if isinstance(options, dict):
-            options = SolverOptions(**_known("solver_options", options,
-                                             SolverOptions.field_names()))
-        if not isinstance(options, SolverOptions):
-            raise TypeError(f"solver_options must be a SolverOptions (or a dict of its fields), "
-                            f"got {type(options).__name__}")
-        set_("solver_options", options)
-
-    @staticmethod
-    def _weights(name, value, size, default):
-        if value is None:
-            return tuple(default)
-        if isinstance(value, (str, bytes)):
-            raise TypeError(f"{name} must be a sequence of {size} real weights, "
-                            f"got {str(value)[:60]!r}")
-        arr = as_finite_array(name, value, maximum=math.inf)     # MAX_WEIGHT below says why
-        if arr.ndim == 0:
-            raise TypeError(f"{name} must be a sequence of {size} real weights, got the "
-                            f"number {float(arr):g}")
-        if arr.ndim == 2 and arr.shape == (size, size) and np.allclose(arr, np.diag(np.diag(arr))):
-            arr = np.diag(arr)  # a diagonal matrix is accepted too
-        if arr.ndim != 1 or arr.size != size:
-            raise ValueError(
-                f"{name} must have {size} entries (its diagonal), got shape {arr.shape}"
-            )
-        if np.any(arr < 0):
-            raise ValueError(f"{name} must contain finite, non-negative weights, got "
-                             f"{arr.tolist()}")
-        if arr.max() > MAX_WEIGHT:
-            i = int(np.argmax(arr))
-            raise ValueError(f"{name}[{i}] = {arr[i]:g} is larger than {MAX_WEIGHT:g}, the "
-                             f"largest weight the solvers resolve (snaketutor.mpc.MAX_WEIGHT: "
-                             f"the round-off of such a term reaches the tolerance, so every "
-                             f"solve would fail); scale the weights down together")
-        return tuple(float(v) for v in arr)
-
-    @property
-    def steps(self) -> int:
-        """M = T / delta, the number of intervals of the horizon."""
-        return round(self.horizon / self.dt)
-
-    @property
-    def input_limits(self) -> np.ndarray:
-        """u_max of (11d): ``(v_max, v_max, omega_max, ..., omega_max)``, length N + 2."""
-        n = self.n_links
-        return np.array([self.linear_rate_limit] * 2 + [self.angular_rate_limit] * n)
-
-
-def _known(what: str, values: dict, accepted) -> dict:
-    unknown = set(values) - set(accepted)
-    if unknown:
-        raise TypeError(f"unknown {what} {sorted(unknown)}; accepted: {list(accepted)}")
-    return values
-
-
-def input_names(n_links: int) -> list[str]:
-    """Readable names of the N + 2 inputs: ``u_px, u_py, u_theta1, ..., u_thetaN``."""
-    return ["u_px", "u_py"] + [f"u_theta{i}" for i in range(1, n_links + 1)]
-
-
-@dataclass
-class ConstraintReport:
-    """How a plan meets the constraints of (11); all violations are >= 0 (0 = satisfied).
-
-    Attributes
-    ----------
-    initial_state : float
-        max |q_0 - q(t)| (11e).
-    dynamics : float
-        max |q_{j+1} - RK4(q_j, u_j)| (11b).
-    joint : ndarray, shape (M, N-1)
-        ``|phi| - phi_max`` clipped at 0, for steps j = 1..M (11c).
-    inputs : ndarray, shape (M, N+2)
-        ``|u| - u_max`` clipped at 0 (11d).
-    active_joint : list of (step, joint)
-        Joint limits within ``active_tol`` of the limit (joints numbered 1..N-1, joint i
-        between links i and i+1).
-    active_inputs : list of (step, input name)
-    obstacles : ndarray, shape (M, n_obstacles, N), optional
-        ``margin - clearance`` clipped at 0 [m], for steps j = 1..M: how far link i comes
-        inside the margin of obstacle k (beyond the paper; None without obstacles). The
-        margin is the solve's, with its tightening.
-    obstacle_motion : ndarray, shape (M, n_obstacles, N), optional
-        How far the rows that guarantee the margin along the motion of interval j = 0..M-1
-        (:func:`snaketutor.obstacles.motion_constraints`) are violated [m^2], clipped at 0.
-    obstacle_labels : tuple of str
-        The obstacles in words, for :meth:`describe`.
-    active_obstacles : list of (step, obstacle, link)
-        Obstacle constraints within ``active_tol`` of zero: ``(j, k, i)`` when a row of link i
-        and obstacle k at step j or over the interval that ends there is (steps 1..M,
-        obstacles numbered from 0, links 1..N).
-    """
-
-    initial_state: float
-    dynamics: float
-    joint: np.ndarray
-    inputs: np.ndarray
-    active_joint: list
-    active_inputs: list
-    dt: float
-    n_links: int
-    obstacles: np.ndarray | None = None
-    obstacle_labels: tuple = ()
-    active_obstacles: list = field(default_factory=list)
-    obstacle_motion: np.ndarray | None = None
-
-    @property
-    def max_violation(self) -> float:
-        obstacles = 0.0 if self.obstacles is None else self.obstacles.max(initial=0.0)
-        motion = 0.0 if self.obstacle_motion is None else self.obstacle_motion.max(initial=0.0)
-        return float(max(self.initial_state, self.dynamics, self.joint.max(initial=0.0),
-                         self.inputs.max(initial=0.0), obstacles, motion))
-
-    def describe(self, tol: float = 1e-6, limit: int = 6) -> list[str]:
-        """Sentences naming each violated constraint (largest first), at most ``limit``."""
-        tol = check_real("tol", tol, nonnegative=True)
-        limit = check_int("limit", limit, minimum=1)
-        items = []
-        if self.initial_state > tol:
-            items.append((self.initial_state,
-                          f"the initial state (11e) is off by {self.initial_state:.3g}"))
-        if self.dynamics > tol:
-            items.append((self.dynamics, f"the dynamics (11b) are violated by {self.dynamics:.3g}"))
-        for j, i in zip(*np.nonzero(self.joint > tol), strict=True):
-            v = self.joint[j, i]
-            items.append((v, f"joint {i + 1} (between links {i + 1} and {i + 2}) at step {j + 1} "
-                             f"(t = {(j + 1) * self.dt:.2f} s) exceeds its limit by "
-                             f"{math.degrees(v):.3g} deg (11c)"))
-        names = input_names(self.n_links)
-        for j, i in zip(*np.nonzero(self.inputs > tol), strict=True):
-            v = self.inputs[j, i]
-            unit = "m/s" if i < 2 else "deg/s"
-            shown = v if i < 2 else math.degrees(v)
-            items.append((v, f"input {names[i]} at step {j} (t = {j * self.dt:.2f} s) exceeds its "
-                             f"limit by {shown:.3g} {unit} (11d)"))
-        if self.obstacles is not None:
-            for j, k, i in zip(*np.nonzero(self.obstacles > tol), strict=True):
-                v = self.obstacles[j, k, i]
-                items.append((v, f"link {i + 1} at step {j + 1} (t = {(j + 1) * self.dt:.2f} s) "
-                                 f"comes {v:.3g} m inside the margin of obstacle {k} "
-                                 f"({self.obstacle_labels[k]})"))
-        if self.obstacle_motion is not None:
-            for j, k, i in zip(*np.nonzero(self.obstacle_motion > tol), strict=True):
-                v = self.obstacle_motion[j, k, i]
-                items.append((v, f"the motion of link {i + 1} from step {j} to {j + 1} "
-                                 f"(t = {j * self.dt:.2f}-{(j + 1) * self.dt:.2f} s) is not "
-                                 f"proven clear of the margin of obstacle {k} "
-                                 f"({self.obstacle_labels[k]}): its rows fall short by "
-                                 f"{v:.3g} m^2"))
-        items.sort(key=lambda it: -it[0])
-        out = [text for _, text in items[:limit]]
-        if len(items) > limit:
-            out.append(f"... and {len(items) - limit} more")
-        return out
-
-
-@dataclass
-class MPCPlan:
-    """One solution of the OCP (11): the predicted configurations and the inputs.
-
-    Attributes
-    ----------
-    t : ndarray, shape (M+1,)
-        Times of the plan relative to the solve [s].
-    q : ndarray, shape (M+1, N+2)
-        Predicted configurations q_0..q_M (q_0 is the measured state).
-    u : ndarray, shape (M, N+2)
-        Inputs u_0..u_{M-1}, each held over one interval; u[0] is applied.
-    current : ndarray, shape (2,)
-        The current estimate V_c_hat used in the prediction [m/s].
-    cost : float
-        The optimal value of (11a).
-    status : SolveStatus
-        How the solve went: success, the algorithm, its return code, a sentence, iterations,
-        wall time, the attempt a fallback replaced (:class:`snaketutor.solvers.SolveStatus`).
-    link_errors : ndarray, shape (M+1, N)
-        e_p along the plan.
-    joint_angles : ndarray, shape (M+1, N-1)
-        phi = D theta along the plan [rad].
-    multipliers : NLPMultipliers or LimitMultipliers or None
-        The solver's multipliers, handed back to warm-start the next solve.
-    obstacle_tightening : float
-        [m] what this solve added to the obstacle margin for the estimate's uncertainty
-        (:meth:`ShapeMPC.obstacle_tightening`; 0 without obstacles or covariance).
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    u: np.ndarray
-    current: np.ndarray
-    cost: float
-    status: SolveStatus
-    link_errors: np.ndarray
-    joint_angles: np.ndarray
-    multipliers: object = field(default=None, repr=False)
-    obstacle_tightening: float = 0.0
-
-    @property
-    def u0(self) -> np.ndarray:
-        """The input applied now, ``u[0]`` (the :class:`snaketutor.loop.Plan` protocol)."""
-        return self.u[0]
-
-    def input_at(self, k: int) -> np.ndarray:
-        """The input ``k >= 0`` samples after the solve: ``u[k]``, the last one ``u[M-1]``
-        beyond the horizon (what the closed loop applies while later solves fail)."""
-        k = check_int("k", k, minimum=0)
-        return self.u[min(k, len(self.u) - 1)]
-
-    def state_at(self, j: int) -> np.ndarray:
-        """The predicted configuration ``q[j]``, ``0 <= j <= M`` (the
-        :class:`snaketutor.loop.ReferencePlan` protocol: what a tracking plant follows)."""
-        j = check_int("j", j, minimum=0, maximum=len(self.q) - 1)
-        return self.q[j]
-
-    @property
-    def success(self) -> bool:
-        """Whether the solve succeeded (``status.success``)."""
-        return self.status.success
-
-    @property
-    def iterations(self) -> int:
-        """The solver's iterations (``status.iterations``)."""
-        return self.status.iterations
-
-    @property
-    def solve_time(self) -> float:
-        """[s] wall time of the back-end's solve (``status.solve_time``)."""
-        return self.status.solve_time
+__all__ = ["ShapeMPC", "MPCSolveError"]
 
 
 class MPCSolveError(ControllerError):
@@ -430,7 +114,7 @@ class ShapeMPC:
     ----------
     path : snaketutor.paths.Path
         The path, the zero level set of Phi (6); Phi at the link centres is the error e_p.
-    n_links, half_length, horizon, dt : see :class:`MPCSettings`
+    n_links, half_length, horizon, dt : see :class:`~snaketutor.mpc_settings.MPCSettings`
     solver : str
         The back-end, one of :data:`snaketutor.solvers.BACKENDS`: ``"ipm"`` (default, the
         interior-point method written for this OCP, :mod:`snaketutor.solvers.ipm`), ``"ipopt"``
@@ -450,7 +134,7 @@ class ShapeMPC:
         Obstacles to avoid (beyond the paper): every link, as the segment between its joints,
         must clear every disc by ``obstacle_margin`` at every predicted step j = 1..M and
         along the straight motion of (3) between consecutive steps, the rows of
-        :func:`snaketutor.obstacles.motion_constraints` (one interval's rows depend on q_j and
+        :func:`snaketutor.obstacle_motion.motion_constraints` (one interval's rows depend on q_j and
         q_{j+1}). Default none: the paper's OCP.
     obstacle_margin : float
         [m] the clearance the plan keeps from every disc (>= 0; default
@@ -462,11 +146,11 @@ class ShapeMPC:
         :data:`snaketutor.obstacles.OBSTACLE_SIGMAS`).
     obstacle_subdivisions : int
         s >= 1, the pieces into which each interval is cut for the rows along the motion
-        (default :data:`snaketutor.obstacles.OBSTACLE_SUBDIVISIONS`): more pieces, a bound
+        (default :data:`snaketutor.obstacle_motion.OBSTACLE_SUBDIVISIONS`): more pieces, a bound
         closer to the true clearance and more rows. ``0`` keeps the rows at the samples
         only (:func:`snaketutor.obstacles.clearance_constraints` at q_1..q_M), WITHOUT the
         guarantee between them: the formulation that measures what the other rows buy. At
-        most :data:`snaketutor.obstacles.MAX_SUBDIVISIONS`.
+        most :data:`snaketutor.obstacle_motion.MAX_SUBDIVISIONS`.
     link_weights : {"paper", "head"}
         The diagonals of Q (12a) and F (12b) by name: ``"paper"`` (default, (13a)/(13b)) or
         ``"head"``, the classical head-only following the paper argues against (the head's
@@ -478,7 +162,8 @@ class ShapeMPC:
         ``max_obstacles`` and ``max_obstacle_rows`` (discs x links x steps), checked before
         anything is built.
     **settings
-        Any other field of :class:`MPCSettings` (``Q``, ``F``, ``R``, ``w_N``, ``k``, ``h``,
+        Any other field of :class:`~snaketutor.mpc_settings.MPCSettings` (``Q``, ``F``,
+        ``R``, ``w_N``, ``k``, ``h``,
         ``joint_limit``, ``angular_rate_limit``, ``linear_rate_limit``, ``solver_options``),
         or any field of :class:`snaketutor.solvers.SolverOptions` on its own (``tol``,
         ``max_iter``, ``ipm_max_iter``, ``qp_max_iter``, ``ipopt_warm_mu``,
@@ -572,22 +257,11 @@ class ShapeMPC:
 
     @staticmethod
     def settings_for(**settings) -> MPCSettings:
-        """The :class:`MPCSettings` that ``ShapeMPC(path, **settings)`` would use (the fields of
-        :class:`~snaketutor.solvers.SolverOptions` accepted on their own), validated, without
-        building anything."""
-        fields = [f.name for f in dataclasses.fields(MPCSettings)]
-        options = SolverOptions.field_names()
-        _known("setting(s)", settings, fields + list(options))
-        given = {k: settings.pop(k) for k in options if k in settings}
-        if given:
-            base = settings.get("solver_options", SolverOptions())
-            if isinstance(base, dict):
-                base = SolverOptions(**_known("solver_options", base, options))
-            if not isinstance(base, SolverOptions):
-                raise TypeError(f"solver_options must be a SolverOptions (or a dict of its "
-                                f"fields), got {type(base).__name__}")
-            settings["solver_options"] = dataclasses.replace(base, **given)
-        return MPCSettings(**settings)
+        """The :class:`~snaketutor.mpc_settings.MPCSettings` that ``ShapeMPC(path,
+        **settings)`` would use (the fields of :class:`~snaketutor.solvers.SolverOptions`
+        accepted on their own), validated, without building anything
+        (:meth:`snaketutor.mpc_settings.MPCSettings.from_keywords`)."""
+        return MPCSettings.from_keywords(**settings)
 
     # ------------------------------------------------------------------ the OCP's pieces
     @property
@@ -603,7 +277,7 @@ class ShapeMPC:
         ``terminal_cost`` (12b), ``terminal_residual``, ``dynamics`` (11b), ``link_errors``
         (8a) and ``joint_angles`` (11c); with obstacles also ``obstacle_constraints``, the
         column ``c(q_j, q_{j+1}, tightening) >= 0`` of one interval
-        (:func:`snaketutor.obstacles.motion_constraints` with the margin plus the tightening
+        (:func:`snaketutor.obstacle_motion.motion_constraints` with the margin plus the tightening
         [m]: obstacle by obstacle, piece by piece, rows (end sample, motion), links tail to
         head)."""
         return dict(self._functions)
@@ -824,7 +498,8 @@ class ShapeMPC:
 
     # ------------------------------------------------------------------ checking
     def _check_plan(self, plan) -> MPCPlan:
-        """``plan`` when it is an :class:`MPCPlan` of this MPC's size."""
+        """``plan`` when it is an :class:`~snaketutor.mpc_plans.MPCPlan` of this MPC's
+        size."""
         check_instance("plan", plan, MPCPlan, "an MPCPlan (what ShapeMPC.solve returns)")
         shape = (self.steps + 1, self.n_links + 2)
         if np.shape(plan.q) != shape or np.shape(plan.u) != (self.steps, shape[1]):
@@ -894,7 +569,7 @@ class ShapeMPC:
 
         Entry ``[j - 1, k, i]`` (j = 1..M) is the sum of the multipliers of the rows that keep
         link i + 1 clear of obstacle k by the margin at step j and along the motion from step
-        j - 1 to j (:func:`snaketutor.obstacles.motion_constraints`): zero where they are
+        j - 1 to j (:func:`snaketutor.obstacle_motion.motion_constraints`): zero where they are
         inactive, positive where the body pushes against the disc (the cost's rate of
         decrease per unit of a row relaxed [1/m^2]). From the default back-end's multipliers
         or an nlpsol solve's.
@@ -904,7 +579,7 @@ class ShapeMPC:
         plan : MPCPlan
         by_row : bool
             Return every row's multiplier instead: shape (M, n_obstacles, s, 2, N) in the
-            order of :func:`~snaketutor.obstacles.motion_constraints` (pieces, then the rows
+            order of :func:`~snaketutor.obstacle_motion.motion_constraints` (pieces, then the rows
             end sample, motion); (M, n_obstacles, 1, 1, N) with the rows at the samples only
             (``obstacle_subdivisions=0``).
 

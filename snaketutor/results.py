@@ -4,7 +4,7 @@ field checked (:meth:`SimulationResult.save`, :meth:`SimulationResult.load`), an
 :func:`check_result`, the one check of a result handed to a figure or a study.
 
 The arrays are collected by the recorders of :mod:`snaketutor.recorders`; the metrics are
-those of :mod:`snaketutor.simulation` (and :func:`snaketutor.obstacles.obstacle_metrics`).
+those of :mod:`snaketutor.simulation` (and :func:`snaketutor.obstacle_motion.obstacle_metrics`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ import numpy as np
 from ._files import parse_json
 from ._npz import MAX_JSON_DEPTH, read_npz, text_of, write_npz
 from ._validation import check_instance, check_int, check_text
-from .obstacles import check_obstacles, obstacle_metrics
+from .obstacle_motion import obstacle_metrics
+from .obstacles import check_obstacles
 
 __all__ = ["SimulationResult", "check_result"]
 
@@ -51,7 +52,7 @@ class SimulationResult:
         (sample, explanation) of every failed solve.
     metrics : dict
         :func:`snaketutor.simulation.closed_loop_metrics` of the run (and, in an obstacle
-        field, :func:`snaketutor.obstacles.obstacle_metrics`: the clearance along the motion
+        field, :func:`snaketutor.obstacle_motion.obstacle_metrics`: the clearance along the motion
         and at the samples).
     info : dict
         The settings of the run (JSON-serialisable).
@@ -210,7 +211,7 @@ class SimulationResult:
         failed) is written as null and read as nan. A run in an obstacle field saved before
         the clearance between samples was measured (its ``min_clearance`` was the samples' and
         it has no ``min_sample_clearance``) gets the metrics of
-        :func:`snaketutor.obstacles.obstacle_metrics`.
+        :func:`snaketutor.obstacle_motion.obstacle_metrics`.
         """
         if not isinstance(filename, (str, os.PathLike)):
             raise TypeError(f"filename must be a path, got {type(filename).__name__}")

@@ -2,9 +2,9 @@
 the duration and the snapshot times of Fig. 6.
 
 The values are :data:`snaketutor.paper.PAPER`'s (these names are bound to its fields); the
-MPC's own values (13) are the defaults of :class:`snaketutor.mpc.MPCSettings`, read from the
-same object. What the paper does not state (the duration, l) is ours, and the book says so in
-its reproduction notes.
+MPC's own values (13) are the defaults of :class:`snaketutor.mpc_settings.MPCSettings`, read
+from the same object. What the paper does not state (the duration, l) is ours, and the book
+says so in its reproduction notes.
 
 References
 ----------

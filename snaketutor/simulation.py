@@ -9,7 +9,7 @@ the obstacle field), runs it through :meth:`snaketutor.loop.ClosedLoop.run` with
 recorders of :mod:`snaketutor.recorders` as observers, and returns what they collected as a
 :class:`snaketutor.results.SimulationResult`. The metrics of Table 1 are defined here, once
 (:func:`closed_loop_metrics`; the clearance from obstacles is
-:func:`snaketutor.obstacles.obstacle_metrics`).
+:func:`snaketutor.obstacle_motion.obstacle_metrics`).
 The controller is any :class:`PathController`, the paper's
 :class:`snaketutor.mpc.ShapeMPC` or another.
 
@@ -47,8 +47,9 @@ from .kalman import KalmanCurrent
 from .kinematics import relative_angles
 from .limits import using
 from .loop import ClosedLoop, Controller, Estimator, Plant
-from .mpc import MPCSettings
-from .obstacles import check_obstacles, check_start_clear, obstacle_metrics
+from .mpc_settings import MPCSettings
+from .obstacle_motion import obstacle_metrics
+from .obstacles import check_obstacles, check_start_clear
 from .paths import Path, check_path
 from .plants import PLANTS, KinematicPlant, TrackingPlant
 from .recorders import FailureWarner, StepRecorder, TrajectoryRecorder
@@ -87,7 +88,7 @@ class PathController(Controller, Protocol):
     ----------
     path : snaketutor.paths.Path
         The path to follow: the link errors e_p (8a) of Table 1 are measured against it.
-    settings : snaketutor.mpc.MPCSettings
+    settings : snaketutor.mpc_settings.MPCSettings
         The robot (``n_links``, ``half_length``), the sampling interval ``dt`` and the limits
         the run is measured against (``joint_limit``, ``input_limits``); recorded as the
         result's ``info["settings"]``. A controller that is no MPC still states them in an
@@ -318,7 +319,7 @@ def simulate(mpc: PathController, q0=None, duration: float = PAPER_DURATION,
         The obstacle field the run's clearance is measured against (beyond the paper); default
         the MPC's own ``mpc.obstacles``. Give it to measure a controller that does not know
         the obstacles (the head-only or the unconstrained shape MPC) in the same field. With
-        obstacles, ``metrics`` has (:func:`snaketutor.obstacles.obstacle_metrics`)
+        obstacles, ``metrics`` has (:func:`snaketutor.obstacle_motion.obstacle_metrics`)
         ``min_clearance`` [m], the smallest clearance along the whole motion, between the
         samples too;
         ``min_sample_clearance`` [m], the smallest at the samples;

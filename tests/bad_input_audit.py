@@ -951,7 +951,7 @@ def _instances():
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.plants.PlantRegistry": lambda: plants.PLANTS,
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
-        "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
+        "snaketutor.mpc_plans.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.book.toolkit.explorer.Control": lambda: _mod(
             "snaketutor.book.toolkit.explorer").Control(
                 "k", "gain k", (1.0, 2.0)),
@@ -967,7 +967,7 @@ def _instances():
         "snaketutor.kalman.KalmanCurrent": _kalman,
         "snaketutor.loop.ClosedLoop": _loop,
         "snaketutor.mpc.ShapeMPC": _mpc,
-        "snaketutor.mpc.MPCPlan": _plan,
+        "snaketutor.mpc_plans.MPCPlan": _plan,
         "snaketutor.mpc.ShapeMPC.obstacle_multipliers": _obstacle_mpc,
         "snaketutor.mpc.ShapeMPC.shifted_guess": _solved_mpc,
         "snaketutor.paths.Path": _path,
@@ -998,7 +998,8 @@ PLUMBING = ("skip: the back-ends' per-solve plumbing, called by ShapeMPC.solve w
 
 EXCEPTIONS: dict[tuple[str, str, str], str] = {
     **{(name, "*", "*"): RECORD for name in (
-        "snaketutor.loop.Sample", "snaketutor.mpc.MPCPlan", "snaketutor.mpc.ConstraintReport",
+        "snaketutor.loop.Sample", "snaketutor.mpc_plans.MPCPlan",
+        "snaketutor.mpc_plans.ConstraintReport",
         "snaketutor.plants.DynamicStep", "snaketutor.profiling.SolveProfile",
         "snaketutor.results.SimulationResult", "snaketutor.dynamics.FluidParameters",
         "snaketutor.solvers.base.SolveStatus", "snaketutor.solvers.base.SolveRequest",

@@ -189,7 +189,8 @@ def test_degree_flags_report_degrees(flag, value, words):
 
 
 def test_a_weight_that_makes_the_kkt_system_singular_is_named():
-    from snaketutor.mpc import MAX_WEIGHT, MPCSettings, ShapeMPC
+    from snaketutor.mpc import ShapeMPC
+    from snaketutor.mpc_settings import MAX_WEIGHT, MPCSettings
 
     code, out, err = run_cli(["simulate", "--quiet", "--Q", "1e300,1,1,1,1,15"])
     assert code == 2 and "argument --Q: Q[0] = 1e+300 is larger than 1e+06" in err, err

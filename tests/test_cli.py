@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 
 from snaketutor.cli import build_parser, main
-from snaketutor.mpc import MPCSettings, ShapeMPC, SolverOptions
+from snaketutor.mpc import ShapeMPC
+from snaketutor.mpc_settings import MPCSettings
 from snaketutor.paths import Sinusoid
 from snaketutor.results import SimulationResult
 from snaketutor.simulation import simulate
+from snaketutor.solvers import SolverOptions
 
 FAST = ["--horizon", "0.3", "--duration", "1", "--quiet"]
 
@@ -302,7 +304,8 @@ def _field(tmp_path, discs):
 
 
 def test_obstacles_flag_constrains_the_mpc_and_measures_clearance(tmp_path):
-    from snaketutor.obstacles import Disc, clearance, motion_clearance
+    from snaketutor.obstacle_motion import motion_clearance
+    from snaketutor.obstacles import Disc, clearance
     discs = [{"center": [-0.3, -0.75], "radius": 0.1}]
     out_file = tmp_path / "run.npz"
     code, out, err = run(["simulate", *FAST, "--obstacles", _field(tmp_path, discs),

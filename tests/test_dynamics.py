@@ -859,7 +859,7 @@ def test_the_dynamic_plant_refuses_a_plan_it_cannot_follow_and_stays_put(robot):
 
     from test_plants import StatesPlan
 
-    from snaketutor.mpc import MPCPlan
+    from snaketutor.mpc_plans import MPCPlan
 
     plant = DynamicPlant(robot, 0.1, PAPER_CURRENT)
     plant.reset(np.zeros(N + 2))

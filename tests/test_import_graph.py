@@ -115,7 +115,7 @@ def test_the_finder_sees_cycles_and_lazy_imports():
     assert cycles({"a": {"b"}, "b": set(), "c": {"a", "b"}}) == []
     assert layers({"a": {"b"}, "b": set(), "c": {"a", "b"}}) == {"b": 0, "a": 1, "c": 2}
     graph = import_graph()
-    assert "snaketutor.mpc" in graph["snaketutor.simulation"]              # absolute
+    assert "snaketutor.mpc_settings" in graph["snaketutor.simulation"]     # absolute
     assert "snaketutor.ocp.problem" in graph["snaketutor.ocp.transcription"]  # relative
     assert "snaketutor.ocp" in graph["snaketutor.solvers.nlpsol"]          # from a package
     # an import inside a function counts as much as one at the top: the command line

@@ -24,9 +24,10 @@ from child_processes import ctrl_c, session_child
 
 import snaketutor._jit as jit_mod
 from snaketutor import _jitcc
-from snaketutor.mpc import ShapeMPC, SolverOptions
+from snaketutor.mpc import ShapeMPC
 from snaketutor.paths import Circle, Sinusoid
 from snaketutor.scenario import PAPER_CURRENT, paper_initial_state
+from snaketutor.solvers import SolverOptions
 
 pytestmark = pytest.mark.skipif(not jit_mod.compiler_available(), reason="no C compiler")
 

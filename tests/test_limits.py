@@ -23,7 +23,8 @@ from snaketutor.limits import (
     override,
 )
 from snaketutor.loop import ClosedLoop
-from snaketutor.mpc import MPCSettings, ShapeMPC
+from snaketutor.mpc import ShapeMPC
+from snaketutor.mpc_settings import MPCSettings
 from snaketutor.obstacles import Disc, check_obstacles, load_obstacles, obstacles_from_json
 from snaketutor.paths import Sinusoid
 from snaketutor.simulation import simulate

@@ -12,7 +12,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from snaketutor.mpc import MPCSettings, MPCSolveError, ShapeMPC
+from snaketutor.mpc import MPCSolveError, ShapeMPC
+from snaketutor.mpc_settings import MPCSettings
 from snaketutor.paths import Line, Sinusoid
 from snaketutor.solvers import BACKENDS
 

@@ -11,14 +11,13 @@ from snaketutor.book.obstacles import crest_field
 from snaketutor.kalman import KalmanCurrent
 from snaketutor.loop import ClosedLoop
 from snaketutor.mpc import MPCSolveError, ShapeMPC
-from snaketutor.obstacles import (
+from snaketutor.obstacle_motion import (
     MOTION_TOLERANCE,
-    Disc,
-    clearance,
     interval_clearances,
     link_end_weights,
     motion_clearance,
 )
+from snaketutor.obstacles import Disc, clearance
 from snaketutor.paths import Sinusoid
 from snaketutor.plants import KinematicPlant
 from snaketutor.scenario import paper_initial_state

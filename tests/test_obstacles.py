@@ -12,22 +12,24 @@ import pytest
 
 from snaketutor.kinematics import link_ends
 from snaketutor.limits import Limits, override
-from snaketutor.obstacles import (
+from snaketutor.obstacle_motion import (
     MOTION_TOLERANCE,
+    interval_clearance_bound,
+    interval_clearances,
+    link_end_weights,
+    motion_clearance,
+    motion_constraints,
+    rotation_bound,
+)
+from snaketutor.obstacles import (
     Disc,
     check_obstacles,
     check_start_clear,
     clearance,
     clearance_constraints,
-    interval_clearance_bound,
-    interval_clearances,
     link_clearances,
-    link_end_weights,
     load_obstacles,
-    motion_clearance,
-    motion_constraints,
     obstacles_from_json,
-    rotation_bound,
     segment_distance_squared,
 )
 

@@ -414,7 +414,8 @@ def test_bad_seeds_and_starts_are_named():
 def test_a_result_saved_before_the_clearance_between_samples_loads_with_it(tmp_path):
     import dataclasses
 
-    from snaketutor.obstacles import Disc, clearance, motion_clearance
+    from snaketutor.obstacle_motion import motion_clearance
+    from snaketutor.obstacles import Disc, clearance
     field = [Disc((0.2, -0.5), 0.15)]
     r = simulate(ShapeMPC(Sinusoid(), horizon=0.3), duration=1.0, obstacles=field)
     assert r.metrics["min_clearance"] == motion_clearance(r.q, field, 0.2)
@@ -433,7 +434,8 @@ def test_a_result_saved_before_the_clearance_between_samples_loads_with_it(tmp_p
 
 
 def test_obstacle_metrics_follow_the_ticks_of_a_plant_that_has_them():
-    from snaketutor.obstacles import Disc, interval_clearances, obstacle_metrics
+    from snaketutor.obstacle_motion import interval_clearances, obstacle_metrics
+    from snaketutor.obstacles import Disc
     disc = [Disc((1.3, 0.0), 0.2)]
     q = np.array([[0.0, -0.3, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
     straight = obstacle_metrics(q, disc, 0.5)
@@ -467,7 +469,7 @@ class LinkErrorP:
     e_p,i, the inputs clipped to the limits. It fails (a ControllerError) on request."""
 
     def __init__(self, path, gain=0.8, speed=0.3, fail_at=()):
-        from snaketutor.mpc import MPCSettings
+        from snaketutor.mpc_settings import MPCSettings
 
         self.path, self.settings, self.obstacles = path, MPCSettings(), ()
         self.gain, self.speed, self.fail_at = gain, speed, set(fail_at)

@@ -47,9 +47,12 @@ MUTATION_TESTS = {
     "model": ["tests/test_model.py"],
     "shape_metrics": ["tests/test_shape_metrics.py"],
     "obstacles": ["tests/test_obstacles.py"],
+    "obstacle_motion": ["tests/test_obstacles.py"],
     # slow to test (their tests run closed loops or build and solve MPC problems): only when
     # named
     "mpc": ["tests/test_mpc.py"],
+    "mpc_settings": ["tests/test_mpc.py"],
+    "mpc_plans": ["tests/test_mpc.py"],
     "simulation": ["tests/test_simulation.py"],
     "loop": ["tests/test_loop.py"],
     "currents": ["tests/test_estimation.py"],
@@ -75,7 +78,7 @@ MUTATION_TESTS = {
                     "ipm and not (closed_loop or random_scenarios or hpipm)"],
 }
 MUTATE_DEFAULT = ("kinematics", "symbolic", "paths", "expressions", "guidance", "model",
-                  "shape_metrics", "obstacles")
+                  "shape_metrics", "obstacles", "obstacle_motion")
 MUTANTS = ROOT / "mutants"
 
 

@@ -31,7 +31,7 @@ from ..kinematics import (
     link_positions,
     relative_angles,
 )
-from ..mpc import MPCSettings
+from ..mpc_settings import MPCSettings
 from ..paper import PAPER
 from .draw.robot import draw_robot, robot_axes, wave_configuration
 from .toolkit.arguments import checked

@@ -12,7 +12,7 @@ The state is the configuration ``q = (p_x, p_y, theta_1..theta_N)`` (2), the inp
 - the groups ``"joint_limits"`` ``|D theta_j| <= phi_max`` at j = 1..M (11c),
   ``"rate_limits"`` ``|u_j| <= u_max`` at j = 0..M-1 (11d) and, beyond the paper,
   ``"obstacles"``: every link clears every disc by the margin at q_{j+1} and along the motion
-  from q_j (:func:`snaketutor.obstacles.motion_constraints`), the margin tightened by the
+  from q_j (:func:`snaketutor.obstacle_motion.motion_constraints`), the margin tightened by the
   parameter ``"tightening"`` [m].
 
 References
@@ -32,14 +32,8 @@ from .._validation import check_instance, check_int, check_real
 from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, relative_angles
 from ..model import kinematic_model, rk4_step
-from ..obstacles import (
-    MAX_SUBDIVISIONS,
-    OBSTACLE_MARGIN,
-    OBSTACLE_SUBDIVISIONS,
-    check_obstacles,
-    clearance_constraints,
-    motion_constraints,
-)
+from ..obstacle_motion import MAX_SUBDIVISIONS, OBSTACLE_SUBDIVISIONS, motion_constraints
+from ..obstacles import OBSTACLE_MARGIN, check_obstacles, clearance_constraints
 from ..paths import check_path
 from ..shape_metrics import link_errors
 from .problem import Capabilities, ConstraintGroup, Parameter, StageOCP
@@ -49,7 +43,8 @@ __all__ = ["ShapeSettings", "shape_ocp"]
 
 @runtime_checkable
 class ShapeSettings(Protocol):
-    """What :func:`shape_ocp` reads of its settings (:class:`snaketutor.mpc.MPCSettings`)."""
+    """What :func:`shape_ocp` reads of its settings
+    (:class:`snaketutor.mpc_settings.MPCSettings`)."""
 
     n_links: int
     half_length: float
@@ -95,7 +90,7 @@ def shape_ocp(path, settings: ShapeSettings, *, obstacles=(),
     """
     check_path(path)
     s = check_instance("settings", settings, ShapeSettings,
-                       "the settings of the OCP (snaketutor.mpc.MPCSettings)")
+                       "the settings of the OCP (snaketutor.mpc_settings.MPCSettings)")
     obstacles = check_obstacles("obstacles", obstacles)
     obstacle_margin = check_real("obstacle_margin", obstacle_margin, nonnegative=True)
     obstacle_subdivisions = check_int("obstacle_subdivisions", obstacle_subdivisions,

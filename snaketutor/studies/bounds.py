@@ -14,7 +14,7 @@ import numpy as np
 
 from .._validation import as_finite_array, check_chain, check_current, check_length, check_real
 from ..kinematics import k_matrix, link_positions
-from ..mpc import MPCSettings
+from ..mpc_settings import MPCSettings
 from ..paths import Line, Path, Sinusoid, check_path
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 

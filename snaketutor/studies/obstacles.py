@@ -30,7 +30,8 @@ from ..estimators import KnownCurrent
 from ..kinematics import head_position
 from ..loop import ClosedLoop
 from ..mpc import MPCSolveError, ShapeMPC
-from ..obstacles import Disc, check_obstacles, obstacle_metrics
+from ..obstacle_motion import obstacle_metrics
+from ..obstacles import Disc, check_obstacles
 from ..paths import Sinusoid
 from ..plants import KinematicPlant
 from ..recorders import TrajectoryRecorder
@@ -163,7 +164,7 @@ def compare_backends(steps: int = 150, field=PAPER_FIELD, *, current=PAPER_CURRE
     dict with the median and 90th percentile of the warm solve times [ms] of each, the ratio
     of the medians, the largest differences between their plans (``max_plan_difference`` [m or
     rad] over all configurations; ``max_cost_difference``, relative), ipm's fallbacks, and the
-    run's :func:`snaketutor.obstacles.obstacle_metrics` (``min_clearance`` along the motion,
+    run's :func:`snaketutor.obstacle_motion.obstacle_metrics` (``min_clearance`` along the motion,
     ``min_sample_clearance``, ``collision_samples``, ``collision_intervals``).
     """
     steps = check_limit("max_samples", "steps", check_int("steps", steps, minimum=2))

@@ -522,7 +522,7 @@ def build_time(solver: str = "ipm", *, jit=None, cold_cache: bool = False,
     path : Path, optional
         Default the paper's ``Sinusoid()``.
     **settings
-        Other fields of :class:`~snaketutor.mpc.MPCSettings` (e.g. ``horizon``).
+        Other fields of :class:`~snaketutor.mpc_settings.MPCSettings` (e.g. ``horizon``).
 
     Returns
     -------

@@ -30,7 +30,8 @@ from .._validation import (
     check_text,
     whole_multiple,
 )
-from ..mpc import MPCSettings, ShapeMPC
+from ..mpc import ShapeMPC
+from ..mpc_settings import MPCSettings
 from ..paper import PAPER
 from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path

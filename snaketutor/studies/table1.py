@@ -20,10 +20,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from .._validation import check_int, check_progress, check_real, check_sequence, whole_multiple
-from ..mpc import MPCSettings, ShapeMPC, SolverOptions
+from ..mpc import ShapeMPC
+from ..mpc_settings import MPCSettings
 from ..results import SimulationResult
 from ..scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state, paper_path
 from ..simulation import simulate
+from ..solvers import SolverOptions
 
 __all__ = ["Table1Case", "Table1Row", "PAPER_TABLE1", "CASE_KEYS", "table1", "check_settings"]
 
@@ -150,7 +152,7 @@ def table1(progress=None, *, cases=None, duration: float = PAPER_DURATION, seed:
 
     Every case uses the paper's path ``Phi = y - sin x``, start ``p = (-1, -1)`` m with all
     link angles zero, current ``V_c = (-0.2, 0.1)`` m/s and the paper's settings (13)
-    (:class:`snaketutor.mpc.MPCSettings`), with the case's horizon and current estimate.
+    (:class:`snaketutor.mpc_settings.MPCSettings`), with the case's horizon and current estimate.
 
     Parameters
     ----------
@@ -169,7 +171,7 @@ def table1(progress=None, *, cases=None, duration: float = PAPER_DURATION, seed:
     keep_results : bool
         Keep each :class:`~snaketutor.results.SimulationResult` in its row.
     **settings
-        Any other field of :class:`snaketutor.mpc.MPCSettings` (not ``horizon``, which each
+        Any other field of :class:`snaketutor.mpc_settings.MPCSettings` (not ``horizon``, which each
         case sets), e.g. ``half_length=0.1`` for a sensitivity run.
 
     Returns

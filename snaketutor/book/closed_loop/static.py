@@ -17,7 +17,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from ...kinematics import head_position, link_ends
-from ...mpc import MPCSettings
+from ...mpc_settings import MPCSettings
 from ...paths import Circle, Line, Sinusoid
 from ...scenario import SNAPSHOT_TIMES
 from ..toolkit.arguments import checked

@@ -14,7 +14,7 @@ import math
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 
-from ...mpc import MPCSettings
+from ...mpc_settings import MPCSettings
 from .arguments import checked
 
 __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output"]
