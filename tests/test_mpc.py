@@ -172,6 +172,23 @@ def test_settings_defaults_are_the_papers():
     assert s.linear_rate_limit == 1.0
 
 
+def test_settings_from_keywords_merge_the_solver_options_and_name_unknown_keys():
+    s = MPCSettings.from_keywords(horizon=1.0, tol=1e-10, max_iter=7,
+                                  solver_options={"max_iter": 50})
+    assert (s.horizon, s.steps) == (1.0, 10)
+    assert (s.solver_options.tol, s.solver_options.max_iter) == (1e-10, 7)   # keyword wins
+    assert s == ShapeMPC.settings_for(horizon=1.0, tol=1e-10, max_iter=7,
+                                      solver_options={"max_iter": 50})
+    assert MPCSettings.from_keywords() == MPCSettings()
+    with pytest.raises(TypeError, match=r"unknown setting\(s\) \['horizn'\]; accepted: "
+                                        r"\['n_links', "):
+        MPCSettings.from_keywords(horizn=1.0)
+    with pytest.raises(TypeError, match=r"unknown solver_options \['tool'\]"):
+        MPCSettings.from_keywords(tol=1e-9, solver_options={"tool": 1})
+    with pytest.raises(TypeError, match="solver_options must be a SolverOptions .* got int"):
+        MPCSettings.from_keywords(tol=1e-9, solver_options=3)
+
+
 def test_bad_state_is_refused():
     mpc = ShapeMPC(Sinusoid(), horizon=0.2)
     with pytest.raises(ValueError, match="q must be a configuration"):

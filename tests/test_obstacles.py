@@ -23,11 +23,13 @@ from snaketutor.obstacle_motion import (
 )
 from snaketutor.obstacles import (
     Disc,
+    check_margin,
     check_obstacles,
     check_start_clear,
     clearance,
     clearance_constraints,
     link_clearances,
+    link_distances_squared,
     load_obstacles,
     obstacles_from_json,
     segment_distance_squared,
@@ -684,3 +686,39 @@ def test_a_file_larger_than_its_size_says_is_read_no_further_than_the_limit():
 def test_the_motion_rows_refuse_bad_input_word_for_word(call, error, match):
     with pytest.raises(error, match="^" + match):
         call()
+
+
+def test_link_distances_squared_are_the_clearances_plus_the_radius_squared_in_numpy_and_casadi():
+    rng = np.random.default_rng(7)
+    q = np.c_[rng.uniform(-0.5, 0.5, (5, 2)), rng.uniform(-1.0, 1.0, (5, 4))]
+    d2 = link_distances_squared(q, FIELD, L)
+    assert d2.shape == (5, len(FIELD), 4)
+    radius = np.array([o.radius for o in FIELD])[:, None]
+    d = link_clearances(q, FIELD, L)
+    # sqrt(d2) - r is the clearance: the same numbers up to one rounding of the square root
+    np.testing.assert_allclose(np.sqrt(d2) - radius, d, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(d2 - radius ** 2, clearance_constraints(q, FIELD, L),
+                               rtol=0, atol=1e-15)
+    x = ca.SX.sym("q", 6)
+    column = ca.Function("d2", [x], [link_distances_squared(x, FIELD, L)])
+    for row in q:
+        np.testing.assert_allclose(np.asarray(column(row)).ravel(),
+                                   link_distances_squared(row, FIELD, L).ravel(),
+                                   rtol=1e-14, atol=1e-15)
+    assert link_distances_squared(q, (), L).shape == (5, 0, 4)
+    with pytest.raises(ValueError, match="half_length"):
+        link_distances_squared(q, FIELD, -1.0)
+    with pytest.raises(TypeError, match="obstacles must be a list of obstacles"):
+        link_distances_squared(q, FIELD[0], L)
+
+
+def test_check_margin_takes_a_nonnegative_number_or_a_casadi_scalar():
+    assert check_margin(0.05) == 0.05 and isinstance(check_margin(1), float)
+    m = ca.SX.sym("m")
+    assert check_margin(m) is m
+    with pytest.raises(ValueError, match="margin must be a scalar, got a CasADi expression "
+                                         "of shape \\(2, 1\\)"):
+        check_margin(ca.SX.sym("m", 2))
+    for bad in (-0.1, float("nan"), "0.1", None):
+        with pytest.raises((TypeError, ValueError), match="margin"):
+            check_margin(bad)
