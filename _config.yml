@@ -64,5 +64,6 @@ sphinx:
     math_eqref_format: "({number})"
     numfig: true
     nb_merge_streams: true
+    nb_render_markdown_format: myst   # a cell's Markdown output (the glossary's values table) as MyST
     suppress_warnings: []
     html_show_copyright: true

@@ -35,12 +35,12 @@ from ._validation import as_finite_array, check_length, check_links, check_real,
 __all__ = ["PaperValues", "PAPER"]
 
 
-def _paper(where: str, default):
-    return field(default=default, metadata={"source": f"paper: {where}"})
+def _paper(where: str, default, unit: str = ""):
+    return field(default=default, metadata={"source": f"paper: {where}", "unit": unit})
 
 
-def _ours(why: str, default):
-    return field(default=default, metadata={"source": f"ours: {why}"})
+def _ours(why: str, default, unit: str = ""):
+    return field(default=default, metadata={"source": f"ours: {why}", "unit": unit})
 
 
 @dataclass(frozen=True)
@@ -87,9 +87,9 @@ class PaperValues:
     """
 
     n_links: int = _paper("Q and F of (13) have six entries", 6)
-    half_length: float = _ours("the paper does not state the links' length", 0.2)
-    horizon: float = _paper("Section 4, T_mpc = 2 s", 2.0)
-    dt: float = _paper("Section 4, delta_mpc = 0.1 s", 0.1)
+    half_length: float = _ours("the paper does not state the links' length", 0.2, unit="m")
+    horizon: float = _paper("Section 4, T_mpc = 2 s", 2.0, unit="s")
+    dt: float = _paper("Section 4, delta_mpc = 0.1 s", 0.1, unit="s")
     body_weight: float = _paper("(13a)/(13b), the body links' weight", 1.0)
     head_weight: float = _paper("(13a)/(13b), the head's weight", 15.0)
     w_N: float = _paper("(13a), the head-velocity weight", 1.0)
@@ -98,20 +98,22 @@ class PaperValues:
                               30.0 * math.pi / 180.0)
     k: float = _paper("Section 4, the guidance gain of (9)", 2.7)
     h: int = _paper("(9), the direction of travel along y - sin x", -1)
-    joint_limit: float = _paper("Section 4, 25 deg in (11c)", math.radians(25.0))
-    angular_rate_limit: float = _paper("Section 4, 40 deg/s in (11d)", math.radians(40.0))
-    linear_rate_limit: float = _paper("Section 4, 1 m/s in (11d)", 1.0)
-    current: tuple = _paper("Section 4, V_c", (-0.2, 0.1))
-    start: tuple = _paper("Section 4, the start of the centre of mass", (-1.0, -1.0))
-    duration: float = _ours("the paper's snapshots run to 13 s; a run lasts 15 s", 15.0)
+    joint_limit: float = _paper("Section 4, 25 deg in (11c)", math.radians(25.0), unit="rad")
+    angular_rate_limit: float = _paper("Section 4, 40 deg/s in (11d)", math.radians(40.0),
+                                       unit="rad/s")
+    linear_rate_limit: float = _paper("Section 4, 1 m/s in (11d)", 1.0, unit="m/s")
+    current: tuple = _paper("Section 4, V_c", (-0.2, 0.1), unit="m/s")
+    start: tuple = _paper("Section 4, the start of the centre of mass", (-1.0, -1.0), unit="m")
+    duration: float = _ours("the paper's snapshots run to 13 s; a run lasts 15 s", 15.0,
+                            unit="s")
     stochastic_std: float = _paper("Section 4, the stochastic estimate's standard deviation",
-                                   0.04)
+                                   0.04, unit="m/s")
     snapshot_times: tuple = _paper("Fig. 6, roughly t = 3, 6, 10, 13 s",
-                                   (3.0, 6.0, 10.0, 13.0))
+                                   (3.0, 6.0, 10.0, 13.0), unit="s")
     process_std: float = _ours("how fast the current changes, for the random-walk current "
-                               "and the Kalman filter (beyond the paper)", 0.2)
+                               "and the Kalman filter (beyond the paper)", 0.2, unit="m/s^2")
     obstacle_margin: float = _ours("the clearance kept from an obstacle (beyond the paper)",
-                                   0.05)
+                                   0.05, unit="m")
 
     def __post_init__(self):
         """A variant (``dataclasses.replace(PAPER, horizon=1.0)``) is checked field by field."""
@@ -154,6 +156,25 @@ class PaperValues:
             raise ValueError(f"name must be a field of PaperValues ({', '.join(fields)}), "
                              f"got {name!r}")
         return fields[name].metadata["source"]
+
+    def sources(self) -> list[tuple[str, object, str, str, str]]:
+        """Every field as ``(name, value, unit, origin, note)``, in the order of the class.
+
+        ``unit`` is SI (``""`` for a count or a weight); ``origin`` is ``"paper"`` (the paper
+        states the value, ``note`` says where) or ``"ours"`` (the paper is silent, ``note``
+        says what we chose it for). The table of the book's values is printed from it.
+
+        Examples
+        --------
+        >>> from snaketutor.paper import PAPER
+        >>> [row[0] for row in PAPER.sources() if row[3] == "ours"]
+        ['half_length', 'duration', 'process_std', 'obstacle_margin']
+        """
+        rows = []
+        for f in dataclasses.fields(self):
+            origin, note = self.provenance(f.name).split(": ", 1)
+            rows.append((f.name, getattr(self, f.name), f.metadata["unit"], origin, note))
+        return rows
 
 
 PAPER = PaperValues()

@@ -112,3 +112,18 @@ def test_each_value_says_where_it_comes_from():
         PAPER.provenance("l")
     with pytest.raises(dataclasses.FrozenInstanceError):
         PAPER.horizon = 3.0
+
+
+def test_the_sources_table_reads_the_instance_it_is_asked():
+    rows = PAPER.sources()
+    assert [r[0] for r in rows] == [f.name for f in dataclasses.fields(PAPER)]
+    for name, value, unit, origin, note in rows:
+        assert value == getattr(PAPER, name)
+        assert PAPER.provenance(name) == f"{origin}: {note}" and note
+        assert unit in ("", "m", "s", "rad", "rad/s", "m/s", "m/s^2"), (name, unit)
+    units = {r[0]: r[2] for r in rows}
+    assert (units["horizon"], units["joint_limit"], units["k"]) == ("s", "rad", "")
+    variant = dataclasses.replace(PAPER, horizon=1.0, half_length=0.3)
+    by_name = {r[0]: r for r in variant.sources()}
+    assert by_name["horizon"][1:4] == (1.0, "s", "paper")
+    assert by_name["half_length"][1:4] == (0.3, "m", "ours")

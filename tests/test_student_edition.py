@@ -32,7 +32,7 @@ from solutions import START, solution_count, without_solutions  # noqa: E402
 PAGES = [p for p in sorted((ROOT / "book").glob("*.md"))
          if "format_name: myst" in p.read_text(encoding="utf-8")[:600]]
 # Executed pages without exercises, on purpose: every other one must have solutions.
-WITHOUT_EXERCISES = {"benchmark"}   # an appendix: the benchmark record's tables
+WITHOUT_EXERCISES = {"benchmark", "glossary"}   # appendices: the benchmark record, the values
 CHAPTERS = [p for p in PAGES if p.stem not in WITHOUT_EXERCISES]
 
 
