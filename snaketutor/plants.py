@@ -316,9 +316,10 @@ class DynamicPlant:
             q_ref0 = np.asarray(plan.state_at(0), dtype=float)
             q_ref1 = np.asarray(plan.state_at(1), dtype=float)
             if current_hat.shape != (2,) or q_ref0.shape != (m,) or q_ref1.shape != (m,):
+                q_shape = (q_ref0 if q_ref0.shape != (m,) else q_ref1).shape
                 raise TypeError(f"plan must predict configurations of shape ({m},) "
                                 f"(state_at) and a current (V_cx, V_cy), got shapes "
-                                f"{q_ref0.shape} and {current_hat.shape}")
+                                f"{q_shape} and {current_hat.shape}")
             self._current_hat = current_hat
             v_ref = (q_ref1 - q_ref0) / self.dt
         else:                      # no plan, or one without a prediction: track u

@@ -88,3 +88,115 @@ def test_the_dynamic_plants_ticks_are_whole_up_to_a_relative_1e_9():
     assert isinstance(plan, ReferencePlan)
     plant.step(np.zeros(8), plan)
     np.testing.assert_allclose(plant.last_step.qdot_ref[0], q1 / 0.1, rtol=1e-12)
+
+
+# --- the plant registry: every refusal names its argument, every field reaches the plant ---
+
+SCENARIO = dict(n_links=6, half_length=0.2, dt=0.1, current=(0.1, 0.0))
+
+
+@pytest.mark.parametrize("change, error, message", [
+    ({"n_links": 1}, ValueError, "n_links must be an integer >= 2, got 1"),
+    ({"half_length": 0.0}, ValueError, "half_length must be > 0, got 0.0"),
+    ({"dt": 0.0}, ValueError, "dt must be > 0, got 0.0"),
+    ({"dt": -0.1}, ValueError, "dt must be > 0, got -0.1"),
+    ({"current": "east"}, TypeError, "current must be an array of real numbers, got str"),
+    ({"measurement_noise": -0.01}, ValueError, "measurement_noise must be >= 0, got -0.01"),
+    ({"seed": -1}, ValueError, "seed must be an integer >= 0, got -1"),
+], ids=["n_links", "half_length", "dt zero", "dt negative", "current", "noise", "seed"])
+def test_building_a_plant_refuses_each_bad_scenario_value_by_name(change, error, message):
+    from snaketutor.plants import PLANTS
+
+    with pytest.raises(error, match=f"^{message}"):
+        PLANTS.build("kinematic", **{**SCENARIO, **change})
+
+
+def test_building_a_plant_accepts_the_edges_and_seeds_its_noise_from_0_by_default():
+    from snaketutor.plants import PLANTS
+
+    q0 = np.r_[0.0, 0.0, np.zeros(6)]
+    exact = PLANTS.build("kinematic", **SCENARIO)               # no noise: zero is allowed
+    exact.reset(q0)
+    np.testing.assert_array_equal(exact.measure(), q0)
+    measured = []
+    for seed in (None, 0, 1):
+        plant = PLANTS.build("kinematic", **SCENARIO, measurement_noise=0.02,
+                             **({} if seed is None else {"seed": seed}))
+        plant.reset(q0)
+        measured.append(plant.measure())
+    np.testing.assert_array_equal(measured[0], measured[1])       # the default seed is 0
+    assert not np.array_equal(measured[1], measured[2])
+
+
+def test_the_registry_names_a_bad_what_and_keeps_the_kinematic_flag():
+    from snaketutor.plants import PLANTS, PlantRegistry
+
+    with pytest.raises(TypeError, match=r"^what must be text \(a str\), got 3 \(int\)$"):
+        PLANTS.check("kinematic", what=3)
+    with pytest.raises(ValueError, match=r"^the plant must be one of \('kinematic', "
+                                         r"'dynamic'\) or a Plant object, got 'wind'$"):
+        PLANTS.check("wind", what="the plant")
+    registry = PlantRegistry()
+    assert registry.register("a", lambda **kw: None, "the first").kinematic is False
+    assert registry.register("b", lambda **kw: None, "the second",
+                             kinematic=True).kinematic is True
+    assert PLANTS["kinematic"].kinematic is True and PLANTS["dynamic"].kinematic is False
+
+
+@pytest.mark.parametrize("fields, error, message", [
+    ((3, lambda **kw: None, "d", False), TypeError, r"name must be text \(a str\), got 3 "
+                                                    r"\(int\)"),
+    (("p", 3, "d", False), TypeError, r"factory must be a function factory\(\*, n_links, "
+                                      r"half_length, dt, current, measurement_noise, seed\) "
+                                      r"-> Plant, got int"),
+    (("p", KinematicPlant, "d", False), TypeError, r"factory must be a function .* got type"),
+    (("p", lambda **kw: None, 3, False), TypeError, r"description must be text \(a str\), "
+                                                    r"got 3 \(int\)"),
+    (("p", lambda **kw: None, "d", 1), TypeError, r"kinematic must be True or False, got 1 "
+                                                  r"\(int\)"),
+], ids=["name", "factory", "a class", "description", "kinematic"])
+def test_a_plant_spec_refuses_each_bad_field_by_name(fields, error, message):
+    from snaketutor.plants import PlantSpec
+
+    with pytest.raises(error, match=f"^{message}$"):
+        PlantSpec(*fields)
+
+
+def test_the_dynamic_plant_of_a_scenario_has_its_links_and_refuses_what_it_cannot_model():
+    from snaketutor.plants import PLANTS
+
+    plant = PLANTS.build("dynamic", **{**SCENARIO, "half_length": 0.3, "n_links": 4})
+    assert (plant.robot.half_length, plant.robot.n_links) == (0.3, 4)
+    with pytest.raises(ValueError, match=r"^plant='dynamic' takes a constant current "
+                                         r"\(V_cx, V_cy\); a current that changes in time "
+                                         r"needs plant='kinematic'$"):
+        PLANTS.build("dynamic", **{**SCENARIO, "current": StepCurrent(1.0, (0, 0), (0.1, 0))})
+    with pytest.raises(ValueError, match=r"^plant='dynamic' measures its configuration "
+                                         r"exactly: measurement_noise must be 0 with it$"):
+        PLANTS.build("dynamic", **SCENARIO, measurement_noise=0.01)
+
+
+def test_the_dynamic_plant_refuses_a_plan_whose_first_state_alone_is_misshapen():
+    from snaketutor.dynamics import SnakeDynamics
+    from snaketutor.plants import DynamicPlant
+
+    plant = DynamicPlant(SnakeDynamics(), 0.1, (0.0, 0.0), control_rate=20.0)
+    plant.reset(np.zeros(8))
+    good = np.zeros(8)
+
+    class OneStateShort(StatesPlan):
+        def __init__(self, short, q, current):
+            super().__init__(q, current)
+            self.short = short
+
+        def state_at(self, j):
+            return self.q[j][:7] if j == self.short else self.q[j]
+
+    cannot = (r"^plan must predict configurations of shape \(8,\) \(state_at\) and a "
+              r"current \(V_cx, V_cy\), got shapes ")
+    for plan, shapes in [(OneStateShort(0, [good, good], np.zeros(2)), r"\(7,\) and \(2,\)"),
+                         (OneStateShort(1, [good, good], np.zeros(2)), r"\(7,\) and \(2,\)"),
+                         (StatesPlan([good, good], np.zeros(3)), r"\(8,\) and \(3,\)")]:
+        with pytest.raises(TypeError, match=cannot + shapes + "$"):
+            plant.step(np.zeros(8), plan)
+    assert plant.last_step is None
