@@ -602,3 +602,127 @@ def test_the_recorders_collect_what_the_samples_say():
         StepRecorder(KinematicPlant(6, 0.1, CURRENT))
     with pytest.raises(TypeError, match="sample must be a Sample"):
         record("not a sample")
+
+
+# --- refusals word for word, and the covariance handed only to a controller that asks ---
+
+class CallableList(list):
+    """An iterable that is also callable: a function by mistake, not a list of observers."""
+
+    def __call__(self, sample):
+        return None
+
+
+def _loop():
+    return ClosedLoop(HoldStill(), Drifter(), RecordingEstimator(), np.zeros(8))
+
+
+@pytest.mark.parametrize("observers, kind", [
+    ("observe", "str"), (print, "builtin_function_or_method"), (5, "int"),
+    (CallableList(), "CallableList")])
+def test_observers_must_be_a_list_of_callables_in_run_and_in_lockstep(observers, kind):
+    loop = _loop()
+    with pytest.raises(TypeError, match=r"^observers must be a list of callables "
+                                        r"observe\(sample\), got " + kind + "$"):
+        loop.run(1, observers=observers)
+    with pytest.raises(TypeError, match=r"^observers must be a list of callables "
+                                        r"observe\(i, sample\), got " + kind + "$"):
+        run_lockstep([loop], 1, observers=observers)
+    with pytest.raises(TypeError, match=r"^observers\[1\] must be a callable "
+                                        r"observe\(sample\), taking 1 positional argument; "):
+        loop.run(1, observers=[lambda s: None, lambda: None])
+    with pytest.raises(TypeError, match=r"^observers\[0\] must be a callable "
+                                        r"observe\(i, sample\), taking 2 positional arguments; "):
+        run_lockstep([loop], 1, observers=[lambda s: None])
+    assert loop.k == 0                                   # refused before any step
+
+
+def test_steps_beyond_the_sample_limit_are_named_in_run_and_in_lockstep():
+    import dataclasses
+
+    from snaketutor.limits import active_limits, override
+
+    loop = _loop()
+    beyond = r"^steps = 3 is beyond the limit max_samples = 2 "
+    with override(dataclasses.replace(active_limits(), max_samples=2)):
+        with pytest.raises(ValueError, match=beyond):
+            loop.run(3)
+        with pytest.raises(ValueError, match=beyond):
+            run_lockstep([loop], 3)
+        assert len(loop.run(2)) == 2                     # at the limit: allowed
+
+
+@pytest.mark.parametrize("loops, kind", [("ab", "str"), (5, "int")])
+def test_lockstep_names_loops_that_are_not_a_list(loops, kind):
+    with pytest.raises(TypeError, match=r"^loops must be a non-empty list of ClosedLoop "
+                                        r"objects, got " + kind + "$"):
+        run_lockstep(loops, 1)
+
+
+def test_the_input_after_a_failure_refuses_bad_arguments_by_name_and_takes_the_edges():
+    plan = ListPlan([np.r_[1.0], np.r_[2.0]])             # inputs of size nu = 1
+    np.testing.assert_array_equal(input_after_failure(plan, 0, 1), [1.0])    # since = 0
+    np.testing.assert_array_equal(input_after_failure(plan, 5, 1), [2.0])    # runs out
+    np.testing.assert_array_equal(input_after_failure(None, 0, 1), [0.0])
+    with pytest.raises(ValueError, match=r"^since must be an integer >= 0, got -1$"):
+        input_after_failure(plan, -1, 1)
+    with pytest.raises(ValueError, match=r"^nu must be an integer >= 1, got 0$"):
+        input_after_failure(None, 0, 0)
+    for bad, kind in [(ListPlan, "type"), (3, "int")]:
+        with pytest.raises(TypeError, match=r"^last_plan must be None or a Plan \(u0, input_at, "
+                                            r"solve_time, iterations; e\.g\. an MPCPlan\), got "
+                                            + kind + "$"):
+            input_after_failure(bad, 1, 1)
+
+
+def test_the_loop_refuses_a_class_for_an_instance_and_a_solve_that_returns_no_plan():
+    with pytest.raises(TypeError, match=r"^controller must be an object with the Controller "
+                                        r"protocol of snaketutor\.loop, got the class "
+                                        r"HoldStill itself: pass an instance, e\.g\. "
+                                        r"HoldStill\(\.\.\.\)$"):
+        ClosedLoop(HoldStill, Drifter(), RecordingEstimator(), np.zeros(8))
+
+    class Returns(HoldStill):
+        def __init__(self, value):
+            super().__init__()
+            self.value = value
+
+        def solve(self, q, current):
+            return self.value
+
+    for value, kind in [(ListPlan, "type"), (None, "NoneType")]:
+        loop = ClosedLoop(Returns(value), Drifter(), RecordingEstimator(), np.zeros(8))
+        with pytest.raises(TypeError, match=r"^controller\.solve must return a Plan \(u0, "
+                                            r"input_at, solve_time, iterations\) of "
+                                            r"snaketutor\.loop, got " + kind + "$"):
+            loop.step()
+
+
+class AsksCovariance(HoldStill):
+    """A controller that takes the estimator's covariance when it says so."""
+
+    def __init__(self, uses):
+        super().__init__()
+        self.uses_covariance, self.covariances = uses, []
+
+    def solve(self, q, current, *, covariance="not given"):
+        self.covariances.append(covariance)
+        return super().solve(q, current)
+
+
+def test_the_covariance_goes_only_to_a_controller_that_uses_it_and_only_when_there_is_one():
+    asks = AsksCovariance(True)
+    loop = ClosedLoop(asks, Drifter(), CovarianceEstimator(), np.zeros(8))
+    assert loop.hands_covariance is True
+    loop.step()
+    np.testing.assert_array_equal(asks.covariances[-1], [[1, 0], [0, 2]])
+    quiet = AsksCovariance(False)            # has the keyword, does not ask for it
+    loop = ClosedLoop(quiet, Drifter(), CovarianceEstimator(), np.zeros(8))
+    assert loop.hands_covariance is False
+    loop.step()
+    assert quiet.covariances == ["not given"]
+    no_filter = AsksCovariance(True)         # asks, but the estimator has no covariance
+    ClosedLoop(no_filter, Drifter(), RecordingEstimator(), np.zeros(8)).step()
+    assert no_filter.covariances == ["not given"]
+    assert ClosedLoop(HoldStill(), Drifter(), CovarianceEstimator(),
+                      np.zeros(8)).hands_covariance is False

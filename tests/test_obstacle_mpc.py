@@ -109,13 +109,15 @@ def test_the_margin_holds_between_samples_in_a_worst_case():
     assert only.metrics["min_sample_clearance"] >= 0.05 - 1e-6
     assert dense0 < 0.045 and only.metrics["min_clearance"] <= dense0
     assert mpc_report_is_samples_only(field)
-    # two pieces per interval: closer to the margin, still above it, and, past these
-    # small discs, farther (the bound's room between the samples costs progress here)
+    # two pieces per interval: closer to the margin, still above it, and through too (how
+    # far each gets in 7 s past these discs is a local optimum's choice, not compared: it
+    # changed with the processor's SIMD path: over 0.1 m ahead with AVX2, 0.07 m behind
+    # with SSE only)
     two = runs[2]
     dense2, slack2 = plant_motion_clearance(two, field)
     assert 0.05 - 1e-6 <= dense2 - slack2 and two.metrics["min_clearance"] < 0.0505
     assert two.metrics["min_clearance"] < r.metrics["min_clearance"]
-    assert two.q[-1, 0] > r.q[-1, 0] + 0.1
+    assert two.q[-1, 0] > 1.6
 
 
 def mpc_report_is_samples_only(field):
