@@ -200,3 +200,22 @@ def test_the_dynamic_plant_refuses_a_plan_whose_first_state_alone_is_misshapen()
         with pytest.raises(TypeError, match=cannot + shapes + "$"):
             plant.step(np.zeros(8), plan)
     assert plant.last_step is None
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"dt": 0.0}, "dt must be > 0, got 0.0"),
+    ({"measurement_noise": -0.01}, "measurement_noise must be >= 0, got -0.01"),
+    ({"seed": -1}, "seed must be an integer >= 0, got -1")])
+def test_a_registered_factory_is_handed_only_checked_values(change, message):
+    """The registry checks the scenario before any factory sees it: a plant added by a user
+    needs no checks of its own."""
+    from snaketutor.plants import PlantRegistry
+
+    calls = []
+    registry = PlantRegistry()
+    registry.register("recorder", lambda **kw: calls.append(kw), "records its arguments")
+    registry.build("recorder", **SCENARIO)
+    assert calls[0]["dt"] == 0.1 and calls[0]["measurement_noise"] == 0.0
+    with pytest.raises(ValueError, match=f"^{message}$"):
+        registry.build("recorder", **{**SCENARIO, **change})
+    assert len(calls) == 1
