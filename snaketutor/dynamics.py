@@ -49,7 +49,7 @@ from ._validation import (
     check_links,
     check_real,
 )
-from .kinematics import k_matrix, link_velocities
+from .kinematics import link_velocities
 from .paper import PAPER
 
 __all__ = ["SnakeDynamics", "ComputedTorque", "FluidParameters", "fluid_parameters",
@@ -429,11 +429,6 @@ class SnakeDynamics:
     def __repr__(self) -> str:
         return (f"SnakeDynamics(n_links={self.n_links}, half_length={self.half_length}, "
                 f"mass={self.mass:.4g}, added_mass={self.added_mass:.4g}, fluid={self.fluid})")
-
-
-def _k_sum_is_zero(n: int) -> bool:
-    """K 1 = 0: the link centres average to the centre of mass (the decoupling)."""
-    return bool(np.allclose(k_matrix(n) @ np.ones(n), 0.0))
 
 
 class ComputedTorque:
