@@ -130,3 +130,13 @@ def test_the_package_imports_without_a_cycle_every_import_going_down():
     layer = layers(graph)
     up = [(m, t) for m, targets in graph.items() for t in targets if layer[t] >= layer[m]]
     assert up == []
+
+
+MAX_MODULE_LINES = 800
+"""A module holds one role: past this many lines it holds two (the README's layout rule)."""
+
+
+def test_every_module_is_at_most_800_lines():
+    long = {name: n for name, (path, _) in _modules().items()
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert long == {}, f"modules over {MAX_MODULE_LINES} lines (split them by role): {long}"
