@@ -759,7 +759,7 @@ SPECS.update({
     "kinematics_grid.amplitudes_deg": Spec(lambda: (10.0, 20.0)),
     "kinematics_static_explorer.n_links": Spec(lambda: (3, 6)),
     "guidance_window.aspect": Spec(lambda: 4 / 3, none_ok=True),
-    "kinematics_static_explorer.l": Spec(lambda: (0.2,)),
+    "kinematics_static_explorer.half_length": Spec(lambda: (0.2,)),
     "fontsize": Spec(lambda: 10.0), "zorder": Spec(lambda: 1.0),
     **{name: Spec(lambda: "a label", none_ok=True) for name in (
         "y_label", "u_label", "value_label", "lam_label", "recorded_label", "live_label")},

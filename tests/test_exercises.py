@@ -55,17 +55,17 @@ def test_passed_message_shows_without_quotes():
 
 @pytest.mark.parametrize("n", [2, 3, 6, 9])
 def test_k_right_matrix_passes(n):
-    assert f"N = {n}" in check_k_matrix(student_K(n), n=n)
+    assert f"N = {n}" in check_k_matrix(student_K(n), n_links=n)
 
 
 def test_k_right_function_passes_for_every_n():
-    msg = check_k_matrix(student_K, n=6)
+    msg = check_k_matrix(student_K, n_links=6)
     assert "N = 6, 2, 3, 5" in msg
 
 
 def test_k_wrong_shape():
     D = difference_matrix(6)
-    given = " for N = 6 (check_k_matrix's n)"
+    given = " for N = 6 (check_k_matrix's n_links)"
     with fails_with(re.escape(f"wrong shape: expected (6, 6){given}, got (5, 6)")
                     + ".*shape of A and D"):
         check_k_matrix(D)
@@ -75,7 +75,7 @@ def test_k_wrong_shape():
 
 def test_k_function_hard_coded_for_six_links():
     with fails_with(re.escape("wrong shape: expected (2, 2) for N = 2, got (6, 6)")):
-        check_k_matrix(lambda n: student_K(6), n=6)
+        check_k_matrix(lambda n: student_K(6), n_links=6)
 
 
 @pytest.mark.parametrize("rows", [[1], [0, 3], [5]])
@@ -127,8 +127,8 @@ def test_k_not_numbers_nan_and_raising_function():
 
 
 def test_k_bad_use_of_the_checker_is_a_plain_error():
-    with pytest.raises(ValueError, match="n must be an integer >= 2"):
-        check_k_matrix(student_K(6), n=1)
+    with pytest.raises(ValueError, match="^n_links must be an integer >= 2"):
+        check_k_matrix(student_K(6), n_links=1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,7 +142,7 @@ def fk(q, l):
 
 def test_fk_right_answers_pass():
     assert "10 random configurations (N = 6 and 3)" in check_link_positions(fk)
-    assert check_link_positions(link_positions, n=4, l=0.35).startswith("Correct")
+    assert check_link_positions(link_positions, n_links=4, half_length=0.35).startswith("Correct")
     # a column-vector (N x 1) result is accepted too
     assert check_link_positions(lambda q, l: tuple(np.reshape(v, (-1, 1)) for v in fk(q, l)))
 
@@ -442,17 +442,19 @@ from hypothesis import strategies as st  # noqa: E402
 @settings(max_examples=30, deadline=None)
 @given(n=st.integers(min_value=2, max_value=12), data=st.data())
 def test_k_sign_message_names_the_negated_row_for_any_n(n, data):
-    assert check_k_matrix(student_K(n), n=n).startswith("Correct")
+    assert check_k_matrix(student_K(n), n_links=n).startswith("Correct")
     row = data.draw(st.integers(min_value=0, max_value=n - 1))
     K = student_K(n)
     K[row] *= -1
     with fails_with(re.escape(f"wrong sign in row {row + 1} for N = {n}")):
-        check_k_matrix(K, n=n)
+        check_k_matrix(K, n_links=n)
 
 
 @settings(max_examples=20, deadline=None)
 @given(n=st.integers(min_value=2, max_value=10), l=st.floats(min_value=0.05, max_value=1.0))
 def test_fk_package_passes_and_full_length_is_named_for_any_size(n, l):
-    assert check_link_positions(link_positions, n=n, l=l, samples=2).startswith("Correct")
+    assert check_link_positions(link_positions, n_links=n, half_length=l,
+                                samples=2).startswith("Correct")
     with fails_with("full link length 2 l"):
-        check_link_positions(lambda q, ll: link_positions(q, 2 * ll), n=n, l=l, samples=2)
+        check_link_positions(lambda q, ll: link_positions(q, 2 * ll), n_links=n,
+                             half_length=l, samples=2)

@@ -311,7 +311,7 @@ def _explorer(draw, **values):
 
 #: the live explorers' own figures, shown in the book in the widgets' state
 EXPLORERS = {
-    "kinematics_explorer": _explorer(book_kinematics.draw_wave_robot, n_links=6, l=0.2,
+    "kinematics_explorer": _explorer(book_kinematics.draw_wave_robot, n_links=6, half_length=0.2,
                                      amplitude_deg=20.0, phase_deg=90.0, phase_step_deg=60.0,
                                      heading_deg=0.0),
     "guidance_explorer": _explorer(book_guidance.guidance_figure,

@@ -52,7 +52,7 @@ def test_wave_configuration_has_the_wave_as_joint_angles(n, amp, phase, step, he
 
 
 def test_wave_configuration_rejects_bad_input_by_name():
-    with pytest.raises(ValueError, match=r"^n must be an integer >= 2"):
+    with pytest.raises(ValueError, match=r"^n_links must be an integer >= 2"):
         wave_configuration(1, 0.1)
     with pytest.raises(ValueError, match=r"^amplitude must be finite"):
         wave_configuration(4, np.nan)
@@ -78,7 +78,8 @@ def test_robot_gallery_draws_one_panel_per_configuration():
 
 
 def test_kinematics_grid_has_rows_of_amplitudes_and_columns_of_phase_steps():
-    fig = kinematics_grid(n=5, l=0.1, amplitudes_deg=(5, 20), phase_steps_deg=(0, 90, 180))
+    fig = kinematics_grid(n_links=5, half_length=0.1, amplitudes_deg=(5, 20),
+                          phase_steps_deg=(0, 90, 180))
     assert len(fig.axes) == 6
     assert fig.axes[4].get_title() == "amplitude 20°, phase step 90°"
 
@@ -136,7 +137,7 @@ def test_scheme_diagram_names_the_modules_and_signals_of_fig_3():
 
 
 def test_kinematics_explorer_sliders_and_figure():
-    box = kinematics_explorer(n_links=7, l=0.3)
+    box = kinematics_explorer(n_links=7, half_length=0.3)
     assert isinstance(box, widgets.VBox)
     controls, out = box.children
     sliders = [w for column in controls.children for w in column.children]
@@ -165,7 +166,7 @@ def test_explorer_figures_carry_their_alt_text(monkeypatch):
             metadata={"image/png": {"width": 700}})])
 
     monkeypatch.setattr(IPython.utils.capture, "capture_output", shown)
-    kw = dict(n_links=7, l=0.3, amplitude_deg=10.0, phase_deg=0.0, phase_step_deg=60.0,
+    kw = dict(n_links=7, half_length=0.3, amplitude_deg=10.0, phase_deg=0.0, phase_step_deg=60.0,
               heading_deg=0.0)
     out = widgets.Output()
     render_into(out, draw_wave_robot, **kw)
@@ -182,8 +183,8 @@ def test_explorer_figures_carry_their_alt_text(monkeypatch):
     (dict(n_links=1), ValueError, r"^n_links must be an integer >= 2"),
     (dict(n_links=21), ValueError, r"^n_links must be at most 20"),
     (dict(n_links=3.0), TypeError, r"^n_links must be an integer"),
-    (dict(l=0.0), ValueError, r"^l must be > 0"),
-    (dict(l=0.9), ValueError, r"^l must be between 0.05 and 0.5"),
+    (dict(half_length=0.0), ValueError, r"^half_length must be > 0"),
+    (dict(half_length=0.9), ValueError, r"^half_length must be between 0.05 and 0.5"),
 ])
 def test_kinematics_explorer_rejects_bad_input_by_name(kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -76,7 +76,7 @@ def test_the_half_length_is_labelled_twice_and_the_fontsize_is_honoured():
 
 def test_link_sketch_geometry_ends_at_the_half_length():
     theta_i, l = np.deg2rad(40.0), 0.7
-    ax = link_sketch(theta_i=theta_i, theta_next=np.deg2rad(10.0), l=l)
+    ax = link_sketch(theta_i=theta_i, theta_next=np.deg2rad(10.0), half_length=l)
     centres = [line for line in ax.lines if line.get_marker() == "o"
                and len(line.get_xdata()) == 2][0]
     (x_c, x_next), (y_c, y_next) = centres.get_xdata(), centres.get_ydata()
@@ -89,7 +89,7 @@ def test_link_sketch_geometry_ends_at_the_half_length():
 
 def test_chain_sketch_centres_are_the_forward_kinematics():
     theta = np.deg2rad([-30.0, 0.0, 25.0, 40.0, 10.0])
-    ax = chain_sketch(theta=theta, l=0.5)
+    ax = chain_sketch(theta=theta, half_length=0.5)
     X, Y = link_positions(np.r_[0.0, 0.0, theta], 0.5)
     dots = [line for line in ax.lines if line.get_marker() == "o"
             and len(line.get_xdata()) == theta.size][0]
@@ -102,7 +102,7 @@ def test_chain_sketch_centres_are_the_forward_kinematics():
 
 @pytest.mark.parametrize("call, error, match", [
     (lambda: link_sketch(fontsize=8), ValueError, r"^fontsize must be at least 9 pt"),
-    (lambda: link_sketch(l=0.0), ValueError, r"^l must be > 0"),
+    (lambda: link_sketch(half_length=0.0), ValueError, r"^half_length must be > 0"),
     (lambda: chain_sketch(theta=[0.3]), ValueError, r"^theta must hold at least two"),
     (lambda: chain_sketch(fontsize=7.5), ValueError, r"^fontsize must be at least 9 pt"),
 ])

@@ -166,8 +166,8 @@ def test_the_script_parses(tmp_path):
 # the three explorers: what each case shows is the package's result for its parameters
 # --------------------------------------------------------------------------------------------
 
-KIN_GRID = dict(n_links=(3, 6), l=(0.1, 0.2), amplitude_deg=(0.0, 30.0), phase_deg=(90.0,),
-                phase_step_deg=(60.0, 120.0), heading_deg=(0.0, 45.0))
+KIN_GRID = dict(n_links=(3, 6), half_length=(0.1, 0.2), amplitude_deg=(0.0, 30.0),
+                phase_deg=(90.0,), phase_step_deg=(60.0, 120.0), heading_deg=(0.0, 45.0))
 KIN_WINDOW = (-1.5, 1.5, -1.0, 1.0)
 
 
@@ -215,7 +215,7 @@ def test_kinematics_explorer_default_grid_is_small_and_starts_at_the_explorers_d
     assert len(markup.encode()) < 1_000_000
     data = payload(markup)
     assert len(data["notes"]) == 3 * 3 * 5 * 4 * 4 * 2
-    for name, value in (("n_links", "6"), ("l", "0.2 m"), ("amplitude_deg", "20°"),
+    for name, value in (("n_links", "6"), ("half_length", "0.2 m"), ("amplitude_deg", "20°"),
                         ("phase_deg", "90°"), ("phase_step_deg", "60°"), ("heading_deg", "0°")):
         assert re.search(rf"id='[^']*-{name}'[^>]*aria-valuetext='{value}'", markup), name
     # every robot of the grid fits the one window

@@ -24,6 +24,7 @@ from .._validation import (
     check_int,
     check_length,
     check_sequence,
+    renamed,
 )
 from ..kinematics import (
     head_position,
@@ -31,7 +32,6 @@ from ..kinematics import (
     link_positions,
     relative_angles,
 )
-from ..mpc import MPCSettings
 from ..paper import PAPER
 from .draw.robot import draw_robot, robot_axes, wave_configuration
 from .toolkit.arguments import checked
@@ -42,16 +42,18 @@ from .toolkit.svg import robot_svg
 __all__ = ["robot_gallery", "kinematics_grid", "kinematics_static_explorer", "kinematics_explorer"]
 
 
+@renamed(l="half_length")
 @checked()
-def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), legend=True):
+def robot_gallery(configurations, half_length, *, ncols: int = 2, panel_size=(3.5, 2.4),
+                  legend=True):
     """One panel per configuration, on shared axes, CoM (cross) and head (star) marked.
 
     Parameters
     ----------
     configurations : dict
         ``{title: q}``, each ``q`` of shape (N+2,).
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
     ncols : int
         Panels per row.
     panel_size : (float, float)
@@ -61,6 +63,7 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), l
     -------
     fig : matplotlib Figure
     """
+    l = half_length
     items = list(configurations.items())
     if not items:
         raise ValueError("configurations must hold at least one {title: q} entry")
@@ -92,8 +95,9 @@ def robot_gallery(configurations, l, *, ncols: int = 2, panel_size=(3.5, 2.4), l
     return fig
 
 
+@renamed(n="n_links", l="half_length")
 @checked(amplitudes_deg="reals", phase_steps_deg="reals", phase_deg="real", heading_deg="real")
-def kinematics_grid(n: int = PAPER.n_links, l: float = PAPER.half_length,
+def kinematics_grid(n_links: int = PAPER.n_links, half_length: float = PAPER.half_length,
                     amplitudes_deg=(10.0, 25.0),
                     phase_steps_deg=(0.0, 60.0, 120.0), phase_deg: float = 90.0,
                     heading_deg: float = 0.0):
@@ -103,10 +107,22 @@ def kinematics_grid(n: int = PAPER.n_links, l: float = PAPER.half_length,
     :func:`~snaketutor.book.draw.robot.wave_configuration` (rows: amplitudes, columns: phase
     steps), each with the centre of mass (cross) and the head (star) marked.
 
+    Parameters
+    ----------
+    n_links : int
+        N, the number of links.
+    half_length : float
+        l [m], half the length of one link.
+    amplitudes_deg, phase_steps_deg : sequence of float
+        [deg] the rows' amplitudes and the columns' phase steps.
+    phase_deg, heading_deg : float
+        [deg] the wave's phase at the first joint and the mean link angle, for every panel.
+
     Returns
     -------
     fig : matplotlib Figure
     """
+    n, l = n_links, half_length
     configurations = {
         f"amplitude {amp:g}°, phase step {step:g}°": wave_configuration(
             n, np.deg2rad(amp), np.deg2rad(phase_deg), np.deg2rad(step), np.deg2rad(heading_deg))
@@ -121,10 +137,6 @@ def kinematics_grid(n: int = PAPER.n_links, l: float = PAPER.half_length,
     return fig
 
 
-#: [deg] phi_max of (11c), Section 4: the kinematics explorer flags joint angles beyond it
-_JOINT_LIMIT_DEG = math.degrees(MPCSettings().joint_limit)
-
-
 # --------------------------------------------------------------------------------------------
 # the three explorers of the book
 # --------------------------------------------------------------------------------------------
@@ -134,9 +146,10 @@ def _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
                               math.radians(phase_step_deg), math.radians(heading_deg))
 
 
-@checked(n_links="own", l="positives", amplitude_deg="reals", phase_deg="reals",
+@renamed(l="half_length")
+@checked(n_links="own", half_length="positives", amplitude_deg="reals", phase_deg="reals",
          phase_step_deg="reals", heading_deg="reals")
-def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
+def kinematics_static_explorer(n_links=(3, 6, 10), half_length=(0.1, 0.2, 0.3),
                                amplitude_deg=(0.0, 10.0, 20.0, 30.0, 40.0),
                                phase_deg=(-90.0, 0.0, 90.0, 180.0),
                                phase_step_deg=(0.0, 60.0, 120.0, 180.0),
@@ -146,16 +159,16 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
 
     Every combination of the values given is drawn with
     :func:`~snaketutor.book.toolkit.svg.robot_svg` (one fixed window for all, so that sizes
-    compare): the robot of ``n_links`` links of half-length ``l`` whose joint angles follow the
-    wave ``φ_i = a sin(ψ + (i - 1) δ)`` (amplitude, phase, phase step;
+    compare): the robot of ``n_links`` links of half-length ``half_length`` whose joint
+    angles follow the wave ``φ_i = a sin(ψ + (i - 1) δ)`` (amplitude, phase, phase step;
     :func:`snaketutor.book.draw.robot.wave_configuration`) with the mean link angle ``heading``.
     The note gives the head's position and the largest joint angle, flagged beyond the 25° limit
     (11c). The default grid has 1440 cases (about 1 MB of HTML).
 
     Parameters
     ----------
-    n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg : sequence of float
-        The values of each slider ([m] for ``l``, [deg] for the angles); the explorer's
+    n_links, half_length, amplitude_deg, phase_deg, phase_step_deg, heading_deg : sequence
+        The values of each slider ([m] for ``half_length``, [deg] for the angles); the explorer's
         defaults (6 links, 0.2 m, 20°, 90°, 60°, 0°) are shown first where present.
     window : (x_min, x_max, y_min, y_max), optional
         [m] one window for every case; default centred on the centre of mass (the origin) and
@@ -178,8 +191,8 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
     controls = [
         control("n_links", "links N", check_sequence("n_links", n_links, check_chain), 6,
                 "", int),
-        control("l", "half-length l", [check_length("l", v) for v in l], 0.2,
-                " m"),
+        control("half_length", "half-length l",
+                [check_length("half_length", v) for v in half_length], 0.2, " m"),
         control("amplitude_deg", "amplitude a", amplitude_deg, 20.0),
         control("phase_deg", "phase ψ", phase_deg, 90.0),
         control("phase_step_deg", "phase step δ", phase_step_deg, 60.0),
@@ -195,13 +208,14 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
         Y = max(math.ceil((reach_y + 0.15) * 10) / 10, 0.35 * X)
         window = (-X, X, -Y, Y)
 
-    def render(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
+    def render(n_links, half_length, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
+        l = half_length
         q = _wave_q(n_links, amplitude_deg, phase_deg, phase_step_deg, heading_deg)
         phi_max = float(np.degrees(np.abs(relative_angles(q[2:])).max()))
         hx, hy = (round(float(v[-1]), 2) + 0.0 for v in link_positions(q, l))
-        over = phi_max > _JOINT_LIMIT_DEG + 1e-9
-        limit = (f"beyond the {_JOINT_LIMIT_DEG:g}° joint limit (11c)" if over
-                 else f"within the {_JOINT_LIMIT_DEG:g}° joint limit (11c)")
+        over = phi_max > JOINT_LIMIT_DEG + 1e-9
+        limit = (f"beyond the {JOINT_LIMIT_DEG:g}° joint limit (11c)" if over
+                 else f"within the {JOINT_LIMIT_DEG:g}° joint limit (11c)")
         wave = f"φ_i = {amplitude_deg:g}° sin({phase_deg:g}° + (i − 1)·{phase_step_deg:g}°)"
         alt = (f"The robot of {n_links} links of {2 * l:.2g} m for {wave}, heading "
                f"{heading_deg:g}°: centre of mass at the origin, head at ({hx:.2f}, {hy:.2f}) m,"
@@ -213,8 +227,11 @@ def kinematics_static_explorer(n_links=(3, 6, 10), l=(0.1, 0.2, 0.3),
                            title="The robot of a joint-angle wave (4), precomputed")
 
 
-def draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
+@renamed(l="half_length")
+def draw_wave_robot(n_links, half_length, amplitude_deg, phase_deg, phase_step_deg,
+                    heading_deg):
     """The explorer's figure: the robot of a joint-angle wave, CoM and head marked."""
+    l = half_length
     q = wave_configuration(n_links, np.deg2rad(amplitude_deg), np.deg2rad(phase_deg),
                            np.deg2rad(phase_step_deg), np.deg2rad(heading_deg))
     phi_max = np.rad2deg(np.abs(relative_angles(q[2:])).max())  # [deg]
@@ -240,18 +257,21 @@ def draw_wave_robot(n_links, l, amplitude_deg, phase_deg, phase_step_deg, headin
     return q
 
 
-def _wave_robot_alt(n_links, l, amplitude_deg, phase_deg, phase_step_deg, heading_deg):
-    return (f"The robot of {n_links} links of half-length {l:.2f} m drawn in the plane, its "
-            f"joint angles a wave of amplitude {amplitude_deg:g}°, phase {phase_deg:g}° and "
-            f"phase step {phase_step_deg:g}°, heading {heading_deg:g}°; the links are red, "
-            "their centres blue, the centre of mass a black cross and the head a gold star.")
+def _wave_robot_alt(n_links, half_length, amplitude_deg, phase_deg, phase_step_deg,
+                    heading_deg):
+    return (f"The robot of {n_links} links of half-length {half_length:.2f} m drawn in the "
+            f"plane, its joint angles a wave of amplitude {amplitude_deg:g}°, phase "
+            f"{phase_deg:g}° and phase step {phase_step_deg:g}°, heading {heading_deg:g}°; "
+            "the links are red, their centres blue, the centre of mass a black cross and the "
+            "head a gold star.")
 
 
 draw_wave_robot.alt_text = _wave_robot_alt
 
 
+@renamed(l="half_length")
 @checked(n_links="own")
-def kinematics_explorer(n_links: int = PAPER.n_links, l: float = PAPER.half_length):
+def kinematics_explorer(n_links: int = PAPER.n_links, half_length: float = PAPER.half_length):
     """Number of links, link half-length and a joint-angle wave -> the drawn robot.
 
     The joint angles are ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` and the
@@ -265,8 +285,8 @@ def kinematics_explorer(n_links: int = PAPER.n_links, l: float = PAPER.half_leng
     ----------
     n_links : int
         Initial number of links (2 to 20).
-    l : float
-        Initial half-length of a link [m] (0.05 to 0.5).
+    half_length : float
+        Initial half-length l of a link [m] (0.05 to 0.5).
 
     Returns
     -------
@@ -276,15 +296,15 @@ def kinematics_explorer(n_links: int = PAPER.n_links, l: float = PAPER.half_leng
     n_links = check_chain("n_links", n_links)
     if n_links > 20:
         raise ValueError(f"n_links must be at most 20 in the explorer, got {n_links}")
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     if not 0.05 <= l <= 0.5:
-        raise ValueError(f"l must be between 0.05 and 0.5 m in the explorer, got {l}")
+        raise ValueError(f"half_length must be between 0.05 and 0.5 m in the explorer, got {l}")
     style = {"description_width": LABEL_WIDTH}
     common = dict(continuous_update=False, style=style, layout=fill())
     controls = {
         "n_links": widgets.IntSlider(value=n_links, min=2, max=20, description="links N",
                                      **common),
-        "l": widgets.FloatSlider(value=l, min=0.05, max=0.5, step=0.01,
+        "half_length": widgets.FloatSlider(value=l, min=0.05, max=0.5, step=0.01,
                                  description="half-length l [m]", **common),
         "amplitude_deg": widgets.FloatSlider(value=20.0, min=0.0, max=45.0, step=1.0,
                                              description="amplitude [°]", **common),

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_int
+from .._validation import check_int, renamed
 from ..guidance import guidance_vector
 from ..kinematics import head_position, link_ends, relative_angles
 from ..paths import Path
@@ -29,8 +29,9 @@ from .toolkit.arguments import checked
 __all__ = ["draw_prediction", "draw_plan_signals"]
 
 
+@renamed(l="half_length")
 @checked()
-def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int = 5,
+def draw_prediction(ax, path: Path, q_plan, half_length, *, k: float, h: float, every: int = 5,
                     window=None, arrow_scale: float = 0.15):
     """An MPC plan drawn on the path: predicted robots, the head's trajectory, the field (9).
 
@@ -45,8 +46,8 @@ def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int
     path : snaketutor.paths.Path
     q_plan : array_like, shape (M+1, N+2)
         The predicted configurations (a recorded plan; nothing is solved here).
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
     k, h : float
         Gain and direction of the guidance field (9).
     every : int
@@ -54,6 +55,7 @@ def draw_prediction(ax, path: Path, q_plan, l, *, k: float, h: float, every: int
     window : (x_min, x_max, y_min, y_max), optional
         Axes limits [m]; by default the plan's extent plus a margin.
     """
+    l = half_length
     q_plan = np.asarray(q_plan, dtype=float)
     every = check_int("every", every, minimum=1)
     hx, hy = head_position(q_plan, l)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_finite_array, check_int, check_real
+from .._validation import as_finite_array, check_int, check_real, renamed
 from ..guidance import guidance_vector
 from ..kinematics import head_position, head_velocity, link_positions
 from ..model import current_vector
@@ -283,9 +283,10 @@ def draw_limit_multipliers(ax_value, ax_lam, t, value, limit, lam_upper, lam_low
     return active
 
 
+@renamed(l="half_length")
 @checked()
-def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float, h: float,
-                        step: int = 0, arrow_scale: float = 0.4, window=None,
+def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, half_length, *, k: float,
+                        h: float, step: int = 0, arrow_scale: float = 0.4, window=None,
                         fontsize: float = 10.0):
     """What the snake's MPC trades off, on one plan: the head pulled along the field (9), the
     body fitted to the path.
@@ -309,8 +310,8 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
         The plan's inputs.
     current : (float, float)
         The current estimate of the plan [m/s].
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
     k, h : float
         Gain and direction of the guidance field (9).
     step : int
@@ -328,6 +329,7 @@ def draw_shape_tradeoff(ax, path: Path, q_plan, u_plan, current, l, *, k: float,
         What was drawn, at ``step``: ``"head_velocity"`` and ``"guidance"`` (each shape
         (2,)) [m/s], ``"errors"`` (shape (N,)).
     """
+    l = half_length
     q_plan = np.asarray(q_plan, dtype=float)
     u_plan = np.asarray(u_plan, dtype=float)
     M = len(u_plan)

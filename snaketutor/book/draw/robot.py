@@ -25,7 +25,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..._validation import check_chain, check_real
+from ..._validation import check_chain, check_real, renamed
 from ...kinematics import (
     link_ends,
     link_positions,
@@ -60,8 +60,9 @@ def robot_axes(ax=None, *, title: str | None = None):
     return ax
 
 
+@renamed(l="half_length")
 @checked()
-def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1.0,
+def draw_robot(ax, q, half_length, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1.0,
                mark_com=True, mark_head=True, label=None, linewidth=3.0):
     """Draw the robot in configuration ``q`` as in the paper's Fig. 6.
 
@@ -73,8 +74,8 @@ def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1
     ax : matplotlib Axes
     q : array_like, shape (N+2,)
         Configuration ``(p_x, p_y, theta_1..theta_N)``.
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
 
     Returns
     -------
@@ -82,8 +83,8 @@ def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1
     """
     q = np.asarray(q, dtype=float)
     n_links_of(q)
-    (xt, yt), (xh, yh) = link_ends(q, l)
-    X, Y = link_positions(q, l)
+    (xt, yt), (xh, yh) = link_ends(q, half_length)
+    X, Y = link_positions(q, half_length)
     for i in range(X.shape[-1]):
         ax.plot([xt[i], xh[i]], [yt[i], yh[i]], "-", color=color, lw=linewidth, alpha=alpha,
                 solid_capstyle="round", label=label if i == 0 else None)
@@ -95,18 +96,20 @@ def draw_robot(ax, q, l, *, color=LINK_COLOR, centre_color=CENTRE_COLOR, alpha=1
     return ax
 
 
+@renamed(n="n_links")
 @checked()
-def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step: float = np.pi / 3,
-                       heading: float = 0.0, p=(0.0, 0.0)) -> np.ndarray:
+def wave_configuration(n_links: int, amplitude: float, phase: float = 0.0,
+                       phase_step: float = np.pi / 3, heading: float = 0.0,
+                       p=(0.0, 0.0)) -> np.ndarray:
     """A configuration whose joint angles follow a sine wave along the body (for figures).
 
-    ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` for the joints ``i = 1..n-1``;
+    ``phi_i = amplitude * sin(phase + (i - 1) * phase_step)`` for the joints ``i = 1..N-1``;
     the link angles ``theta`` satisfy ``D theta = phi`` and have the mean ``heading``.
 
     Parameters
     ----------
-    n : int
-        Number of links, ``n >= 2``.
+    n_links : int
+        N, the number of links, ``N >= 2``.
     amplitude, phase, phase_step, heading : float
         Joint-angle amplitude, the wave's phase at the first joint, the phase step from one
         joint to the next, and the mean link angle [rad].
@@ -115,8 +118,8 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
 
     Returns
     -------
-    q : ndarray, shape (n+2,)
-        ``(p_x, p_y, theta_1..theta_n)``.
+    q : ndarray, shape (N+2,)
+        ``(p_x, p_y, theta_1..theta_N)``.
 
     Examples
     --------
@@ -125,7 +128,7 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     >>> relative_angles(q[2:]).round(12).tolist(), bool(abs(q[2:].mean()) < 1e-15)
     ([0.2, -0.2], True)
     """
-    n = check_chain("n", n)
+    n = check_chain("n_links", n_links)
     amplitude = check_real("amplitude", amplitude)
     phase = check_real("phase", phase)
     phase_step = check_real("phase_step", phase_step)
@@ -138,8 +141,9 @@ def wave_configuration(n: int, amplitude: float, phase: float = 0.0, phase_step:
     return np.concatenate([[px, py], theta])
 
 
+@renamed(l="half_length")
 @checked()
-def draw_link_velocities(ax, q, qdot, l, *, scale: float = 1.0, color="tab:green",
+def draw_link_velocities(ax, q, qdot, half_length, *, scale: float = 1.0, color="tab:green",
                          head_only: bool = False, label=None):
     """Arrows of the link-centre velocities (5) at the link centres.
 
@@ -148,36 +152,38 @@ def draw_link_velocities(ax, q, qdot, l, *, scale: float = 1.0, color="tab:green
     ax : matplotlib Axes
     q, qdot : array_like, shape (N+2,)
         Configuration and configuration velocity.
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
     scale : float
         Arrow length [m] per [m/s] of speed.
     head_only : bool
         Draw only the head link's arrow.
     """
-    X, Y = link_positions(q, l)
-    Xd, Yd = link_velocities(q, qdot, l)
+    X, Y = link_positions(q, half_length)
+    Xd, Yd = link_velocities(q, qdot, half_length)
     sl = slice(-1, None) if head_only else slice(None)
     ax.quiver(X[sl], Y[sl], scale * Xd[sl], scale * Yd[sl], angles="xy", scale_units="xy",
               scale=1.0, color=color, width=0.006, label=label, zorder=4)
     return ax
 
 
+@renamed(l="half_length")
 @checked()
-def draw_offsets(ax, q, l, *, color="tab:purple", label="offsets from p"):
+def draw_offsets(ax, q, half_length, *, color="tab:purple", label="offsets from p"):
     """Arrows from the centre of mass ``p`` to every link centre: ``-l K^T cos/sin(theta)`` of (4).
     """
     q = np.asarray(q, dtype=float)
-    X, Y = link_positions(q, l)
+    X, Y = link_positions(q, half_length)
     ax.quiver(np.full_like(X, q[0]), np.full_like(Y, q[1]), X - q[0], Y - q[1], angles="xy",
               scale_units="xy", scale=1.0, color=color, width=0.005, label=label, zorder=4)
     return ax
 
 
+@renamed(l="half_length")
 @checked()
-def draw_link_ends(ax, q, l, *, color="k", size=3.0, label=None):
+def draw_link_ends(ax, q, half_length, *, color="k", size=3.0, label=None):
     """Mark both ends of every link (the joints and the two free ends) as small dots."""
-    (xt, yt), (xh, yh) = link_ends(np.asarray(q, dtype=float), l)
+    (xt, yt), (xh, yh) = link_ends(np.asarray(q, dtype=float), half_length)
     ax.plot(np.r_[xt, xh[-1]], np.r_[yt, yh[-1]], "o", color=color, ms=size, zorder=5,
             label=label)
     return ax

@@ -10,7 +10,7 @@
   the link centres.
 
 Both are sketches, not plots: no axes, no units, the half-length drawn as one unit unless
-``l`` is given. Every text is at least 9 pt at the figure's own size.
+``half_length`` is given. Every text is at least 9 pt at the figure's own size.
 
 References
 ----------
@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc
 
-from ..._validation import check_length, check_real
+from ..._validation import check_length, check_real, renamed
 from ...kinematics import link_ends, link_positions
 from ..toolkit.arguments import checked
 from .robot import CENTRE_COLOR, LINK_COLOR
@@ -66,9 +66,11 @@ def _angle_arc(ax, centre, radius, start, stop, label, fontsize, *, color="k",
         ax.text(*label_xy, label, ha="center", va="center", fontsize=fontsize, color=color)
 
 
+@renamed(l="half_length")
 @checked()
 def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
-                theta_next: float = np.deg2rad(15.0), l: float = 1.0, fontsize: float = 11.0):
+                theta_next: float = np.deg2rad(15.0), half_length: float = 1.0,
+                fontsize: float = 11.0):
     """Sketch link ``i``, its joint to link ``i+1`` and every symbol of Section 2.1 on them.
 
     Link ``i`` (red) has its centre ``(X_i, Y_i)`` (blue dot) and the angle ``theta_i`` to the
@@ -86,8 +88,8 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     theta_i, theta_next : float
         The angles of link ``i`` and link ``i+1`` to the x-axis [rad]. The arc of ``phi_i``
         reads best for ``theta_i - theta_next`` between about 20° and 60°.
-    l : float
-        Half the length of a link, in the sketch's units (> 0).
+    half_length : float
+        l, half the length of a link, in the sketch's units (> 0).
     fontsize : float
         Size of every label [pt], at least 9.
 
@@ -98,7 +100,7 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     Raises
     ------
     ValueError
-        If ``l <= 0`` or ``fontsize < 9``.
+        If ``half_length <= 0`` or ``fontsize < 9``.
 
     References
     ----------
@@ -113,7 +115,7 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     """
     theta_i = check_real("theta_i", theta_i)
     theta_next = check_real("theta_next", theta_next)
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     fs = _fontsize(fontsize)
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
@@ -189,8 +191,9 @@ def link_sketch(ax=None, *, theta_i: float = np.deg2rad(50.0),
     return ax
 
 
+@renamed(l="half_length")
 @checked()
-def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0):
+def chain_sketch(ax=None, *, theta=None, half_length: float = 1.0, fontsize: float = 11.0):
     """Sketch what the forward kinematics (4) is given and what it returns, for a short robot.
 
     Given the centre of mass ``p`` (black cross) and the link angles ``theta_1..theta_N``,
@@ -206,8 +209,8 @@ def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0)
     theta : array_like, shape (N,), optional
         The link angles [rad], tail first, ``N >= 2``; by default a four-link robot bent
         into a V, at -55°, -20°, 20° and 55°.
-    l : float
-        Half the length of a link, in the sketch's units (> 0).
+    half_length : float
+        l, half the length of a link, in the sketch's units (> 0).
     fontsize : float
         Size of every label [pt], at least 9.
 
@@ -218,7 +221,7 @@ def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0)
     Raises
     ------
     ValueError
-        If ``theta`` has fewer than two angles, ``l <= 0`` or ``fontsize < 9``.
+        If ``theta`` has fewer than two angles, ``half_length <= 0`` or ``fontsize < 9``.
 
     References
     ----------
@@ -235,7 +238,7 @@ def chain_sketch(ax=None, *, theta=None, l: float = 1.0, fontsize: float = 11.0)
     theta = np.asarray(theta, dtype=float).ravel()
     if theta.size < 2 or not np.all(np.isfinite(theta)):
         raise ValueError(f"theta must hold at least two finite angles, got {theta.size}")
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     fs = _fontsize(fontsize)
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._validation import check_chain, check_int, check_length
+from ..._validation import check_chain, check_int, check_length, renamed
 from ...kinematics import addition_matrix, difference_matrix, k_matrix, link_positions
 from ...paper import PAPER
 from .checking import (
@@ -50,13 +50,14 @@ def _k_mistakes(n: int) -> dict[str, np.ndarray]:
 
 def _diagnose_k(answer, n: int, *, given: bool = False) -> None:
     """Raise an ExerciseError saying what is wrong with the K ``answer`` for N = ``n``;
-    ``given``: N is the check's argument ``n`` (a matrix answer), which a shape error names."""
+    ``given``: N is the check's argument ``n_links`` (a matrix answer), which a shape error
+    names."""
     K = k_matrix(n)
     where = f" for N = {n}"
     Ks = as_float_array(answer, f"your K{where}")
     if Ks.shape != (n, n):
         if given:
-            where = f" for N = {n} (check_k_matrix's n)"
+            where = f" for N = {n} (check_k_matrix's n_links)"
         hint = ""
         if Ks.shape == (n - 1, n):
             hint = " ((N-1) x N is the shape of A and D; K = A^T (D D^T)^{-1} D is N x N)"
@@ -85,16 +86,17 @@ def _diagnose_k(answer, n: int, *, given: bool = False) -> None:
     )
 
 
-def check_k_matrix(K_or_function, n: int = PAPER.n_links) -> CheckPassed:
-    """Check a matrix ``K = A^T (D D^T)^{-1} D``, or a function ``n -> K``.
+@renamed(n="n_links")
+def check_k_matrix(K_or_function, n_links: int = PAPER.n_links) -> CheckPassed:
+    """Check a matrix ``K = A^T (D D^T)^{-1} D``, or a function ``N -> K``.
 
     Parameters
     ----------
-    K_or_function : array_like, shape (n, n), or callable
-        Your ``K`` for ``N = n`` links, or your function ``K(N)``, which is then checked for
-        ``N = n`` and for ``N = 2, 3, 5`` (a function must work for every ``N``).
-    n : int, default 6
-        The number of links the matrix is for (``n >= 2``).
+    K_or_function : array_like, shape (N, N), or callable
+        Your ``K`` for ``N = n_links`` links, or your function ``K(N)``, which is then checked
+        for ``N = n_links`` and for ``N = 2, 3, 5`` (a function must work for every ``N``).
+    n_links : int, default 6
+        N, the number of links the matrix is for (``N >= 2``).
 
     Returns
     -------
@@ -108,7 +110,7 @@ def check_k_matrix(K_or_function, n: int = PAPER.n_links) -> CheckPassed:
         sign in row 2", "you computed K^T", "row 3 differs from K = A^T (DD^T)^{-1} D at
         column 2: expected ..., got ...".
     TypeError, ValueError
-        If ``n`` is not an integer ``>= 2``.
+        If ``n_links`` is not an integer ``>= 2``.
 
     References
     ----------
@@ -129,7 +131,7 @@ def check_k_matrix(K_or_function, n: int = PAPER.n_links) -> CheckPassed:
     snaketutor.book.exercises.ExerciseError: your K has the wrong sign in row 2 for N = 6: the other
     rows are right
     """
-    n = check_chain("n", n, dims=2)
+    n = check_chain("n_links", n_links, dims=2)
     if callable(K_or_function):
         sizes = [n] + [m for m in (2, 3, 5) if m != n]
         for m in sizes:
@@ -170,8 +172,9 @@ def _fk_variants(q: np.ndarray, l: float) -> dict[str, tuple[np.ndarray, np.ndar
     }
 
 
-def check_link_positions(fn, n: int = PAPER.n_links, l: float = PAPER.half_length, *,
-                         samples: int = 5,
+@renamed(n="n_links", l="half_length")
+def check_link_positions(fn, n_links: int = PAPER.n_links,
+                         half_length: float = PAPER.half_length, *, samples: int = 5,
                          seed: int = 0) -> CheckPassed:
     """Check your forward kinematics ``fn(q, l) -> (X, Y)`` against (4) in the paper.
 
@@ -183,10 +186,11 @@ def check_link_positions(fn, n: int = PAPER.n_links, l: float = PAPER.half_lengt
     fn : callable
         Your function ``fn(q, l)``: ``q`` a numpy array of length ``N + 2``, ``l`` half the
         length of a link [m]; it returns the pair ``(X, Y)`` of arrays of length ``N``.
-    n : int, default 6
-        Number of links; ``fn`` is also checked with 3 links (it must work for every ``N``).
-    l : float, default 0.2
-        Half the length of a link [m], ``> 0``.
+    n_links : int, default 6
+        N, the number of links; ``fn`` is also checked with 3 links (it must work for every
+        ``N``).
+    half_length : float, default 0.2
+        The ``l`` your function is called with: half the length of a link [m], ``> 0``.
     samples : int, default 5
         Random configurations per number of links.
     seed : int, default 0
@@ -225,8 +229,8 @@ def check_link_positions(fn, n: int = PAPER.n_links, l: float = PAPER.half_lengt
     snaketutor.book.exercises.ExerciseError: you left out + 1 p: (4) adds the centre of mass ...
     """
     check_answer("fn", fn, "fn(q, l)")
-    n = check_chain("n", n)
-    l = check_length("l", l)
+    n = check_chain("n_links", n_links)
+    l = check_length("half_length", half_length)
     samples = check_int("samples", samples, minimum=1, maximum=MAX_SAMPLES)
     rng = np.random.default_rng(check_int("seed", seed, minimum=0))
     sizes = [n] + ([3] if n != 3 else [2])

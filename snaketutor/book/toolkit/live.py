@@ -14,6 +14,7 @@ import math
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 
+from ... import paper
 from ...mpc import MPCSettings
 from .arguments import checked
 
@@ -23,8 +24,9 @@ __all__ = ["JOINT_LIMIT_DEG", "render_into", "live_output"]
 PAPER = MPCSettings()   # the paper's values (13) and Section 4, defined in MPCSettings
 
 
-JOINT_LIMIT_DEG = math.degrees(PAPER.joint_limit)
-"""[deg] joint-angle limit of the paper's simulation study ((11c), Section 4)."""
+JOINT_LIMIT_DEG = math.degrees(paper.PAPER.joint_limit)
+"""[deg] joint-angle limit of the paper's simulation study ((11c), Section 4), read from
+:data:`snaketutor.paper.PAPER`."""
 
 
 def _check_keywords(name: str, func, keywords) -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from ..._validation import renamed
 from ...kinematics import link_ends
 from ...paths import Path, check_path
 from ...paths import y as _y
@@ -27,8 +28,11 @@ def result_path(result, path=None) -> Path:
     return Path.from_expression(result.info["path"])
 
 
-def result_window(result, indices, l, pad=0.5):
-    (xt, yt), (xh, yh) = link_ends(result.q[indices], l)
+@renamed(l="half_length")
+def result_window(result, indices, half_length, pad=0.5):
+    """The window ``(x_min, x_max, y_min, y_max)`` [m] around the robots of ``result`` at the
+    samples ``indices`` (links of half-length ``half_length`` [m]), ``pad`` [m] beyond them."""
+    (xt, yt), (xh, yh) = link_ends(result.q[indices], half_length)
     xs, ys = np.r_[xt.ravel(), xh.ravel()], np.r_[yt.ravel(), yh.ravel()]
     return (xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad)
 

@@ -22,6 +22,7 @@ import numpy as np
 from ..._validation import (
     check_int,
     check_length,
+    renamed,
 )
 from ...kinematics import link_ends, link_positions
 from ...paths import Path
@@ -193,17 +194,19 @@ def star(x: float, y: float, outer: float, inner: float) -> np.ndarray:
     return np.c_[x + r * np.cos(a), y + r * np.sin(a)]
 
 
-def robot_layer(q, l, panel: Panel, *, com: bool = True) -> str:
+@renamed(l="half_length")
+def robot_layer(q, half_length, panel: Panel, *, com: bool = True) -> str:
     """The robot: links, link centres (in data coordinates, inside the panel's transform),
     the centre of mass (a cross) and the head link's centre (a star, in pixels).
 
     The markup is kept short for the static explorers: the styles are those of
     :func:`robot_defs` (classes), the link centres are zero-length segments ``M x y h0``
     drawn with round caps, and the head's star is a ``<use>`` of its symbol ``#head``.
+    ``half_length`` is l [m], half the length of one link.
     """
     q = np.asarray(q, dtype=float)
-    (xt, yt), (xh, yh) = link_ends(q, l)
-    X, Y = link_positions(q, l)
+    (xt, yt), (xh, yh) = link_ends(q, half_length)
+    X, Y = link_positions(q, half_length)
     pts = " ".join(f"{fmt(a, 3)},{fmt(b, 3)}" for a, b in zip(np.r_[xt, xh[-1]], np.r_[yt, yh[-1]],
                                                           strict=True))
     dots = "".join(f"M{fmt(a, 3)} {fmt(b, 3)}h0" for a, b in zip(X, Y, strict=True))
@@ -254,8 +257,9 @@ MARK_LINK = (f"<line x1='-7' y1='0' x2='7' y2='0' stroke='{RED}' stroke-width='5
               f"stroke-linecap='round'/><circle r='3' fill='{BLUE}'/>")
 
 
+@renamed(l="half_length")
 @checked()
-def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
+def robot_svg(q, half_length, *, window, width_px: int = 640, legend: bool = True) -> str:
     """The robot in configuration ``q`` as a small SVG: links red, link centres blue, the centre
     of mass a cross and the head link's centre a star (as
     :func:`~snaketutor.book.draw.robot.draw_robot`).
@@ -269,8 +273,8 @@ def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     Parameters
     ----------
     q : array_like, shape (N+2,)
-    l : float
-        Half the length of one link [m].
+    half_length : float
+        l [m], half the length of one link.
     window : (x_min, x_max, y_min, y_max)
         [m] the plotted region.
     width_px : int
@@ -283,7 +287,7 @@ def robot_svg(q, l, *, window, width_px: int = 640, legend: bool = True) -> str:
     str
         SVG markup (attributes in single quotes).
     """
-    l = check_length("l", l)
+    l = check_length("half_length", half_length)
     width_px = check_int("width_px", width_px, minimum=200)
     panel, height = plane_panel(window, width_px, left=52, right=10,
                                  bottom_extra=24 if legend else 0)
