@@ -244,6 +244,38 @@ def test_batched_integral_curves_are_those_of_integral_curve():
         np.testing.assert_allclose(curves[k, h, start][1], xi, rtol=0, atol=1e-12)
 
 
+def test_a_batched_case_that_diverges_is_retried_alone_at_shorter_steps():
+    """A case whose curve leaves the finite numbers in the batch (the circle's field is stiff
+    far from it: k = 6 from (0, 10) at 0.2 s steps) is integrated again, alone, at shorter
+    steps, as a case that merely grows is; the batch's other cases are unaffected. A case
+    that diverges at every step tried is refused, saying so."""
+    from snaketutor.guidance import DivergedError
+
+    circle = Circle(2.0)
+    stiff, calm = (6.0, -1, (0.0, 10.0)), (0.5, -1, (-1.0, -1.0))
+    with pytest.raises(DivergedError):                  # the batch's step is too long for it
+        integral_curve(circle, stiff[2], stiff[0], stiff[1], 3.0, 0.2)
+    curves = guidance_curves(circle, [stiff, calm], 3.0, 0.2)
+    t, xi = curves[stiff]
+    assert np.all(np.isfinite(xi)) and len(t) > 16       # a shorter step than the batch's
+    np.testing.assert_allclose(xi, integral_curve(circle, stiff[2], stiff[0], stiff[1], 3.0,
+                                                  t[1] - t[0])[1], rtol=0, atol=1e-12)
+    e0, e1 = (abs(circle.phi(*xi[j])) for j in (0, -1))
+    assert e0 == 96.0 and e1 < 1e-6
+    t, xi = curves[calm]
+    np.testing.assert_array_equal(t, np.linspace(0.0, 3.0, 16))
+    np.testing.assert_allclose(xi, integral_curve(circle, calm[2], calm[0], calm[1], 3.0,
+                                                  0.2)[1], rtol=0, atol=1e-12)
+    # and so does the explorer that integrates them
+    markup = guidance_static_explorer({"circle R = 2": circle}, k=(6.0,), h=(-1,),
+                                      starts=[(0.0, 10.0)], duration=3.0, dt=0.2, uid="stiff")
+    assert "|Φ| falls from 96 to" in payload(markup)["notes"][0]
+    with pytest.raises(DivergedError, match=r"^the integral curve of \(9\) for k = 20, "
+                                            r"h = -1 from \(0, 10\) m diverged at every "
+                                            r"step from 0.05 s down to 0.000781 s"):
+        guidance_curves(circle, [(20.0, -1, (0.0, 10.0)), calm], 3.0, 0.1)
+
+
 def test_guidance_explorer_draws_the_integral_curve_of_each_case(guidance_markup):
     assert_self_contained(guidance_markup)
     images = case_images(guidance_markup)

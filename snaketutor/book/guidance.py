@@ -30,7 +30,13 @@ from .._validation import (
     check_limit,
     check_real,
 )
-from ..guidance import check_direction, check_gain, guidance_vector, integral_curve
+from ..guidance import (
+    DivergedError,
+    check_direction,
+    check_gain,
+    guidance_vector,
+    integral_curve,
+)
 from ..paper import PAPER
 from ..paths import Circle, Line, Path, Sinusoid, check_path
 from .draw.fields import PATH_WINDOW, draw_guidance_field, guidance_window, path_axes, plane_grid
@@ -451,20 +457,29 @@ class StepBudget:
 
 def _stable_curve(path, start, k, h, duration, dt, budget):
     """The integral curve of (9) from ``start``, its step cut (down to dt / 64) until RK4 is
-    stable: far from a circle the field is stiff (``k ||grad Phi||^2 dt`` must stay small)."""
+    stable: far from a circle the field is stiff (``k ||grad Phi||^2 dt`` must stay small).
+    The last finite curve is returned when none ends closer to the path than it starts; a
+    DivergedError says so when none stayed finite."""
+    curve, first = None, dt
     for _ in range(7):
         budget.take(math.ceil(duration / dt - 1e-9),
                     "duration / dt steps of all the curves, with the shorter steps of those "
                     "RK4 was not stable for")
         try:
-            t, xi = integral_curve(path, start, k, h, duration, dt)
+            curve = integral_curve(path, start, k, h, duration, dt)
         except FloatingPointError:
             dt /= 2
             continue
-        if _decreasing(path, xi):
+        if _decreasing(path, curve[1]):
             break
         dt /= 2
-    return t, xi
+    if curve is None:
+        raise DivergedError(
+            f"the integral curve of (9) for k = {k:g}, h = {h:+g} from ({start[0]:g}, "
+            f"{start[1]:g}) m diverged at every step from {first:.3g} s down to "
+            f"{2 * dt:.3g} s (RK4 is stable for about k |grad Phi|^2 dt < 2.8): choose a "
+            "smaller dt or gain k, or a start nearer the path")
+    return curve
 
 
 def _decreasing(path, xi) -> bool:
@@ -481,13 +496,20 @@ def guidance_curves(path, cases, duration, dt, budget: StepBudget | None = None)
 
     The same RK4 steps as :func:`snaketutor.guidance.integral_curve` (``ceil(duration / dt)``
     equal steps, the field evaluated as in :func:`snaketutor.guidance.guidance_vector`),
-    taken for all cases together; a case whose curve is not stable at this step is computed
-    again, alone, with shorter steps (:func:`_stable_curve`). Every step, of every case and
-    retry, counts against ``budget`` (a fresh :class:`StepBudget` when None).
+    taken for all cases together; a case whose curve is not stable at this step (it ends
+    farther from the path than it starts, or leaves the finite numbers, after which the batch
+    steps it no further) is computed again, alone, with shorter steps (:func:`_stable_curve`).
+    Every step, of every case and retry, counts against ``budget`` (a fresh
+    :class:`StepBudget` when None).
 
     Returns
     -------
     dict ``(k, h, start) -> (t, xi)``
+
+    Raises
+    ------
+    snaketutor.guidance.DivergedError
+        For a case that diverged at every step tried, down to dt / 128.
     """
     from ..model import rk4_step
 
@@ -499,7 +521,7 @@ def guidance_curves(path, cases, duration, dt, budget: StepBudget | None = None)
     budget = StepBudget() if budget is None else budget
     budget.take(n, "duration / dt steps of all the paths' curves")
 
-    def field(xi, _u):
+    def field(xi, _u, K, H):
         ok = np.all(np.isfinite(xi), axis=1) & (np.abs(xi).max(axis=1) < 1e6)
         out = np.full_like(xi, np.nan)
         if ok.any():
@@ -509,11 +531,17 @@ def guidance_curves(path, cases, duration, dt, budget: StepBudget | None = None)
             out[ok, 1] = h * gx - k * phi * gy
         return out
 
-    xi = np.empty((n + 1, len(cases), 2))
+    xi = np.full((n + 1, len(cases), 2), np.nan)
     xi[0] = xi0
+    alive = np.ones(len(cases), dtype=bool)
     with np.errstate(all="ignore"):
         for i in range(n):
-            xi[i + 1] = rk4_step(field, xi[i], None, step)
+            # a case whose curve has left the finite numbers goes no further in the batch
+            # (rk4_step takes finite states only): it is computed again, alone, below
+            alive &= np.all(np.isfinite(xi[i]), axis=1)
+            if not alive.any():
+                break
+            xi[i + 1, alive] = rk4_step(field, xi[i, alive], None, step, K[alive], H[alive])
     t = np.linspace(0.0, duration, n + 1)
     curves = {}
     for j, case in enumerate(cases):
