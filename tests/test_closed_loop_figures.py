@@ -166,7 +166,7 @@ def test_explorer_runs_and_reports_bad_input(run):
     c = box.controls
     assert all(w.continuous_update is False for w in c.values() if hasattr(w, "continuous_update"))
     c["horizon"].value, c["duration"].value = 0.3, 2.0
-    c["path"].value = "circle R = 2 m"
+    c["path"].value = [k for k, v in CLOSED_LOOP_PATHS.items() if v == "circle"][0]
     result = box.run()
     assert isinstance(result, SimulationResult) and box.result is result
     assert result.info["settings"]["horizon"] == pytest.approx(0.3)

@@ -530,6 +530,97 @@ def test_path_from_spec_refusals_say_what_is_accepted(spec, error, message):
         paths.path_from_spec(spec)
 
 
+def test_the_named_paths_come_from_one_registry():
+    """PATHS holds each named path once: the command line's help (PATH_SPECS), the parser
+    (path_from_spec) and the book's menus are read from it."""
+    assert tuple(paths.PATHS) == ("sinusoid", "line", "circle")
+    assert paths.PATH_SPECS == {name: e.spec_help for name, e in paths.PATHS.items()}
+    assert paths.PATH_SPECS["circle"] == ("the circle of radius 2 m about the origin "
+                                          "(circle:R or circle:R,cx,cy)")
+    assert paths.PATHS["line"].arities == (0, 1, 2)
+    # a menu: label -> specification; a bare name has its entry's label, numbers the path's name
+    menu = paths.PATHS.menu("sinusoid", "line:0.5,0.5", "circle", "circle:3", typed=True)
+    assert menu == {"sinusoid y = sin x (the paper's)": "sinusoid",
+                    "line y = 0.5 x + 0.5": "line:0.5,0.5", "circle R = 2": "circle",
+                    "circle R = 3": "circle:3", "typed expression Φ(x, y) =": None}
+    assert list(paths.PATHS.menu()) == ["sinusoid y = sin x (the paper's)", "line y = 0.5 x",
+                                        "circle R = 2"]
+    assert [repr(paths.path_from_spec(s)) for s in menu.values() if s] == [
+        "Sinusoid(amplitude=1.0, frequency=1.0)", "Line(slope=0.5, intercept=0.5)",
+        "Circle(radius=2.0, center=(0.0, 0.0))", "Circle(radius=3.0, center=(0.0, 0.0))"]
+    # a recorded potential is read back as the registered path it is, else None
+    typed = Path.from_expression("x**2 + y**2 - 4")
+    assert repr(paths.PATHS.match(typed)) == "Circle(radius=2.0, center=(0.0, 0.0))"
+    assert paths.PATHS.match(Path.from_expression("y - 2*x")) is None
+    assert repr(paths.PATHS.match(Path.from_expression(str(Line(0.5).expr)))) == \
+        "Line(slope=0.5, intercept=0.0)"
+
+
+def test_the_book_menus_are_the_registry_s():
+    from snaketutor.book.closed_loop import CLOSED_LOOP_PATHS
+    from snaketutor.book.guidance import GUIDANCE_PATHS
+
+    assert GUIDANCE_PATHS == paths.PATHS.menu("sinusoid", "line:0.5,0.5", "circle", typed=True)
+    assert CLOSED_LOOP_PATHS == paths.PATHS.menu(typed=True)
+    assert [k for k, v in GUIDANCE_PATHS.items() if v is None] == ["typed expression Φ(x, y) ="]
+
+
+def test_a_new_named_path_is_one_register_line():
+    registry = paths.PathRegistry()
+    entry = registry.register("ellipse", lambda a=2.0, b=1.0: Path.from_expression(
+        f"x**2/{a:g}**2 + y**2/{b:g}**2 - 1"), "ellipse 2 x 1", "the ellipse (ellipse:a,b)",
+        arities=(0, 2))
+    assert registry["ellipse"] is entry and len(registry) == 1
+    assert registry.parse("ellipse:3,1").expr == x**2 / 9 + y**2 - 1
+    assert registry.parse("y - x").expr == y - x                 # anything else: a potential
+    assert registry.spec_help() == {"ellipse": "the ellipse (ellipse:a,b)"}
+    with pytest.raises(ValueError, match=r"^path 'ellipse:1': ellipse takes 0 or 2 numbers "
+                                         r"after ':' \(the ellipse \(ellipse:a,b\)\)$"):
+        registry.parse("ellipse:1")
+    with pytest.raises(TypeError, match=r"^path must be a string \(ellipse or an expression"):
+        registry.parse(2.0)
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda r: r.register("line", Sinusoid, "l", "h", arities=(0,)), ValueError,
+     r"^name 'line' is registered already"),
+    (lambda r: r.register("Two words", Sinusoid, "l", "h", arities=(0,)), ValueError,
+     r"^name must be a lower-case word \(letters, digits, '_'\), got 'Two words'$"),
+    (lambda r: r.register("a:b", Sinusoid, "l", "h", arities=(0,)), ValueError,
+     r"^name must be a lower-case word"),
+    (lambda r: r.register(3, Sinusoid, "l", "h", arities=(0,)), ValueError,
+     r"^name must be a lower-case word .* got 3$"),
+    (lambda r: r.register("p", "Sinusoid", "l", "h", arities=(0,)), TypeError,
+     r"^factory must be callable as factory\(\*numbers\) -> Path, got str$"),
+    (lambda r: r.register("p", Sinusoid, "", "h", arities=(0,)), ValueError,
+     r"^label must not be empty$"),
+    (lambda r: r.register("p", Sinusoid, "l", None, arities=(0,)), TypeError,
+     r"^spec_help must be text"),
+    (lambda r: r.register("p", Sinusoid, "l", "h", arities=[0, 2]), ValueError,
+     r"^arities must be a non-empty tuple of distinct counts of numbers from 0 to 16, "
+     r"got \[0, 2\]$"),
+    (lambda r: r.register("p", Sinusoid, "l", "h", arities=(0, 0)), ValueError,
+     r"^arities must be"),
+    (lambda r: r.register("p", Sinusoid, "l", "h", arities=(True,)), ValueError,
+     r"^arities must be"),
+    (lambda r: r["ellipse"], KeyError,
+     r"name 'ellipse' is not a registered path; the paths are \('sinusoid', 'line', "
+     r"'circle'\)"),
+    (lambda r: r[3], TypeError, r"^name must be the name of a path \(a str\), got int$"),
+    (lambda r: r.menu("circle", "circle:2"), ValueError,
+     r"^specs: 'circle:2' has the label 'circle R = 2' of 'circle'; each path of a menu "
+     r"needs its own$"),
+    (lambda r: r.menu("circle:x"), ValueError, r"^path 'circle:x': the numbers after ':'"),
+    (lambda r: r.menu(3), TypeError, r"^spec must be text"),
+    (lambda r: r.menu(typed="yes"), TypeError, r"^typed must be True or False"),
+    (lambda r: r.match("circle"), TypeError, r"^path must be a snaketutor.paths.Path"),
+])
+def test_bad_input_to_the_registry_is_refused_by_name(call, error, message):
+    with pytest.raises(error, match=message):
+        call(paths.PATHS)
+    assert tuple(paths.PATHS) == ("sinusoid", "line", "circle")      # nothing was added
+
+
 def test_names_and_reprs():
     assert Line(2.0, 1.5).name == "line y = 2 x + 1.5"
     assert Circle(2.5).name == "circle R = 2.5"

@@ -38,7 +38,7 @@ from ..guidance import (
     integral_curve,
 )
 from ..paper import PAPER
-from ..paths import Circle, Line, Path, Sinusoid, check_path
+from ..paths import PATHS, Path, Sinusoid, check_path, path_from_spec
 from .draw.fields import PATH_WINDOW, draw_guidance_field, guidance_window, path_axes, plane_grid
 from .toolkit.arguments import checked
 from .toolkit.explorer import Control, StaticView, static_explorer
@@ -262,7 +262,7 @@ def guidance_grid(cases=None, *, duration: float = 6.0, dt: float = 0.01, window
             dict(path=Sinusoid(), k=0.5, h=-1, start=(-1.0, -1.0)),
             dict(path=Sinusoid(), k=2.7, h=-1, start=(-1.0, -1.0)),
             dict(path=Sinusoid(), k=2.7, h=1, start=(-1.0, -1.0)),
-            dict(path=Circle(2.0), k=2.7, h=-1, start=(0.2, 0.1)),
+            dict(path=path_from_spec("circle"), k=2.7, h=-1, start=(0.2, 0.1)),
         ]
     # two cases side by side (the book's 7 in column), each its plane above its error
     ncols = min(len(cases), 2)
@@ -430,12 +430,9 @@ def guidance_error_svg(path: Path, k: float, t, xi, *, width_px: int = 280,
     return "".join(out)
 
 
-_GUIDANCE_PATHS = {
-    "sinusoid y = sin x (the paper's)": Sinusoid(),
-    "line y = 0.5 x + 0.5": Line(0.5, 0.5),
-    "circle R = 2": Circle(2.0),
-    "circle R = 3": Circle(3.0),
-}
+# the static explorer's paths: label -> Path, from the registry's specifications
+_GUIDANCE_PATHS = {label: path_from_spec(spec) for label, spec in
+                   PATHS.menu("sinusoid", "line:0.5,0.5", "circle", "circle:3").items()}
 
 
 _GUIDANCE_STARTS = ((-1.0, -1.0), (2.0, 2.5), (-3.0, 0.5))
@@ -641,22 +638,19 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
                            title="Integral curves of the guidance field (9), precomputed")
 
 
-#: The explorer's ready-made paths (label -> constructor); "typed" reads the text box.
-GUIDANCE_PATHS = {
-    "sinusoid y = sin x (the paper's)": Sinusoid,
-    "line y = 0.5 x + 0.5": lambda: Line(0.5, 0.5),
-    "circle R = 2": lambda: Circle(2.0),
-    "typed expression Φ(x, y) =": None,
-}
+#: The explorer's ready-made paths (label -> specification for
+#: :func:`snaketutor.paths.path_from_spec`, from :data:`snaketutor.paths.PATHS`); None reads
+#: the text box.
+GUIDANCE_PATHS = PATHS.menu("sinusoid", "line:0.5,0.5", "circle", typed=True)
 
 
 def guidance_figure(choice, expression, k, h, x0, y0, duration):
     """The explorer's figure, or a message in words when the input cannot be drawn."""
     from IPython.display import HTML, display
 
-    maker = GUIDANCE_PATHS[choice]
+    spec = GUIDANCE_PATHS[choice]
     try:
-        path = maker() if maker is not None else Path.from_expression(expression)
+        path = path_from_spec(spec) if spec is not None else Path.from_expression(expression)
     except (ValueError, TypeError) as exc:
         display(HTML(f"<p style='color:#b00'><b>Cannot use this expression.</b> "
                      f"{html.escape(str(exc))}</p>"))

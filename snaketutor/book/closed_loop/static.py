@@ -18,7 +18,7 @@ import numpy as np
 
 from ...kinematics import head_position, link_ends
 from ...mpc import MPCSettings
-from ...paths import Circle, Line, Sinusoid
+from ...paths import PATHS
 from ...scenario import SNAPSHOT_TIMES
 from ..toolkit.arguments import checked
 from ..toolkit.explorer import Control, StaticView, is_number, static_explorer
@@ -272,8 +272,8 @@ def closed_loop_static_explorer(results: Iterable, controls: Sequence[str] = ("h
         expr = r.info["path"]
         if expr not in paths:
             path = result_path(r)
-            known = [p for p in (Sinusoid(), Line(0.5), Circle(2.0)) if p.expr == path.expr]
-            paths[expr] = known[0] if known else path
+            known = PATHS.match(path)          # a registered path keeps its own name
+            paths[expr] = known if known is not None else path
         path = paths[expr]
         m = r.metrics
         what = ", ".join(f"{c.label} = {c.value_labels[c.index(case[c.name])]}" for c in ctrls)
