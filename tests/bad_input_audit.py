@@ -827,6 +827,13 @@ SPECS.update({
     "PlantSpec.factory": Spec(lambda: _mod("snaketutor.plants").PLANTS["kinematic"].factory,
                               category="any"),
     "PlantSpec.description": Spec(lambda: "a plant"),
+    "PathEntry.name": Spec(lambda: "ellipse"),
+    "PathEntry.factory": Spec(lambda: _mod("snaketutor.paths").Sinusoid, category="any"),
+    "PathEntry.label": Spec(lambda: "an ellipse"),
+    "PathEntry.spec_help": Spec(lambda: "the ellipse (ellipse:a,b)"),
+    "PathEntry.arities": Spec(lambda: (0, 2)),
+    "PathEntry.example": Spec(lambda: "1,1"),
+    "PathRegistry.match.path": Spec(_path),
     "PlantSpec.kinematic": Spec(lambda: True),
     "StepRecorder.plant": Spec(lambda: INSTANCES.get("snaketutor.plants.DynamicPlant")(),
                                category="object"),
@@ -950,6 +957,7 @@ def _instances():
         "snaketutor.paper.PaperValues": lambda: _mod("snaketutor.paper").PAPER,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.plants.PlantRegistry": lambda: plants.PLANTS,
+        "snaketutor.paths.PathRegistry": lambda: _mod("snaketutor.paths").PATHS,
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.book.toolkit.explorer.Control": lambda: _mod(
@@ -1025,11 +1033,12 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.nlpsol.ipopt_options", "snaketutor.solvers.nlpsol.warm_ipopt_options",
         "snaketutor.solvers.nlpsol.ipopt_message",
         "snaketutor.solvers.banded.check_linear_dynamics")},
-    ("snaketutor.solvers.base.Registry.register*|snaketutor.plants.PlantRegistry.register*",
-     "*", "*"):
-        "skip: registers a back-end or a plant in the process-wide registry (an extension "
-        "point for a new solver or plant module, not for input); feeding it would change "
-        "every later solve or run",
+    ("snaketutor.solvers.base.Registry.register*|snaketutor.plants.PlantRegistry.register*|"
+     "snaketutor.paths.PathRegistry.register*", "*", "*"):
+        "skip: registers a back-end, a plant or a path in the process-wide registry (an "
+        "extension point for a new solver, plant or path, not for input; a path's fields are "
+        "checked by PathEntry, audited itself); feeding it would change every later solve, "
+        "run or menu",
     ("snaketutor.loop.Controller*|snaketutor.loop.CovarianceController*|snaketutor.loop.Plan*|"
      "snaketutor.loop.ReferencePlan*|snaketutor.loop.Estimator*|snaketutor.plants.TrackingPlant*",
      "*", "*"): "skip: a protocol, not an implementation",
