@@ -6,7 +6,7 @@ hours of computing or for more memory than the machine has. Every public functio
 or memory grows with a number it is given checks that number here, before any work starts,
 and refuses a larger one with an error that names the argument, its value and the limit:
 
->>> from snaketutor.mpc import MPCSettings
+>>> from snaketutor.mpc_settings import MPCSettings
 >>> MPCSettings(n_links=100000)
 Traceback (most recent call last):
 ...
