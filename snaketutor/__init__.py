@@ -11,6 +11,7 @@ Modules, in the order data flows through them (nothing lower imports anything hi
 - :mod:`snaketutor.expressions`    -- the safe parser of typed potentials (text to sympy, never
   evaluated)
 - :mod:`snaketutor.paths`          -- paths as zero level sets of a potential, (6)-(7)
+- :mod:`snaketutor.path_registry`  -- the named paths of the command line and the menus
 - :mod:`snaketutor.guidance`       -- the guidance vector field (9) and (10)
 - :mod:`snaketutor.model`          -- the kinematic model with currents (3) and RK4
 - :mod:`snaketutor.dynamics`       -- beyond (3): the underwater snake robot's dynamics

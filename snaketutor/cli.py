@@ -152,7 +152,7 @@ def _degrees(sub_parser, flag: str, value: float, *, positive: bool = False,
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m snaketutor`` (two subcommands)."""
-    from .paths import PATH_SPECS
+    from .path_registry import PATH_SPECS
     from .scenario import PAPER_CURRENT, PAPER_DURATION
     from .simulation import ESTIMATES
     from .solvers import BACKENDS, DEFAULT_SOLVER, SolverOptions
@@ -348,7 +348,7 @@ def _simulate(args, parser, stdout, stderr, session) -> int:
     from .limits import override
     from .mpc import ShapeMPC
     from .obstacles import load_obstacles
-    from .paths import path_from_spec
+    from .path_registry import path_from_spec
     from .progress import TextProgress
     from .simulation import FAILURE_WARNING_FRACTION, simulate
 

@@ -957,7 +957,7 @@ def _instances():
         "snaketutor.paper.PaperValues": lambda: _mod("snaketutor.paper").PAPER,
         "snaketutor.solvers.base.BackendSpec": lambda: BACKENDS["ipm"],
         "snaketutor.plants.PlantRegistry": lambda: plants.PLANTS,
-        "snaketutor.paths.PathRegistry": lambda: _mod("snaketutor.paths").PATHS,
+        "snaketutor.path_registry.PathRegistry": lambda: _mod("snaketutor.path_registry").PATHS,
         "snaketutor.solvers.base.Multipliers": lambda: _plan().multipliers,
         "snaketutor.mpc_plans.ConstraintReport": lambda: _mpc().constraint_report(_plan()),
         "snaketutor.book.toolkit.explorer.Control": lambda: _mod(
@@ -1035,7 +1035,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
         "snaketutor.solvers.nlpsol.ipopt_message",
         "snaketutor.solvers.banded.check_linear_dynamics")},
     ("snaketutor.solvers.base.Registry.register*|snaketutor.plants.PlantRegistry.register*|"
-     "snaketutor.paths.PathRegistry.register*", "*", "*"):
+     "snaketutor.path_registry.PathRegistry.register*", "*", "*"):
         "skip: registers a back-end, a plant or a path in the process-wide registry (an "
         "extension point for a new solver, plant or path, not for input; a path's fields are "
         "checked by PathEntry, audited itself); feeding it would change every later solve, "

@@ -120,7 +120,8 @@ def test_the_finder_sees_cycles_and_lazy_imports():
     assert "snaketutor.ocp" in graph["snaketutor.solvers.nlpsol"]          # from a package
     # an import inside a function counts as much as one at the top: the command line
     # imports the whole package only inside its functions (a quick --help)
-    assert {"snaketutor.mpc", "snaketutor.limits", "snaketutor.paths"} <= graph["snaketutor.cli"]
+    assert {"snaketutor.mpc", "snaketutor.limits", "snaketutor.path_registry"} <= \
+        graph["snaketutor.cli"]
 
 
 def test_the_package_imports_without_a_cycle_every_import_going_down():

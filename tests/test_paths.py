@@ -21,7 +21,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from snaketutor import expressions, paths
+from snaketutor import expressions, path_registry, paths
 from snaketutor.expressions import parse_expression
 from snaketutor.paths import Circle, Line, Path, Sinusoid, check_path, distance_to_path, x, y
 
@@ -56,8 +56,8 @@ def test_default_parameters_are_the_documented_ones():
     assert line.intercept == 0.0 and line.slope == 0.5
     assert sp.expand(line.expr - (y - x / 2)) == 0
     assert line.phi(0.0, 0.0) == 0.0 and line.phi(2.0, 1.0) == 0.0
-    assert paths.path_from_spec("line").phi(0.0, 0.0) == 0.0
-    assert paths.path_from_spec("line").intercept == 0.0
+    assert path_registry.path_from_spec("line").phi(0.0, 0.0) == 0.0
+    assert path_registry.path_from_spec("line").intercept == 0.0
     s = Sinusoid()
     assert (s.amplitude, s.frequency) == (1.0, 1.0)
     assert s.phi(math.pi / 2, 1.0) == pytest.approx(0.0, abs=1e-15)
@@ -502,12 +502,12 @@ def test_derivative_errors_become_value_errors(monkeypatch):
     ("y - x", "Path('-x + y')"),
 ])
 def test_path_from_spec_builds_the_named_path(spec, want):
-    assert repr(paths.path_from_spec(spec)) == want
+    assert repr(path_registry.path_from_spec(spec)) == want
 
 
 def test_path_from_spec_returns_a_path_as_it_is():
     p = Sinusoid()
-    assert paths.path_from_spec(p) is p
+    assert path_registry.path_from_spec(p) is p
 
 
 @pytest.mark.parametrize("spec, error, message", [
@@ -527,32 +527,33 @@ def test_path_from_spec_returns_a_path_as_it_is():
 ])
 def test_path_from_spec_refusals_say_what_is_accepted(spec, error, message):
     with pytest.raises(error, match=message):
-        paths.path_from_spec(spec)
+        path_registry.path_from_spec(spec)
 
 
 def test_the_named_paths_come_from_one_registry():
     """PATHS holds each named path once: the command line's help (PATH_SPECS), the parser
     (path_from_spec) and the book's menus are read from it."""
-    assert tuple(paths.PATHS) == ("sinusoid", "line", "circle")
-    assert paths.PATH_SPECS == {name: e.spec_help for name, e in paths.PATHS.items()}
-    assert paths.PATH_SPECS["circle"] == ("the circle of radius 2 m about the origin "
+    assert tuple(path_registry.PATHS) == ("sinusoid", "line", "circle")
+    assert path_registry.PATH_SPECS == {name: e.spec_help
+                                        for name, e in path_registry.PATHS.items()}
+    assert path_registry.PATH_SPECS["circle"] == ("the circle of radius 2 m about the origin "
                                           "(circle:R or circle:R,cx,cy)")
-    assert paths.PATHS["line"].arities == (0, 1, 2)
+    assert path_registry.PATHS["line"].arities == (0, 1, 2)
     # a menu: label -> specification; a bare name has its entry's label, numbers the path's name
-    menu = paths.PATHS.menu("sinusoid", "line:0.5,0.5", "circle", "circle:3", typed=True)
+    menu = path_registry.PATHS.menu("sinusoid", "line:0.5,0.5", "circle", "circle:3", typed=True)
     assert menu == {"sinusoid y = sin x (the paper's)": "sinusoid",
                     "line y = 0.5 x + 0.5": "line:0.5,0.5", "circle R = 2": "circle",
                     "circle R = 3": "circle:3", "typed expression Φ(x, y) =": None}
-    assert list(paths.PATHS.menu()) == ["sinusoid y = sin x (the paper's)", "line y = 0.5 x",
-                                        "circle R = 2"]
-    assert [repr(paths.path_from_spec(s)) for s in menu.values() if s] == [
+    assert list(path_registry.PATHS.menu()) == ["sinusoid y = sin x (the paper's)",
+                                                "line y = 0.5 x", "circle R = 2"]
+    assert [repr(path_registry.path_from_spec(s)) for s in menu.values() if s] == [
         "Sinusoid(amplitude=1.0, frequency=1.0)", "Line(slope=0.5, intercept=0.5)",
         "Circle(radius=2.0, center=(0.0, 0.0))", "Circle(radius=3.0, center=(0.0, 0.0))"]
     # a recorded potential is read back as the registered path it is, else None
     typed = Path.from_expression("x**2 + y**2 - 4")
-    assert repr(paths.PATHS.match(typed)) == "Circle(radius=2.0, center=(0.0, 0.0))"
-    assert paths.PATHS.match(Path.from_expression("y - 2*x")) is None
-    assert repr(paths.PATHS.match(Path.from_expression(str(Line(0.5).expr)))) == \
+    assert repr(path_registry.PATHS.match(typed)) == "Circle(radius=2.0, center=(0.0, 0.0))"
+    assert path_registry.PATHS.match(Path.from_expression("y - 2*x")) is None
+    assert repr(path_registry.PATHS.match(Path.from_expression(str(Line(0.5).expr)))) == \
         "Line(slope=0.5, intercept=0.0)"
 
 
@@ -560,13 +561,14 @@ def test_the_book_menus_are_the_registry_s():
     from snaketutor.book.closed_loop import CLOSED_LOOP_PATHS
     from snaketutor.book.guidance import GUIDANCE_PATHS
 
-    assert GUIDANCE_PATHS == paths.PATHS.menu("sinusoid", "line:0.5,0.5", "circle", typed=True)
-    assert CLOSED_LOOP_PATHS == paths.PATHS.menu(typed=True)
+    assert GUIDANCE_PATHS == path_registry.PATHS.menu("sinusoid", "line:0.5,0.5", "circle",
+                                                      typed=True)
+    assert CLOSED_LOOP_PATHS == path_registry.PATHS.menu(typed=True)
     assert [k for k, v in GUIDANCE_PATHS.items() if v is None] == ["typed expression Φ(x, y) ="]
 
 
 def test_a_new_named_path_is_one_register_line():
-    registry = paths.PathRegistry()
+    registry = path_registry.PathRegistry()
     entry = registry.register("ellipse", lambda a=2.0, b=1.0: Path.from_expression(
         f"x**2/{a:g}**2 + y**2/{b:g}**2 - 1"), "ellipse 2 x 1", "the ellipse (ellipse:a,b)",
         arities=(0, 2))
@@ -617,8 +619,8 @@ def test_a_new_named_path_is_one_register_line():
 ])
 def test_bad_input_to_the_registry_is_refused_by_name(call, error, message):
     with pytest.raises(error, match=message):
-        call(paths.PATHS)
-    assert tuple(paths.PATHS) == ("sinusoid", "line", "circle")      # nothing was added
+        call(path_registry.PATHS)
+    assert tuple(path_registry.PATHS) == ("sinusoid", "line", "circle")      # nothing was added
 
 
 def test_names_and_reprs():

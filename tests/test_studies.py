@@ -1,6 +1,6 @@
 """Tests of the studies (snaketutor.studies: Table 1's cases, the sensitivity study, the
 readings of the error, the controller-independent lower bound), the tables (snaketutor.tables)
-and path specifications (snaketutor.paths.path_from_spec).
+and path specifications (snaketutor.path_registry.path_from_spec).
 
 The runs are short (1-3 s, short horizons): these tests check the machinery, the chapter
 runs the paper's setting.
@@ -18,7 +18,8 @@ import pytest
 from snaketutor.kinematics import link_positions, link_velocities
 from snaketutor.model import kinematic_model
 from snaketutor.mpc import ShapeMPC
-from snaketutor.paths import Circle, Line, Path, Sinusoid, path_from_spec
+from snaketutor.path_registry import path_from_spec
+from snaketutor.paths import Circle, Line, Path, Sinusoid
 from snaketutor.scenario import paper_initial_state
 from snaketutor.simulation import simulate
 from snaketutor.studies.bounds import average_error_lower_bound, link_speed_bounds

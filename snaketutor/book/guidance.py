@@ -38,7 +38,8 @@ from ..guidance import (
     integral_curve,
 )
 from ..paper import PAPER
-from ..paths import PATHS, Path, Sinusoid, check_path, path_from_spec
+from ..path_registry import PATHS, path_from_spec
+from ..paths import Path, Sinusoid, check_path
 from .draw.fields import PATH_WINDOW, draw_guidance_field, guidance_window, path_axes, plane_grid
 from .toolkit.arguments import checked
 from .toolkit.explorer import Control, StaticView, static_explorer
@@ -639,8 +640,8 @@ def guidance_static_explorer(paths: Mapping[str, Path] | None = None, k=(0.5, 1.
 
 
 #: The explorer's ready-made paths (label -> specification for
-#: :func:`snaketutor.paths.path_from_spec`, from :data:`snaketutor.paths.PATHS`); None reads
-#: the text box.
+#: :func:`snaketutor.path_registry.path_from_spec`, from
+#: :data:`snaketutor.path_registry.PATHS`); None reads the text box.
 GUIDANCE_PATHS = PATHS.menu("sinusoid", "line:0.5,0.5", "circle", typed=True)
 
 

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 
 from ..._validation import check_real
 from ...mpc import ShapeMPC
-from ...paths import PATHS, path_from_spec
+from ...path_registry import PATHS, path_from_spec
 from ...results import SimulationResult
 from ...scenario import PAPER_CURRENT, PAPER_DURATION, paper_initial_state
 from ...simulation import ESTIMATES, simulate
@@ -24,8 +24,8 @@ __all__ = ["closed_loop_explorer", "CLOSED_LOOP_PATHS"]
 
 
 #: The closed-loop explorer's paths (label -> specification for
-#: :func:`snaketutor.paths.path_from_spec`): every path of :data:`snaketutor.paths.PATHS`;
-#: None reads the text box.
+#: :func:`snaketutor.path_registry.path_from_spec`): every path of
+#: :data:`snaketutor.path_registry.PATHS`; None reads the text box.
 CLOSED_LOOP_PATHS = PATHS.menu(typed=True)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..._validation import check_real
 from ...mpc import ShapeMPC
-from ...paths import path_from_spec
+from ...path_registry import path_from_spec
 from ...results import SimulationResult
 from ...scenario import PAPER_CURRENT, paper_initial_state
 from ...simulation import ESTIMATES, simulate
@@ -42,7 +42,7 @@ def closed_loop_static_runs(horizons=(0.5, 1.0, 2.0), w_N=(0.0, 1.0, 5.0),
     estimates : sequence of str
         Names of :data:`snaketutor.simulation.ESTIMATES`.
     path : Path or str, optional
-        Default the paper's sinusoid (:func:`snaketutor.paths.path_from_spec`).
+        Default the paper's sinusoid (:func:`snaketutor.path_registry.path_from_spec`).
     duration : float
         [s] length of every run.
     current : (float, float)

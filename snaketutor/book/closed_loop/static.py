@@ -18,7 +18,7 @@ import numpy as np
 
 from ...kinematics import head_position, link_ends
 from ...mpc_settings import MPCSettings
-from ...paths import PATHS
+from ...path_registry import PATHS
 from ...scenario import SNAPSHOT_TIMES
 from ..toolkit.arguments import checked
 from ..toolkit.explorer import Control, StaticView, is_number, static_explorer
