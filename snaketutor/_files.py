@@ -24,6 +24,7 @@ import signal
 import stat
 import tempfile
 import threading
+import weakref
 from pathlib import Path
 
 __all__ = ["atomic_write", "write_bytes", "write_text", "FileBatch", "interrupts_deferred",
@@ -85,15 +86,21 @@ def atomic_write(path, mode: str = "wb", *, encoding: str | None = None,
     if mode not in ("wb", "w"):
         raise ValueError(f"mode must be 'wb' or 'w', got {mode!r}")
     target = Path(path)
-    fd, tmp = _temporary(target)
+    fd = tmp = fh = None
     try:
-        if mode == "w":
-            fh = os.fdopen(fd, "w", encoding=encoding or "utf-8", newline=newline)
-        else:
-            fh = os.fdopen(fd, "wb")
+        with interrupts_deferred():     # a Ctrl-C between creating the file and owning it
+            fd, tmp = _temporary(target)
+            if mode == "w":
+                fh = os.fdopen(fd, "w", encoding=encoding or "utf-8", newline=newline)
+            else:
+                fh = os.fdopen(fd, "wb")
     except BaseException:
-        os.close(fd)
-        tmp.unlink(missing_ok=True)
+        if fh is not None:
+            fh.close()
+        elif fd is not None:
+            os.close(fd)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
         raise
     try:
         with fh:
@@ -188,6 +195,17 @@ def interrupts_reraised():
         raise KeyboardInterrupt
 
 
+def _discard(staged: list, created: list) -> None:
+    """Remove a batch's staged files and the folders it created (when empty); forget them."""
+    for tmp, _ in staged:
+        tmp.unlink(missing_ok=True)
+    staged.clear()
+    for folder in reversed(created):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+    created.clear()
+
+
 class FileBatch:
     """Several output files written together: all of them, or none.
 
@@ -215,6 +233,12 @@ class FileBatch:
         self._created: list[Path] = []
         self.written: list[Path] = []
         """The targets renamed into place so far (all of them once :meth:`commit` returns)."""
+        # A Ctrl-C can land where no code of the batch runs (on entering __exit__, before
+        # its first line): a batch that disappears uncommitted is discarded when it is
+        # collected, or at the latest when the interpreter exits. The finalizer is detached
+        # once the batch is committed or discarded (a Ctrl-C landing in a running finalizer
+        # would be swallowed).
+        self._finalizer = weakref.finalize(self, _discard, self._staged, self._created)
 
     def stage(self, target) -> Path:
         """A new empty temporary file that :meth:`commit` will rename onto ``target`` (its
@@ -225,12 +249,15 @@ class FileBatch:
         while not folder.exists():
             missing.append(folder)
             folder = folder.parent
-        for folder in reversed(missing):
-            folder.mkdir()
-            self._created.append(folder)
-        fd, tmp = _temporary(target)
-        os.close(fd)
-        self._staged.append((tmp, target))
+        # a Ctrl-C between creating a folder or a file and noting it for discard() is held
+        # until the batch knows of it
+        with interrupts_deferred():
+            for folder in reversed(missing):
+                folder.mkdir()
+                self._created.append(folder)
+            fd, tmp = _temporary(target)
+            os.close(fd)
+            self._staged.append((tmp, target))
         return tmp
 
     def commit(self) -> None:
@@ -245,19 +272,16 @@ class FileBatch:
             for tmp, target in self._staged:
                 os.replace(tmp, target)
                 self.written.append(target)
-            self._staged = []
+            self._staged.clear()
+            self._created.clear()
+            self._finalizer.detach()
         for folder in {target.parent for target in self.written}:
             _fsync_folder(folder)
 
     def discard(self) -> None:
         """Remove the staged files and the folders :meth:`stage` created (when empty)."""
-        for tmp, _ in self._staged:
-            tmp.unlink(missing_ok=True)
-        self._staged = []
-        for folder in reversed(self._created):
-            with contextlib.suppress(OSError):
-                folder.rmdir()
-        self._created = []
+        _discard(self._staged, self._created)
+        self._finalizer.detach()
 
     def __enter__(self) -> FileBatch:
         return self
@@ -289,12 +313,13 @@ def unwritable_reason(target, *, folder: bool = False) -> str:
         existing = existing.parent
     if not existing.is_dir():
         return f"{existing} is not a folder"
-    try:
-        fd, probe = tempfile.mkstemp(dir=existing, prefix=".probe.")
-    except OSError as exc:
-        return f"{existing} is not writable ({exc.strerror})"
-    os.close(fd)
-    os.unlink(probe)
+    with interrupts_deferred():         # the probe never outlives a Ctrl-C
+        try:
+            fd, probe = tempfile.mkstemp(dir=existing, prefix=".probe.")
+        except OSError as exc:
+            return f"{existing} is not writable ({exc.strerror})"
+        os.close(fd)
+        os.unlink(probe)
     return ""
 
 

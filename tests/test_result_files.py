@@ -663,3 +663,60 @@ def test_a_table_that_fails_half_way_leaves_the_old_csv(tmp_path):
     with pytest.raises(TypeError, match="rows must be Table1Row objects"):
         write_table1_csv([object()], target)
     assert target.read_text() == "old\n" and list(tmp_path.iterdir()) == [target]
+
+
+def _interrupted_anywhere(work, tries: int, seed: int):
+    """Run ``work()`` ``tries`` times with Ctrl-C (SIGINT, as a terminal sends it) arriving
+    after a seeded random fraction of the work's own duration (the shortest of five
+    uninterrupted runs, taken 1.25 times): at every point of the work in turn, including
+    between two bytecodes of the library's own bookkeeping. Returns how many runs were
+    interrupted."""
+    rng = np.random.default_rng(seed)
+    duration = np.inf
+    for _ in range(5):
+        start = time.perf_counter()
+        work()
+        duration = min(duration, time.perf_counter() - start)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    alarm = signal.signal(signal.SIGALRM, lambda signum, frame: os.kill(os.getpid(),
+                                                                         signal.SIGINT))
+    interrupted = 0
+    try:
+        for delay in rng.uniform(0.0, 1.25 * duration, tries):
+            try:
+                try:
+                    signal.setitimer(signal.ITIMER_REAL, float(delay) + 1e-6)
+                    work()
+                finally:
+                    signal.setitimer(signal.ITIMER_REAL, 0.0)
+                    time.sleep(0)            # a SIGINT already sent is delivered here ...
+            except KeyboardInterrupt:        # ... and counted with the others
+                interrupted += 1
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, alarm)
+        signal.signal(signal.SIGINT, before)
+    return interrupted
+
+
+def test_ctrl_c_at_any_moment_of_a_batch_or_a_write_leaves_no_temporary_file(tmp_path):
+    """A temporary file exists from the moment it is created: a Ctrl-C between its creation
+    and the batch taking note of it must not leave it behind (nor a folder the batch made)."""
+    target, nested = tmp_path / "a.txt", tmp_path / "sub" / "b.txt"
+
+    def batch():
+        with FileBatch() as files:
+            files.stage(target).write_text("a" * 1000)
+            files.stage(nested).write_text("b" * 1000)
+
+    def single():
+        with atomic_write(target, "w") as fh:
+            fh.write("c" * 1000)
+
+    for work, seed in ((batch, 1), (single, 2)):
+        interrupted = _interrupted_anywhere(work, 400, seed)
+        assert 40 < interrupted < 400, interrupted           # interrupted, and not always
+        left = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")
+                      if p.name.startswith(".") or (p.is_dir() and not any(p.iterdir())))
+        assert left == [], left
+        assert target.read_text() in ("a" * 1000, "c" * 1000)
