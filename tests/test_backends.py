@@ -8,6 +8,7 @@ the JIT cache. No timings are asserted.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shlex
 import shutil
@@ -756,3 +757,54 @@ def test_ipm_holds_the_obstacle_margin_tightened_by_its_row_parameter(obstacle_p
     d = link_clearances(qs[1:], [disc], 0.2)
     assert d.min() >= 0.08 - 1e-7 and d.min() <= 0.08 + 1e-6   # active at the new margin
     assert tight.cost > plain.cost
+
+
+def test_an_ipm_solution_converged_or_stopped_is_whole_cost_multipliers_by_group_timings():
+    """Whatever way the structured interior point ends, its Solution carries the cost of its
+    plan, its multipliers readable by constraint group (the layout of its rows) and its
+    timings when profiled: a stopped solve hands the same fields to a fallback's report."""
+    from snaketutor.solvers.base import SolveRequest
+
+    mpc = ShapeMPC(Sinusoid(), solver="ipm", horizon=1.0, tol=1e-10)
+    q0 = paper_initial_state()
+    plan = mpc.solve(q0, current=CURRENT)                     # cold (ipopt)
+    guess = mpc.initial_guess(q0, CURRENT)
+    request = SolveRequest(q0, CURRENT, plan.q, plan.u, plan.multipliers, guess)
+    for max_iter, converged in [(40, True), (1, False)]:
+        options = dataclasses.replace(mpc.settings.solver_options, ipm_max_iter=max_iter)
+        backend = IpmBackend(mpc.ocp, options)
+        with backend.profiling():
+            sol = backend.solve(request)
+        assert sol.status.success is converged
+        assert set(sol.status.timings) == set(BANDED_PARTS)
+        ocp = backend.view
+        want = solve_ipm(ocp, ocp.to_x(plan.q), q0, CURRENT,
+                         ocp.shift_duals(limit_multipliers(ocp, plan.multipliers)),
+                         tol=1e-10, max_iter=max_iter)
+        assert sol.cost == want.cost and np.isfinite(sol.cost)
+        for group in ("joint_limits", "rate_limits"):
+            low, up = sol.multipliers.lower(group), sol.multipliers.upper(group)
+            assert low.shape == up.shape and low.shape[0] == 10
+            assert (low >= 0).all() and (up >= 0).all()
+        if converged:
+            assert sol.cost == pytest.approx(plan.cost, rel=1e-8)
+
+
+def test_the_ipm_backend_reads_the_margins_tightening_from_the_request(obstacle_problem):
+    """A solve handed the estimate's covariance tightens the obstacle margin through the
+    problem's row parameter: the ipm back-end reads it from the request as ipopt does."""
+    mpc, disc, q0, plan = obstacle_problem
+    covariance = np.diag([1e-4, 1e-4])                  # 1 cm: 3 sigma add 0.03 m
+    tight = mpc.obstacle_tightening(covariance)
+    assert tight == pytest.approx(0.03, rel=1e-12)
+    ipm = ShapeMPC(Sinusoid(), obstacles=[disc], horizon=0.5, tol=1e-10, solver="ipm")
+    ipopt = ShapeMPC(Sinusoid(), obstacles=[disc], horizon=0.5, tol=1e-10, solver="ipopt")
+    plans = {}
+    for name, m in (("ipm", ipm), ("ipopt", ipopt)):
+        m.solve(q0, current=CURRENT)                    # a cold solve, then a warm one
+        plans[name] = m.solve(q0 + 0.005, current=CURRENT, covariance=covariance)
+    assert plans["ipm"].status.solver == "ipm" and plans["ipm"].success
+    for p in plans.values():
+        d = link_clearances(p.q[1:], [disc], 0.2)
+        assert 0.05 + tight - 1e-6 <= d.min() <= 0.05 + tight + 1e-5   # active, tightened
+    np.testing.assert_allclose(plans["ipm"].u, plans["ipopt"].u, atol=1e-5)
