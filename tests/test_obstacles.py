@@ -722,3 +722,33 @@ def test_check_margin_takes_a_nonnegative_number_or_a_casadi_scalar():
     for bad in (-0.1, float("nan"), "0.1", None):
         with pytest.raises((TypeError, ValueError), match="margin"):
             check_margin(bad)
+
+
+def test_a_field_beyond_the_obstacle_limit_is_refused_by_name_list_or_stream():
+    from snaketutor.obstacles import check_obstacles
+
+    disc = Disc((0.0, 0.0), 0.1)
+    beyond = (r" = 3 is beyond the limit max_obstacles = 2 \(snaketutor\.limits\.Limits\); "
+              r"if you mean it, raise the limit: limits=Limits\(max_obstacles=\.\.\.\)")
+    with override(Limits(max_obstacles=2)):
+        assert check_obstacles("field", [disc, disc]) == (disc, disc)       # at the limit
+        with pytest.raises(ValueError, match=r"^field: 3 obstacles, at least" + beyond):
+            check_obstacles("field", [disc] * 3)
+        with pytest.raises(ValueError, match=r"^field: more than 2 obstacles, at least"
+                                             + beyond):
+            check_obstacles("field", (d for d in [disc] * 3))           # no len()
+
+
+def test_the_segment_distance_names_each_bad_argument_and_follows_any_symbolic_one():
+    args = dict(ax=0.0, ay=0.0, bx=1.0, by=0.0, cx=0.5, cy=0.5, length_squared=1.0)
+    for name in ("ax", "ay", "bx", "by", "cx", "cy"):
+        with pytest.raises(TypeError, match=f"^{name} must be an array of real numbers, "
+                                            "got str$"):
+            segment_distance_squared(**{**args, name: "x"})
+    assert segment_distance_squared(**args) == pytest.approx(0.25, rel=1e-15)
+    for name in ("ax", "ay", "bx", "by"):                  # a symbol in any end of the link
+        sym = ca.SX.sym(name)
+        d = segment_distance_squared(**{**args, name: sym})
+        assert isinstance(d, ca.SX)
+        assert float(ca.Function("d", [sym], [d])(args[name])) == pytest.approx(0.25,
+                                                                               rel=1e-15)
