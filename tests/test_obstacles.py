@@ -752,3 +752,38 @@ def test_the_segment_distance_names_each_bad_argument_and_follows_any_symbolic_o
         assert isinstance(d, ca.SX)
         assert float(ca.Function("d", [sym], [d])(args[name])) == pytest.approx(0.25,
                                                                                rel=1e-15)
+
+
+def test_the_metrics_read_a_dynamic_plants_ticks_and_refuse_malformed_ones_by_name():
+    from snaketutor.obstacle_motion import obstacle_metrics
+
+    q = np.zeros((3, 8))
+    q[:, 0] = [0.0, 0.1, 0.2]
+    disc = [Disc((0.0, 2.0), 0.1)]
+    ticks = [np.linspace(q[k], q[k + 1], 4) for k in range(2)]
+    along = obstacle_metrics(q, disc, 0.2, ticks=ticks)
+    plain = obstacle_metrics(q, disc, 0.2)
+    assert along["min_clearance"] == pytest.approx(plain["min_sample_clearance"], abs=1e-12)
+    shape = r"must have shape \(n_c \+ 1, 8\) with n_c >= 1 and as many columns as q, got "
+    for bad, message in [
+            ("ab", r"^ticks must be a sequence of 2 arrays \(one per interval, each of shape "
+                   r"\(n_c \+ 1, 8\)\), got str$"),
+            (ticks[:1], r"^ticks must be a sequence of 2 arrays .* got list$"),
+            ([ticks[0], np.zeros(8)], r"^ticks\[1\] " + shape + r"\(8,\)$"),
+            ([ticks[0], np.zeros((1, 8))], r"^ticks\[1\] " + shape + r"\(1, 8\)$"),
+            ([ticks[0], np.zeros((3, 7))], r"^ticks\[1\] " + shape + r"\(3, 7\)$"),
+            ([ticks[0], np.full((2, 8), np.nan)],
+             r"^ticks\[1\] must contain only finite values")]:
+        with pytest.raises(ValueError, match=message):
+            obstacle_metrics(q, disc, 0.2, ticks=bad)
+
+
+def test_the_link_end_weights_and_the_interval_bound_refuse_by_name():
+    with pytest.raises(ValueError, match=r"^n_links must be an integer >= 2, got 1$"):
+        link_end_weights(1, 0.2)
+    with override(Limits(max_links=3)):
+        with pytest.raises(ValueError, match=r"^n_links = 4 is beyond the limit max_links = 3 "):
+            link_end_weights(4, 0.2)
+    with pytest.raises(TypeError, match=r"^interval_clearance_bound is numpy only; the MPC's "
+                                        r"smooth rows are motion_constraints"):
+        interval_clearance_bound(ca.SX.sym("q", 8), np.zeros(8), [Disc((0.0, 2.0), 0.1)], 0.2)
