@@ -787,3 +787,14 @@ def test_the_link_end_weights_and_the_interval_bound_refuse_by_name():
     with pytest.raises(TypeError, match=r"^interval_clearance_bound is numpy only; the MPC's "
                                         r"smooth rows are motion_constraints"):
         interval_clearance_bound(ca.SX.sym("q", 8), np.zeros(8), [Disc((0.0, 2.0), 0.1)], 0.2)
+
+
+def test_the_motion_rows_check_a_given_number_of_links_numeric_or_symbolic():
+    disc = [Disc((0.0, 2.0), 0.1)]
+    wrong = (r"^qa must have length n_links \+ 2 = 7 \(p_x, p_y and 5 link angles\), got "
+             r"length 8$")
+    for qa, qb in [(np.zeros(8), np.zeros(8)), (ca.SX.sym("qa", 8), ca.SX.sym("qb", 8))]:
+        with pytest.raises(ValueError, match=wrong):
+            motion_constraints(qa, qb, disc, 0.2, n_links=5)
+        rows = motion_constraints(qa, qb, disc, 0.2, n_links=6)
+        assert rows.shape == motion_constraints(qa, qb, disc, 0.2).shape
