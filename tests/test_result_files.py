@@ -715,7 +715,9 @@ def test_ctrl_c_at_any_moment_of_a_batch_or_a_write_leaves_no_temporary_file(tmp
 
     for work, seed in ((batch, 1), (single, 2)):
         interrupted = _interrupted_anywhere(work, 400, seed)
-        assert 40 < interrupted < 400, interrupted           # interrupted, and not always
+        # interrupted often (the delays are timed on the fastest of five runs: a loaded
+        # machine only makes more of the 400 runs end interrupted)
+        assert interrupted > 40, interrupted
         left = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")
                       if p.name.startswith(".") or (p.is_dir() and not any(p.iterdir())))
         assert left == [], left
